@@ -1,0 +1,5 @@
+"""Physics: pure functions of state and parameters, one module per domain, SI units.
+
+Hot-path functions are compiled with numba (``@njit``) and called by the simulation engine;
+they are plain functions of floats and can be called from Python as well.
+"""

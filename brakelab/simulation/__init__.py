@@ -1,0 +1,1 @@
+"""Simulation: joins vehicle data, physics and control into one time-stepped run."""
