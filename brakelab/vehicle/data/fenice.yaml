@@ -50,7 +50,7 @@ brakes:
   pad_effective_radius_m: {value: 0.0756, source: "vdm"}
   pad_friction: {value: 0.42, source: "vdm"}
   pad_friction_speed_coefficient_spm: {value: 0.002, source: "assumption: eq. 2.9 speed term, -2 % per 10 m/s rubbing speed"}
-  max_line_pressure_bar: {value: 112.0, source: "assumption: pressure that reaches the 750 N m front limit (750 / 6.74)"}
+  max_line_pressure_bar: {value: 200.0, source: "assumption: full master-cylinder pressure of the EBS actuator or a hard pedal. The fronts saturate at their 750 N m limit (111 bar); the rear circuit gets 200 x 0.26/0.74 = 70 bar, 32 bar (215 N m) after the valve: enough to lock the rears on a dry track (IN.14.3) although each rear wheel must also stop its motor rotor (0.27 kg m^2 reflected)"}
   max_torque_front_nm: {value: 750.0, source: "vdm max_brake_torque_front, per wheel"}
   max_torque_rear_nm: {value: 260.0, source: "vdm max_brake_torque_rear = 260 (seed table shows 750, an OCR slip), per wheel"}
   actuation_time_constant_s: {value: 0.03, source: "vdm tau_br; seed table 1.1"}
@@ -105,7 +105,7 @@ accumulator:
     tau1_s: {value: [14.5507, 13.8746, 12.5313, 11.0634, 11.6422, 12.807, 11.4263, 12.3015, 12.0859, 9.78095, 8.78487], source: "ecm_batt_new_1s1p_1RC Tau1"}
 control:
   ebs_reaction_delay_s: {value: 0.1, source: "assumption: shutdown circuit to EBS valve; DT.3.2.5 allows 0.2 s"}
-  abs_slip_release: {value: 0.16, source: "assumption: just past the slick's peak slip"}
+  abs_slip_release: {value: 0.2, source: "assumption: just past the dry slick's peak slip (0.17)"}
   abs_slip_reapply: {value: 0.08, source: "assumption"}
   abs_release_rate_bar_per_s: {value: 1500.0, source: "assumption"}
   abs_reapply_rate_bar_per_s: {value: 600.0, source: "assumption"}

@@ -1,0 +1,40 @@
+"""Library API: the calls the CLI makes, usable from Python and notebooks."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from pydantic import ValidationError
+
+from brakelab.io.validation import raise_for_validation
+from brakelab.io.vehicle_file import load_vehicle
+from brakelab.simulation.scenario import Scenario
+
+
+def make_scenario(values: dict[str, Any], *, file: str | None = None) -> Scenario:
+    """Validate scenario values (errors name the field)."""
+    try:
+        return Scenario.model_validate(values)
+    except ValidationError as err:
+        raise_for_validation(err, Scenario, file=file)
+        raise  # unreachable
+
+
+def simulate_run(vehicle: str | Path = "fenice", scenario: dict | Scenario | None = None, *, seed: int = 0,
+                 overrides: dict[str, Any] | None = None):
+    """Load the vehicle, validate the scenario and simulate: returns a SimResult."""
+    from brakelab.simulation.engine import simulate
+
+    veh = load_vehicle(vehicle, overrides)
+    scen = scenario if isinstance(scenario, Scenario) else make_scenario(scenario or {})
+    return simulate(veh, scen, seed=seed)
+
+
+def simulate_to_log(vehicle: str | Path = "fenice", scenario: dict | Scenario | None = None, *, seed: int = 0,
+                    out: str | Path = "run.mcap", overrides: dict[str, Any] | None = None):
+    """Simulate one run and record it as an MCAP log: returns (SimResult, log path)."""
+    from brakelab.io.mcap_log import write_log
+
+    result = simulate_run(vehicle, scenario, seed=seed, overrides=overrides)
+    return result, write_log(result, out, seed=seed)

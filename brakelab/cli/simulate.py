@@ -1,0 +1,78 @@
+"""``brakelab simulate``: one run of the simulator, recorded to an MCAP log."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+from rich.table import Table
+
+from brakelab.cli.common import console, handle_errors, parse_overrides
+from brakelab.errors import BrakelabInputError
+
+
+def _truth_table(result) -> Table:
+    m = result.metrics
+    table = Table(title=f"{result.scenario.manoeuvre} from {result.scenario.initial_speed_kmh:g} km/h on "
+                        f"{result.scenario.surface} ({result.scenario.strategy}) — ground truth")
+    table.add_column("metric")
+    table.add_column("value", justify="right")
+    table.add_column("unit")
+
+    def row(label, key, unit, fmt="{:.3f}"):
+        value = m.get(key)
+        table.add_row(label, "n/a" if value is None else fmt.format(value), unit)
+
+    row("initial speed", "initial_speed_kmh", "km/h", "{:.2f}")
+    row("stopping distance", "stopping_distance_m", "m")
+    row("time to stop", "time_to_stop_s", "s")
+    row("reaction time", "reaction_time_s", "s")
+    row("mean deceleration", "mean_decel_mps2", "m/s^2", "{:.2f}")
+    row("MFDD (UN R13)", "mfdd_mps2", "m/s^2", "{:.2f}")
+    row("peak deceleration", "peak_decel_mps2", "m/s^2", "{:.2f}")
+    row("energy absorbed", "energy_absorbed_j", "J", "{:.0f}")
+    absorbed = m.get("energy_absorbed_j") or 0.0
+    if absorbed > 0:
+        table.add_row("friction / regen (mech.)",
+                      f"{100 * m['energy_friction_j'] / absorbed:.1f} / {100 * m['energy_regen_mech_j'] / absorbed:.1f}", "%")
+    row("regen to accumulator", "energy_regen_j", "J", "{:.0f}")
+    row("max disc temperature", "max_disc_temp_c", "degC", "{:.0f}")
+    locked = m.get("lockup_order") or []
+    table.add_row("lock-ups (order)", ", ".join(w.upper() for w in locked) or "none", "")
+    if result.scenario.abs:
+        table.add_row("ABS cycles front / rear", f"{m['abs_cycles_front']} / {m['abs_cycles_rear']}", "")
+    return table
+
+
+def register(app: typer.Typer) -> None:
+    @app.command("simulate")
+    @handle_errors
+    def simulate_cmd(
+        vehicle: str = typer.Option("fenice", "--vehicle", help="Built-in vehicle name or vehicle YAML file."),
+        set_: list[str] = typer.Option(None, "--set", help="Override a vehicle value: section.key=value (repeatable)."),
+        speed_kmh: float = typer.Option(80.0, "--speed-kmh", help="Initial speed [km/h]."),
+        surface: str = typer.Option("dry", "--surface", help="Surface name (dry, wet, asphalt_dry, ...)."),
+        manoeuvre: str = typer.Option("ebs", "--manoeuvre", help="ebs, demand, pedal or coast."),
+        strategy: str = typer.Option("friction", "--strategy", help="friction, parallel, series or one-pedal."),
+        abs_: bool = typer.Option(False, "--abs/--no-abs", help="Anti-lock braking."),
+        grade_pct: float = typer.Option(0.0, "--grade-pct", help="Road grade, uphill positive [%]."),
+        decel_mps2: float = typer.Option(8.0, "--decel-mps2", help="demand manoeuvre: requested deceleration [m/s^2]."),
+        gnss: bool = typer.Option(False, "--gnss/--no-gnss", help="Log a GNSS speed sensor."),
+        seed: int = typer.Option(0, "--seed", help="Seed of the sensor noise."),
+        out: Path = typer.Option(Path("run.mcap"), "--out", help="MCAP log to write."),
+        force: bool = typer.Option(False, "--force", help="Overwrite an existing log."),
+    ) -> None:
+        """Simulate one braking run, write its MCAP log and print the ground-truth metrics."""
+        from brakelab.api import simulate_to_log
+
+        if out.exists() and not force:
+            raise BrakelabInputError("log already exists (use --force to overwrite)", field="--out", found=str(out))
+        scenario = {
+            "manoeuvre": manoeuvre, "initial_speed_kmh": speed_kmh, "surface": surface, "strategy": strategy,
+            "abs": abs_, "grade_pct": grade_pct, "gnss": gnss,
+        }
+        if manoeuvre == "demand":
+            scenario["demand_profile"] = [{"t_s": 0.0, "value": 0.0}, {"t_s": 0.2, "value": decel_mps2}]
+        result, path = simulate_to_log(vehicle, scenario, seed=seed, out=out, overrides=parse_overrides(set_))
+        console.print(_truth_table(result))
+        console.print(f"log written: {path}")

@@ -1,0 +1,42 @@
+"""The two rear motors (Emrax 188) as generators and drives: torque envelope, lag, efficiency.
+
+Envelope per motor: max torque up to the cut speed, falling linearly to zero at the max speed,
+and never above max power / speed. Regeneration is forbidden below 5 km/h (FSAE EV.3.3.3); the
+engine fades it out above that speed so the deceleration does not dip.
+"""
+
+from __future__ import annotations
+
+from numba import njit
+
+
+@njit(cache=True)
+def torque_envelope(speed_radps: float, max_torque_nm: float, cut_speed_radps: float,
+                    max_speed_radps: float, max_power_w: float) -> float:
+    """Largest torque magnitude the motor gives at this shaft speed [N m]."""
+    w = abs(speed_radps)
+    if w >= max_speed_radps:
+        return 0.0
+    t = max_torque_nm
+    if w > cut_speed_radps:
+        t = max_torque_nm * (max_speed_radps - w) / (max_speed_radps - cut_speed_radps)
+    if w > 1e-6:
+        t = min(t, max_power_w / w)
+    return t
+
+
+@njit(cache=True)
+def electrical_power(shaft_torque_nm: float, shaft_speed_radps: float, efficiency: float) -> float:
+    """Electrical power drawn by one motor+inverter, negative when regenerating [W]."""
+    p = shaft_torque_nm * shaft_speed_radps
+    return p / efficiency if p > 0.0 else p * efficiency
+
+
+@njit(cache=True)
+def regen_speed_factor(speed_mps: float, cutoff_mps: float, fade_start_mps: float) -> float:
+    """1 above the fade start, 0 below the cut-off (EV.3.3.3), linear in between [-]."""
+    if speed_mps <= cutoff_mps:
+        return 0.0
+    if speed_mps >= fade_start_mps or fade_start_mps <= cutoff_mps:
+        return 1.0
+    return (speed_mps - cutoff_mps) / (fade_start_mps - cutoff_mps)
