@@ -2,8 +2,9 @@
 
 This module is the single source of truth for ``docs/log-format.md``, the writer
 (:mod:`brakelab.io.mcap_log`) and the reader's built-in mapping. Messages are JSON, one per
-sample, each with ``t_s`` (seconds from the log's fixed epoch, i.e. the sample's time of
-validity, latency included in the log time) next to the fields below. Sensor topics hold what
+sample, each with ``t_s`` (the time the sample was logged, seconds from the log's fixed epoch; a
+sensor's value is the quantity at ``t_s`` minus its latency) next to the fields below. A
+number that could not be measured is ``null``. Sensor topics hold what
 a real car's logger records; ``/truth/...`` topics are ground truth for validation only.
 """
 
@@ -117,6 +118,8 @@ TRUTH_TOPICS: tuple[Topic, ...] = (
         _f("driveline_j", "J", "driveline drag"),
         _f("battery_chem_j", "J", "chemical energy stored in the pack (positive charged)"),
         _f("battery_loss_j", "J", "heat in the pack's R0 and R1"),
+        _f("battery_terminal_j", "J", "energy into the pack terminals (= chem + loss + polarisation)"),
+        _f("battery_polarisation_j", "J", "energy held by the pack's RC element"),
     ), truth=True),
 )
 
@@ -129,7 +132,7 @@ def json_schema(topic: Topic) -> dict:
     for f in topic.fields:
         desc = f"{f.description} [{f.unit}]"
         if f.kind == "number":
-            props[f.name] = {"type": "number", "description": desc}
+            props[f.name] = {"type": ["number", "null"], "description": desc}
         elif f.kind == "boolean":
             props[f.name] = {"type": "boolean", "description": f.description}
         elif f.kind == "string":
@@ -137,7 +140,7 @@ def json_schema(topic: Topic) -> dict:
         else:
             n = 4 if f.kind == "array4" else 2
             props[f.name] = {
-                "type": "array", "items": {"type": "number"}, "minItems": n, "maxItems": n, "description": desc,
+                "type": "array", "items": {"type": ["number", "null"]}, "minItems": n, "maxItems": n, "description": desc,
             }
     return {
         "$schema": "https://json-schema.org/draft/2020-12/schema",

@@ -28,7 +28,7 @@ from brakelab.physics.motion import drag_force, downforce, grade_force, regulari
 from brakelab.physics.motor import electrical_power, regen_speed_factor, torque_envelope
 from brakelab.physics.tyre import (initial_slope, load_factor, low_speed_damping, relaxation_length, slip_state_step,
                                    tyre_force)
-from brakelab.simulation.params import (P_ABS_ON, P_ABS_REAPP, P_ABS_REAPP_RATE, P_ABS_REL, P_ABS_REL_RATE, P_AMBIENT,
+from brakelab.simulation.params import (P_ABS_MIN_V, P_ABS_ON, P_ABS_REAPP, P_ABS_REAPP_RATE, P_ABS_REL, P_ABS_REL_RATE, P_AMBIENT,
                                         P_AREA, P_BALANCE, P_CAP_AH, P_CELL_CHG, P_CELL_VMAX, P_COOL0, P_COOL_DOWN,
                                         P_COOL_V, P_CX, P_CZ, P_DISC_C, P_DISC_M_F, P_DISC_M_R, P_DISC_T0, P_DL_DRAG,
                                         P_DL_VISC, P_DOWN_FRONT, P_DRIVE_ACCEL, P_DT, P_EBS_DELAY, P_ETA_G, P_ETA_M,
@@ -55,7 +55,7 @@ COLUMNS: tuple[tuple[str, int], ...] = (
     ("e_kinetic_j", 1), ("e_rotational_j", 1), ("e_friction_j", 1), ("e_regen_mech_j", 1), ("e_regen_elec_j", 1),
     ("e_drive_j", 1), ("e_drag_j", 1), ("e_rolling_j", 1), ("e_grade_j", 1), ("e_slip_j", 1),
     ("e_driveline_j", 1), ("e_battery_chem_j", 1), ("e_battery_loss_j", 1), ("e_battery_terminal_j", 1),
-    ("phase", 1),
+    ("e_battery_polarisation_j", 1), ("phase", 1),
 )
 COL: dict[str, int] = {}
 _i = 0
@@ -76,16 +76,18 @@ S_ABS_MODE = 26      # 2: 0 apply, 1 release
 S_ABS_LIMIT = 28     # 2 [Pa]
 S_ABS_CYCLES = 30    # 2
 S_PHASE, S_PHASE_T0, S_STOPS_DONE, S_EBS_T, S_STANDSTILL_T, S_END_T, S_DONE = 32, 33, 34, 35, 36, 37, 38
-S_E = 39             # 14 energy accounts, same order as the e_* columns
-S_STEP = 53
-S_IBAT, S_VBAT = 54, 55
-S_DEMAND, S_PEDAL, S_FRIC_REQ, S_REGEN_REQ = 56, 57, 58, 59
-S_BRAKE_T0 = 60
-S_REGEN_PREV = 61    # 2: regen torque at the wheels of the last step
-N_STATE = 62
+S_E = 39             # N_E energy accounts, same order as the e_* columns
+N_E = 15
+S_STEP = S_E + N_E
+S_IBAT, S_VBAT = S_STEP + 1, S_STEP + 2
+S_DEMAND, S_PEDAL, S_FRIC_REQ, S_REGEN_REQ = S_STEP + 3, S_STEP + 4, S_STEP + 5, S_STEP + 6
+S_BRAKE_T0 = S_STEP + 7
+S_ABS_PLOCK = S_STEP + 8  # 2: line pressure at the last ABS release [Pa]
+S_ABS_SLIP_PREV = S_STEP + 10  # 2: the controller's axle slip of the last step
+N_STATE = S_STEP + 12
 
 PH_CRUISE, PH_BRAKE, PH_DRIVE, PH_END = 0, 1, 2, 3
-E_KIN, E_ROT, E_FRIC, E_REGEN_MECH, E_REGEN_ELEC, E_DRIVE, E_DRAG, E_ROLL, E_GRADE, E_SLIP, E_DL, E_CHEM, E_LOSS, E_TERM = range(14)
+E_KIN, E_ROT, E_FRIC, E_REGEN_MECH, E_REGEN_ELEC, E_DRIVE, E_DRAG, E_ROLL, E_GRADE, E_SLIP, E_DL, E_CHEM, E_LOSS, E_TERM, E_POL = range(15)
 
 
 @njit(cache=True)
@@ -189,9 +191,9 @@ def _record(rec, k, s, p, fz, fx, mu_pk, tb, tcap, tau_m, w_m, t_regen, imu_ax, 
     rec[k, 54] = s[S_REGEN_REQ]
     rec[k, 55] = 1.0 if (s[S_EBS_T] >= 0.0 and s[S_T] >= s[S_EBS_T]) else 0.0
     rec[k, 58] = mu_surf
-    for e in range(14):
+    for e in range(N_E):
         rec[k, 59 + e] = s[S_E + e]
-    rec[k, 73] = s[S_PHASE]
+    rec[k, 59 + N_E] = s[S_PHASE]
 
 
 @njit(cache=True)
@@ -272,7 +274,8 @@ def _run(s, p, bat, surf, prof, rec):
             tau_avail = min(tau_env, tau_bat)
         else:
             tau_avail = 0.0
-        tau_avail *= regen_speed_factor(vref, p[P_REGEN_CUT], p[P_REGEN_FADE])
+        # the command fades to zero 10 % above the EV.3.3.3 cut-off, so the lagging torque is gone by then
+        tau_avail *= regen_speed_factor(vref, 1.1 * p[P_REGEN_CUT], p[P_REGEN_FADE])
         if not ts_on:
             tau_avail = 0.0
         f_regen_avail = 2.0 * tau_avail * p[P_RATIO] / p[P_ETA_G] / p[P_R_R]
@@ -355,24 +358,30 @@ def _run(s, p, bat, surf, prof, rec):
             p_cmd_f = 0.0
         elif fail == 2:
             p_cmd_r = 0.0
-        if p[P_ABS_ON] > 0.5 and phase == PH_BRAKE and vref > 1.5:
+        if p[P_ABS_ON] > 0.5 and phase == PH_BRAKE and vref > p[P_ABS_MIN_V]:
             for ax in range(2):
                 slip_c = 0.0
                 for i in range(2 * ax, 2 * ax + 2):
                     r = p[P_R_F] if i < 2 else p[P_R_R]
                     slip_c = max(slip_c, (vref - s[S_OMEGA + i] * r) / vref)
-                if s[S_ABS_MODE + ax] < 0.5:
-                    if slip_c > p[P_ABS_REL]:
-                        s[S_ABS_MODE + ax] = 1.0
+                # slip-threshold modulation, three phases: dump above the release slip, reapply below
+                # the reapply slip (fast up to 80 % of the last lock pressure, then slowly), hold between
+                if slip_c > p[P_ABS_REL]:
+                    if s[S_ABS_MODE + ax] < 0.5:
                         s[S_ABS_CYCLES + ax] += 1.0
-                        s[S_ABS_LIMIT + ax] = min(s[S_ABS_LIMIT + ax], s[S_PLINE + ax])
-                else:
-                    if slip_c < p[P_ABS_REAPP]:
-                        s[S_ABS_MODE + ax] = 0.0
-                if s[S_ABS_MODE + ax] > 0.5:
-                    s[S_ABS_LIMIT + ax] = max(s[S_ABS_LIMIT + ax] - p[P_ABS_REL_RATE] * dt, 0.0)
-                else:
-                    s[S_ABS_LIMIT + ax] = s[S_ABS_LIMIT + ax] + p[P_ABS_REAPP_RATE] * dt
+                        p_sat = (p[P_TMAX_F] if ax == 0 else p[P_TMAX_R]) / p[P_GAIN]
+                        s[S_ABS_PLOCK + ax] = min(s[S_PLINE + ax], p_sat)
+                        s[S_ABS_LIMIT + ax] = min(s[S_ABS_LIMIT + ax], s[S_ABS_PLOCK + ax])
+                    s[S_ABS_MODE + ax] = 1.0
+                    if slip_c >= s[S_ABS_SLIP_PREV + ax]:  # dump while the slip still grows, then hold
+                        s[S_ABS_LIMIT + ax] = max(s[S_ABS_LIMIT + ax] - p[P_ABS_REL_RATE] * dt, 0.0)
+                elif slip_c < p[P_ABS_REAPP]:
+                    s[S_ABS_MODE + ax] = 0.0
+                    if s[S_ABS_LIMIT + ax] < 0.8 * s[S_ABS_PLOCK + ax]:
+                        s[S_ABS_LIMIT + ax] += p[P_ABS_REAPP_RATE] * dt
+                    else:
+                        s[S_ABS_LIMIT + ax] += 0.3 * p[P_ABS_REAPP_RATE] * dt
+                s[S_ABS_SLIP_PREV + ax] = slip_c
                 abs_act[ax] = 1.0 if s[S_ABS_LIMIT + ax] < (p_cmd_f if ax == 0 else p_cmd_r) else 0.0
             p_cmd_f = min(p_cmd_f, s[S_ABS_LIMIT])
             p_cmd_r_limit = s[S_ABS_LIMIT + 1]
@@ -383,6 +392,8 @@ def _run(s, p, bat, surf, prof, rec):
             s[S_ABS_LIMIT + 1] = p[P_P_MAX] * 4.0
             s[S_ABS_MODE] = 0.0
             s[S_ABS_MODE + 1] = 0.0
+            s[S_ABS_PLOCK] = p[P_P_MAX]
+            s[S_ABS_PLOCK + 1] = p[P_P_MAX]
             p_cmd_r_limit = p[P_P_MAX] * 4.0
         # ---------------- actuators --------------------------------------------------
         p_in_r = p_cmd_r
@@ -405,8 +416,8 @@ def _run(s, p, bat, surf, prof, rec):
         p_elec = 0.0
         for j in range(2):
             s[S_TAU_M + j] = first_order_step(s[S_TAU_M + j], tau_cmd, p[P_TAU_MOT], dt)
-            if not ts_on:
-                s[S_TAU_M + j] = 0.0
+            if not ts_on or (vref < p[P_REGEN_CUT] and s[S_TAU_M + j] < 0.0):
+                s[S_TAU_M + j] = 0.0  # no regeneration below 5 km/h (FSAE EV.3.3.3), enforced by the inverter
             w_m[j] = s[S_OMEGA + 2 + j] * p[P_RATIO]
             tau_m[j] = s[S_TAU_M + j]
             p_elec += electrical_power(tau_m[j], w_m[j], p[P_ETA_M])
@@ -437,6 +448,7 @@ def _run(s, p, bat, surf, prof, rec):
         s[S_E + E_CHEM] -= chem
         s[S_E + E_LOSS] += loss
         s[S_E + E_TERM] -= term
+        s[S_E + E_POL] += stored
         if p_elec < 0.0:
             s[S_E + E_REGEN_ELEC] += -p_elec * dt
         # ---------------- tyres and wheels ---------------------------------------------

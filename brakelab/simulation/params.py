@@ -31,7 +31,7 @@ _PARAM_NAMES = (
     "ratio", "eta_g", "mot_tmax", "mot_cut", "mot_wmax", "mot_pmax", "tau_mot", "eta_m", "regen_cut",
     "regen_fade", "dl_drag", "dl_visc",
     "ns", "np", "cap_ah", "cell_vmax", "cell_chg", "taper", "soc0",
-    "ebs_delay", "abs_on", "abs_rel", "abs_reapp", "abs_rel_rate", "abs_reapp_rate", "vref_decel",
+    "ebs_delay", "abs_on", "abs_min_v", "abs_rel", "abs_reapp", "abs_rel_rate", "abs_reapp_rate", "vref_decel",
     "par_frac", "op_decel", "pedal_regen", "series_ideal",
     "manoeuvre", "strategy", "v0", "trigger_t", "max_t", "hold_t", "release_v", "stops", "cool_down",
     "drive_accel", "failure", "tractive_on", "disc_t0", "record_every",
@@ -116,7 +116,7 @@ def build_params(vehicle: Vehicle, scenario: Scenario, dt_s: float, record_every
         "taper": acc.regen_soc_taper_start,
         "soc0": scenario.initial_soc if scenario.initial_soc is not None else acc.initial_soc,
         "ebs_delay": ctl.ebs_reaction_delay_s, "abs_on": 1.0 if scenario.abs else 0.0,
-        "abs_rel": ctl.abs_slip_release, "abs_reapp": ctl.abs_slip_reapply,
+        "abs_rel": ctl.abs_slip_release, "abs_min_v": kmh_to_mps(ctl.abs_min_speed_kmh), "abs_reapp": ctl.abs_slip_reapply,
         "abs_rel_rate": bar_to_pa(ctl.abs_release_rate_bar_per_s), "abs_reapp_rate": bar_to_pa(ctl.abs_reapply_rate_bar_per_s),
         "vref_decel": ctl.reference_speed_max_decel_mps2, "par_frac": ctl.parallel_regen_fraction,
         "op_decel": ctl.one_pedal_decel_mps2, "pedal_regen": ctl.pedal_regen_travel,
@@ -133,4 +133,20 @@ def build_params(vehicle: Vehicle, scenario: Scenario, dt_s: float, record_every
     }
     for name, value in values.items():
         p[P[name]] = float(value)
+    check_step_stability(p, surface_tables(scenario), dt_s)
     return p
+
+
+def check_step_stability(p: np.ndarray, surf: np.ndarray, dt_s: float) -> None:
+    """Reject wheel inertias too small for the time step (explicit wheel-tyre mode, w dt < 0.8)."""
+    stiffest = float(np.max(surf[:, 1] * surf[:, 2] - surf[:, 3]))
+    fz = p[P["mass"]] * G_MPS2 / 2.0
+    for key, r_key in (("i_f", "r_f"), ("i_r", "r_r")):
+        inertia = p[P[key]]
+        r = p[P[r_key]]
+        omega_n = math.sqrt(stiffest * 1.5 * fz * r * r / (p[P["sigma0"]] * inertia))
+        if omega_n * dt_s > 0.8:
+            field = "wheels.spin_inertia_front_kgm2" if key == "i_f" else "wheels.spin_inertia_rear_kgm2"
+            need = stiffest * 1.5 * fz * r * r / (p[P["sigma0"]] * (0.8 / dt_s) ** 2)
+            raise BrakelabInputError("wheel spin inertia too small for the simulation time step", field=field,
+                                     expected=f">= {need:.4f} kg m^2 at dt = {dt_s} s", found=round(inertia, 6))

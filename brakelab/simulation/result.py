@@ -54,8 +54,9 @@ from brakelab.vehicle.model import Vehicle
 # regenerating), regen_elec (electrical energy delivered to the pack terminals while
 # regenerating), drive (mechanical work the motors put into the wheels), drag, rolling,
 # grade (work against gravity), slip (tyre slip and damping losses), driveline (bearing
-# and gear drag), battery_chem (change of chemical energy OCV*I dt, positive = charged),
-# battery_loss (heat in R0 and R1).
+# and gear drag), battery_chem (chemical energy stored, positive = charged), battery_loss
+# (heat in R0 and R1), battery_terminal (energy into the pack terminals), battery_polarisation
+# (energy held by the RC element): terminal = chem + loss + polarisation.
 ENERGY_ACCOUNTS = (
     "e_kinetic_j",
     "e_rotational_j",
@@ -71,6 +72,7 @@ ENERGY_ACCOUNTS = (
     "e_battery_chem_j",
     "e_battery_loss_j",
     "e_battery_terminal_j",
+    "e_battery_polarisation_j",
 )
 
 WHEELS = ("fl", "fr", "rl", "rr")

@@ -174,6 +174,7 @@ class Control(_Strict):
     ebs_reaction_delay_s: float = Field(ge=0, description="shutdown circuit open -> EBS valve [s]")
     abs_slip_release: float = Field(gt=0, lt=1, description="slip above which ABS releases [-]")
     abs_slip_reapply: float = Field(gt=0, lt=1, description="slip below which ABS reapplies [-]")
+    abs_min_speed_kmh: float = Field(ge=0, description="ABS is off below this speed [km/h]")
     abs_release_rate_bar_per_s: float = Field(gt=0)
     abs_reapply_rate_bar_per_s: float = Field(gt=0)
     reference_speed_max_decel_mps2: float = Field(gt=0, description="slope limit of the controller's speed reference [m/s^2]")

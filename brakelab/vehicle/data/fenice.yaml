@@ -62,8 +62,8 @@ brakes:
   disc_mass_rear_kg: {value: 0.35, source: "assumption: FS steel disc"}
   disc_specific_heat_jpkgk: {value: 460.0, source: "steel"}
   disc_heat_share: {value: 0.9, source: "assumption: 90 % of friction heat into the disc"}
-  disc_cooling_w_per_k: {value: 2.0, source: "assumption"}
-  disc_cooling_speed_w_per_k_per_mps: {value: 0.6, source: "assumption"}
+  disc_cooling_w_per_k: {value: 0.5, source: "assumption: natural convection and radiation of a small disc"}
+  disc_cooling_speed_w_per_k_per_mps: {value: 0.15, source: "assumption: h of about 50 W/(m^2 K) on 0.05 m^2 at 15 m/s"}
   fade_onset_temperature_c: {value: 450.0, source: "assumption: typical race pad"}
   fade_full_temperature_c: {value: 700.0, source: "assumption"}
   fade_friction_loss: {value: 0.35, source: "assumption"}
@@ -106,9 +106,10 @@ accumulator:
 control:
   ebs_reaction_delay_s: {value: 0.1, source: "assumption: shutdown circuit to EBS valve; DT.3.2.5 allows 0.2 s"}
   abs_slip_release: {value: 0.2, source: "assumption: just past the dry slick's peak slip (0.17)"}
-  abs_slip_reapply: {value: 0.08, source: "assumption"}
-  abs_release_rate_bar_per_s: {value: 1500.0, source: "assumption"}
-  abs_reapply_rate_bar_per_s: {value: 600.0, source: "assumption"}
+  abs_slip_reapply: {value: 0.1, source: "assumption: hold between 0.1 and the release slip"}
+  abs_min_speed_kmh: {value: 10.0, source: "assumption: ABS hands over to the plain brake below 10 km/h, where the tyre's relaxation makes wheel slip unreliable"}
+  abs_release_rate_bar_per_s: {value: 3000.0, source: "assumption: pressure dump rate of the modulator"}
+  abs_reapply_rate_bar_per_s: {value: 1000.0, source: "assumption"}
   reference_speed_max_decel_mps2: {value: 20.0, source: "assumption: above the 1.8 g the tyres allow"}
   regen_fade_start_kmh: {value: 12.0, source: "assumption: fade from 12 km/h to the 5 km/h cut-off"}
   parallel_regen_fraction: {value: 0.3, source: "assumption"}
