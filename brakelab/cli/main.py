@@ -35,6 +35,7 @@ _COMMAND_MODULES = (
     "brakelab.cli.simulate",
     "brakelab.cli.vehicle",
     "brakelab.cli.campaign",
+    "brakelab.cli.inspect",
     "brakelab.cli.analyse",
     "brakelab.cli.report",
     "brakelab.cli.design",

@@ -57,7 +57,7 @@ class LogData:
     signals: dict[str, Signal] = field(default_factory=dict)
     truth: dict[str, Signal] = field(default_factory=dict)  # validation only: "/truth/vehicle.v_mps", "/truth/wheels.slip[0]"...
     warnings: list[str] = field(default_factory=list)
-    topics: list[dict[str, Any]] = field(default_factory=list)  # for inspect: name, schema, encoding, count, rate_hz
+    topics: list[dict[str, Any]] = field(default_factory=list)  # for inspect: name, schema, schema_encoding, message_encoding, count, rate_hz, first_s, last_s
 
     def has(self, quantity: str) -> bool:
         return quantity in self.signals and len(self.signals[quantity]) > 0

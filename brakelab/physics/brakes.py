@@ -23,7 +23,13 @@ def caliper_gain_nm_per_pa(piston_diameter_m: float, pistons: int, pad_radius_m:
 @njit(cache=True)
 def first_order_step(value: float, target: float, time_constant_s: float, dt_s: float) -> float:
     """Exact step of a first-order lag dx/dt = (target - x)/tau."""
-    return target + (value - target) * math.exp(-dt_s / time_constant_s)
+    return lag_step(value, target, math.exp(-dt_s / time_constant_s))
+
+
+@njit(cache=True)
+def lag_step(value: float, target: float, decay: float) -> float:
+    """First-order lag step with a precomputed decay = exp(-dt/tau)."""
+    return target + (value - target) * decay
 
 
 @njit(cache=True)
@@ -61,7 +67,6 @@ def brake_capacity(line_pressure_pa: float, gain_nm_per_pa: float, friction_fact
 @njit(cache=True)
 def disc_temperature_step(temp_k: float, heat_w: float, mass_kg: float, specific_heat: float,
                           conductance_w_per_k: float, ambient_k: float, dt_s: float) -> float:
-    """m c dT/dt = P_in - hA (T - T_amb), exact for constant inputs over the step [K]."""
-    tau = mass_kg * specific_heat / max(conductance_w_per_k, 1e-9)
-    t_inf = ambient_k + heat_w / max(conductance_w_per_k, 1e-9)
-    return t_inf + (temp_k - t_inf) * math.exp(-dt_s / tau)
+    """m c dT/dt = P_in - hA (T - T_amb), one explicit step (the disc's time constant, tens of
+    seconds, is many thousand steps) [K]."""
+    return temp_k + dt_s * (heat_w - conductance_w_per_k * (temp_k - ambient_k)) / (mass_kg * specific_heat)

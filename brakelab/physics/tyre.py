@@ -72,7 +72,8 @@ def resolve_surface(name: str) -> Surface:
 def burckhardt_mu(slip: float, c1: float, c2: float, c3: float, c4_spm: float, speed_mps: float) -> float:
     """Friction coefficient at |slip| (0..1) [-]: c1 (1 - e^(-c2 s)) - c3 s, times e^(-c4 V)."""
     s = min(abs(slip), 1.0)
-    return (c1 * (1.0 - math.exp(-c2 * s)) - c3 * s) * math.exp(-c4_spm * abs(speed_mps))
+    mu = c1 * (1.0 - math.exp(-c2 * s)) - c3 * s
+    return mu * math.exp(-c4_spm * abs(speed_mps)) if c4_spm != 0.0 else mu
 
 
 def burckhardt_peak(c1: float, c2: float, c3: float) -> tuple[float, float]:

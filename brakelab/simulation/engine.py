@@ -21,7 +21,7 @@ import numpy as np
 from numba import njit
 
 from brakelab.physics import accumulator as acc
-from brakelab.physics.brakes import (brake_capacity, disc_temperature_step, first_order_step, pad_friction_factor,
+from brakelab.physics.brakes import (brake_capacity, disc_temperature_step, lag_step, pad_friction_factor,
                                      proportioning_valve, proportioning_valve_inverse)
 from brakelab.physics.load_transfer import axle_normal_loads, imu_specific_force, pitch_step
 from brakelab.physics.motion import drag_force, downforce, grade_force, regularised_sign, rolling_resistance
@@ -220,6 +220,8 @@ def _run(s, p, bat, surf, prof, rec):
     man = int(p[P_MANOEUVRE])
     strat = int(p[P_STRATEGY])
     tractive = p[P_TRACTIVE_ON] > 0.5
+    decay_br = math.exp(-dt / p[P_TAU_BR])
+    decay_mot = math.exp(-dt / p[P_TAU_MOT])
     while k < n_rec and s[S_DONE] < 0.5:
         t = s[S_T]
         v = s[S_V]
@@ -264,7 +266,9 @@ def _run(s, p, bat, surf, prof, rec):
         # regen available at the wheels [N at the ground] (motors, accumulator, speed)
         w_rear = 0.5 * (s[S_OMEGA + 2] + s[S_OMEGA + 3])
         w_mot = abs(w_rear) * p[P_RATIO]
-        ocv, r0c, r1, tau1 = acc.cell_parameters(s[S_SOC], -1.0, bat[0], bat[1], bat[2], bat[3], bat[4], bat[5])
+        soc_now = s[S_SOC]
+        ocv = acc.lookup(soc_now, bat[0], bat[1])
+        r0c = acc.lookup(soc_now, bat[0], bat[2])
         i_chg = acc.max_charge_current_pack(s[S_SOC], s[S_V1], ocv, r0c, p[P_NS], p[P_NP], p[P_CELL_VMAX],
                                             p[P_CELL_CHG], p[P_TAPER])
         v_chg = p[P_NS] * (ocv + r0c * i_chg / p[P_NP] - s[S_V1])
@@ -400,8 +404,8 @@ def _run(s, p, bat, surf, prof, rec):
         if p[P_VALVE_ON] > 0.5:
             p_in_r = proportioning_valve(p_cmd_r, p[P_VALVE_KNEE], p[P_VALVE_FACTOR])
         p_in_r = min(p_in_r, p_cmd_r_limit)  # ABS acts at the caliper side of the rear circuit
-        s[S_PLINE] = first_order_step(s[S_PLINE], p_cmd_f, p[P_TAU_BR], dt)
-        s[S_PLINE + 1] = first_order_step(s[S_PLINE + 1], p_in_r, p[P_TAU_BR], dt)
+        s[S_PLINE] = lag_step(s[S_PLINE], p_cmd_f, decay_br)
+        s[S_PLINE + 1] = lag_step(s[S_PLINE + 1], p_in_r, decay_br)
         # motors: shaft torque commands (negative = regen)
         if f_regen > 0.0:
             tau_cmd = -f_regen * p[P_R_R] * p[P_ETA_G] / (2.0 * p[P_RATIO])
@@ -415,7 +419,7 @@ def _run(s, p, bat, surf, prof, rec):
             tau_cmd = 0.0
         p_elec = 0.0
         for j in range(2):
-            s[S_TAU_M + j] = first_order_step(s[S_TAU_M + j], tau_cmd, p[P_TAU_MOT], dt)
+            s[S_TAU_M + j] = lag_step(s[S_TAU_M + j], tau_cmd, decay_mot)
             if not ts_on or (vref < p[P_REGEN_CUT] and s[S_TAU_M + j] < 0.0):
                 s[S_TAU_M + j] = 0.0  # no regeneration below 5 km/h (FSAE EV.3.3.3), enforced by the inverter
             w_m[j] = s[S_OMEGA + 2 + j] * p[P_RATIO]
@@ -428,7 +432,10 @@ def _run(s, p, bat, surf, prof, rec):
         s[S_FRIC_REQ] = 2.0 * p[P_GAIN] * (p_cmd_f + (proportioning_valve(p_cmd_r, p[P_VALVE_KNEE], p[P_VALVE_FACTOR]) if p[P_VALVE_ON] > 0.5 else p_cmd_r))
         s[S_REGEN_REQ] = f_regen * p[P_R_R]
         # ---------------- accumulator ------------------------------------------------
-        ocv_d, r0_d, r1_d, tau1_d = acc.cell_parameters(s[S_SOC], 1.0, bat[0], bat[1], bat[2], bat[3], bat[4], bat[5])
+        ocv_d = ocv
+        r0_d = acc.lookup(soc_now, bat[0], bat[3])
+        r1_d = acc.lookup(soc_now, bat[0], bat[4])
+        tau1_d = acc.lookup(soc_now, bat[0], bat[5])
         ns = p[P_NS]
         npar = p[P_NP]
         e_src = ns * (ocv_d - s[S_V1])
@@ -506,9 +513,11 @@ def _run(s, p, bat, surf, prof, rec):
                 t_regen[j] = -t_mw if t_mw < 0.0 else 0.0
             wn, brake, force = wheel_step(w, inertia, r, f_slip, damp, v, other, tcap[i], p[P_SIGN_SCALE], dt)
             if wn == 0.0 and abs(v) < 0.05 and abs(kap) > 0.0:
-                # the patch stops sliding: its deflection is the elastic one of the force it carries
+                # a patch that stops sliding keeps the elastic deflection of the force it carries (once:
+                # in the near-linear range the state is left alone, so a held car cannot creep)
                 kap_elastic = abs(f_slip) / (initial_slope(c1, c2, c3) * lf * fz[i])
-                s[S_KAPPA + i] = math.copysign(min(abs(kap), kap_elastic), kap)
+                if kap_elastic < 0.8 * abs(kap):
+                    s[S_KAPPA + i] = math.copysign(kap_elastic, kap)
             omega_new[i] = wn
             tb[i] = brake
             fx[i] = force
@@ -573,7 +582,7 @@ def _run(s, p, bat, surf, prof, rec):
 
 
 # ---- Python API ---------------------------------------------------------------------------
-DEFAULT_DT_S = 0.0005
+DEFAULT_DT_S = 0.001
 DEFAULT_RECORD_DT_S = 0.001
 
 
