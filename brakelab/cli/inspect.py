@@ -1,0 +1,155 @@
+"""``brakelab inspect LOG...``: what a log holds, and which quantities analysis will find in it."""
+
+from __future__ import annotations
+
+import contextlib
+import json
+from pathlib import Path
+from typing import Any
+
+import typer
+from rich.markup import escape
+from rich.progress import BarColumn, DownloadColumn, Progress, TextColumn, TimeRemainingColumn
+from rich.table import Table
+from rich.text import Text
+
+from brakelab import __version__
+from brakelab.cli.common import EXIT_BAD_INPUT, console, err_console, handle_errors
+from brakelab.errors import BrakelabDataError, BrakelabInputError
+from brakelab.io.log_data import LogData
+from brakelab.io.log_reader import log_files, quantity_status, read_log
+from brakelab.io.mapping import Mapping, builtin_mapping, load_mapping
+
+PROGRESS_MIN_BYTES = 16 * 2**20  # show a progress bar for logs larger than this
+_NUMERIC_COLUMNS = {"messages", "rate Hz", "first s", "last s", "samples"}
+
+
+def inspect_summary(data: LogData, mapping: Mapping | None) -> dict[str, Any]:
+    """The JSON-ready description of a log read with ``mapping`` (None: built-in)."""
+    status = quantity_status(data, mapping)
+    firsts = [t["first_s"] for t in data.topics if t["first_s"] is not None]
+    lasts = [t["last_s"] for t in data.topics if t["last_s"] is not None]
+    return {
+        "brakelab_version": __version__,
+        "log": {"path": data.path, "sha256": data.sha256, "source": data.source},
+        "mapping": (mapping or builtin_mapping()).label,
+        "duration_s": max(lasts) - min(firsts) if firsts else None,
+        "messages": sum(t["count"] for t in data.topics),
+        "topics": data.topics,
+        "quantities": {
+            "found": {k: {f: v for f, v in s.items() if f != "found"} for k, s in status.items() if s["found"]},
+            "missing": {k: s["reason"] for k, s in status.items() if not s["found"]},
+        },
+        "metadata": data.metadata,
+        "warnings": data.warnings,
+    }
+
+
+def _num(value, fmt: str = "{:.6g}") -> str:
+    return "-" if value is None else fmt.format(value)
+
+
+def _tables(summary: dict[str, Any]) -> list[tuple[str, list[str], list[list[str]]]]:
+    """(title, headers, rows) of the topic and quantity tables."""
+    topics = [
+        [t["name"], t["schema"] or "-", t["schema_encoding"] or "-", t["message_encoding"], str(t["count"]),
+         _num(t["rate_hz"], "{:.4g}"), _num(t["first_s"]), _num(t["last_s"])]
+        for t in summary["topics"]
+    ]
+    found = summary["quantities"]["found"]
+    quantities = [
+        [name, "found", str(q["samples"]), _num(q["rate_hz"], "{:.4g}"), f"{q['topic']} {q['field']} [{q['unit']}]"]
+        for name, q in found.items()
+    ] + [[name, "missing", "-", "-", reason] for name, reason in summary["quantities"]["missing"].items()]
+    return [
+        ("topics", ["topic", "schema", "schema enc.", "message enc.", "messages", "rate Hz", "first s", "last s"],
+         topics),
+        (f"quantities for analysis ({len(found)} found, mapping {summary['mapping']})",
+         ["quantity", "status", "samples", "rate Hz", "source / reason"], quantities),
+    ]
+
+
+def _heading(summary: dict[str, Any]) -> list[str]:
+    log = summary["log"]
+    lines = [
+        f"log: {log['path']}",
+        f"sha256: {log['sha256']}",
+        f"source: {log['source']}   duration: {_num(summary['duration_s'])} s   messages: {summary['messages']}",
+    ]
+    meta = {k: v for k, v in summary["metadata"].items() if isinstance(v, (str, int, float))}
+    if meta:
+        lines.append("metadata: " + ", ".join(f"{k}={v}" for k, v in meta.items()))
+    return lines
+
+
+def _print_plain(summary: dict[str, Any]) -> None:
+    lines = _heading(summary)
+    for title, headers, rows in _tables(summary):
+        widths = [max(len(str(c)) for c in column) for column in zip(headers, *rows)]
+        lines.append(f"{title}:")
+        for row in [headers, *rows]:
+            lines.append("  " + "  ".join(c.ljust(w) for c, w in zip(row, widths)).rstrip())
+    if summary["warnings"]:
+        lines += ["warnings:"] + [f"  - {w}" for w in summary["warnings"]]
+    typer.echo("\n".join(lines))
+
+
+def _print_rich(summary: dict[str, Any]) -> None:
+    for line in _heading(summary):
+        console.print(line, highlight=False, markup=False)
+    for title, headers, rows in _tables(summary):
+        table = Table(title=escape(title), title_justify="left")
+        for header in headers:
+            table.add_column(header, justify="right" if header in _NUMERIC_COLUMNS else "left")
+        for row in rows:
+            style = {"found": "green", "missing": "red"}.get(row[1], "")
+            table.add_row(*(Text(cell) for cell in row), style=style)
+        console.print(table)
+    for warning in summary["warnings"]:
+        console.print(f"[yellow]warning:[/yellow] {escape(warning)}", highlight=False, soft_wrap=True)
+
+
+@contextlib.contextmanager
+def _progress(path: Path, enabled: bool):
+    """A progress callback for read_log: a transient bar on a terminal for long logs."""
+    if not enabled or sum(f.stat().st_size for f in log_files(path)[0]) < PROGRESS_MIN_BYTES:
+        yield None
+        return
+    with Progress(
+        TextColumn("{task.description}"), BarColumn(), DownloadColumn(), TimeRemainingColumn(),
+        console=err_console, transient=True,
+    ) as bar:
+        task = bar.add_task(f"reading {path.name}", total=None)
+        yield lambda done, total: bar.update(task, completed=done, total=total)
+
+
+def register(app: typer.Typer) -> None:
+    @app.command("inspect")
+    @handle_errors
+    def inspect_cmd(
+        logs: list[Path] = typer.Argument(..., help="MCAP files or rosbag2 directories.", show_default=False),
+        mapping: str = typer.Option(
+            None, "--mapping", "-m", help="Mapping file, or a bundled mapping name (default: brakelab's own logs)."
+        ),
+        as_json: bool = typer.Option(False, "--json", help="Print one JSON object per log."),
+    ) -> None:
+        """List a log's topics (schemas, encodings, counts, rates) and the quantities analysis finds."""
+        chosen = load_mapping(mapping) if mapping else None
+        failed = False
+        for path in logs:
+            try:
+                with _progress(path, not as_json and err_console.is_terminal) as progress:
+                    data = read_log(path, chosen, progress=progress)
+            except (BrakelabDataError, BrakelabInputError) as exc:
+                err_console.print(f"[bold red]error:[/bold red] {escape(str(exc))}", highlight=False, soft_wrap=True)
+                failed = True
+                continue
+            summary = inspect_summary(data, chosen)
+            if as_json:
+                typer.echo(json.dumps(summary, allow_nan=False))
+            elif console.is_terminal:
+                _print_rich(summary)
+            else:
+                _print_plain(summary)
+        if failed:
+            raise typer.Exit(EXIT_BAD_INPUT)

@@ -1,0 +1,872 @@
+"""Read MCAP logs into :class:`~brakelab.io.log_data.LogData`: brakelab's own or mapped.
+
+A log is one ``.mcap`` file or a rosbag2 directory (``metadata.yaml`` and the ``.mcap`` files
+it lists, or simply the ``.mcap`` files it holds). Without a mapping the built-in mapping of
+brakelab's log format is used (:func:`brakelab.io.mapping.builtin_mapping`); a foreign log
+needs a :class:`~brakelab.io.mapping.Mapping`. Message encodings: ``json`` and ``cdr`` with
+``ros2msg`` schemas (decoded with mcap-ros2-support); channels in other encodings are counted
+and reported, not decoded.
+
+The file is read once, record by record, in file order: only the mapped fields of the mapped
+topics are decoded (JSON in one ``orjson`` call per channel and chunk) and kept in growing
+numpy buffers, so memory grows with the data kept, not with the log. Chunks are decompressed
+one at a time and their CRC is checked. A damaged file is salvaged and the damage reported in
+``LogData.warnings``: a truncated file (a logger that lost power: no data end, footer or
+summary) up to its last complete record; a chunk whose CRC does not match is skipped. A file
+that is not MCAP raises :class:`~brakelab.errors.BrakelabDataError`.
+
+Sample times [s]: the ``t_s`` field (brakelab logs, seconds from the log epoch), else the
+message's log time or ``header.stamp`` (as the mapping says) from the earliest log time in
+the log. Truth topics of brakelab logs go to ``LogData.truth`` (key ``"<topic>.<field>"``,
+values in the unit of the field, shape (n,) or (n, 4) / (n, 2) for arrays), never to
+``signals``.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import io
+import re
+import struct
+import zlib
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from operator import attrgetter, itemgetter
+from pathlib import Path
+from typing import Any
+
+import lz4.frame
+import numpy as np
+import orjson
+import yaml
+import zstandard
+from mcap.data_stream import ReadDataStream
+from mcap.exceptions import McapError
+from mcap.opcode import Opcode
+from mcap.records import Channel, Chunk, Header, Metadata, Schema
+from mcap.writer import MCAP0_MAGIC
+from mcap_ros2.decoder import DecoderFactory
+
+from brakelab.errors import BrakelabDataError, BrakelabInputError, did_you_mean
+from brakelab.io.log_data import QUANTITIES, LogData, Signal
+from brakelab.io.log_schema import LOG_EPOCH_NS, METADATA_NAME, TRUTH_TOPICS
+from brakelab.io.mapping import Mapping, builtin_mapping
+from brakelab.units import to_si
+
+Progress = Callable[[int, int], None]  # (bytes read, total bytes)
+
+_HEAD = struct.Struct("<BQ")  # record opcode, length
+_MESSAGE = struct.Struct("<H4xQ")  # channel id, (sequence), log time; the payload starts at +22
+_MESSAGE_FIXED_BYTES = 22
+_FOOTER_BYTES = 9 + 20  # footer record: opcode, length, summary start, summary offset start, crc
+_MAX_CHUNK_BYTES = 1 << 30  # an uncompressed chunk claiming more is damaged
+_MAX_LOG_TIME_NS = (1 << 63) - 1  # log times are uint64 on disk; beyond int64 they are damage
+_FLUSH_MESSAGES = 1 << 16  # unchunked files: decode pending messages this often
+_PROGRESS_BYTES = 1 << 20
+_RECORD_ERRORS = (McapError, struct.error, UnicodeDecodeError, ValueError, OverflowError)
+_LOOKUP_ERRORS = (KeyError, IndexError, TypeError, AttributeError)
+_MAX_LISTED_DAMAGE = 10
+_KNOWN_OPCODES = {int(op) for op in Opcode}
+
+
+class _Damage(Exception):
+    """Framing broken inside a chunk: the rest of the chunk cannot be read."""
+
+
+class _Growable:
+    """A numpy array that grows by doubling (amortised O(1) appends of blocks)."""
+
+    def __init__(self, dtype, width: int | None = None) -> None:
+        self._shape = (width,) if width else ()
+        self._data = np.empty((256, *self._shape), dtype=dtype)
+        self._n = 0
+
+    def extend(self, values: np.ndarray) -> None:
+        need = self._n + len(values)
+        if need > len(self._data):
+            grown = np.empty((max(need, 2 * len(self._data)), *self._shape), dtype=self._data.dtype)
+            grown[: self._n] = self._data[: self._n]
+            self._data = grown
+        self._data[self._n : need] = values
+        self._n = need
+
+    def array(self) -> np.ndarray:
+        return self._data[: self._n].copy()
+
+
+@dataclass
+class _Target:
+    """One quantity (or truth field) being collected from one topic."""
+
+    key: str
+    topic: str
+    path: tuple[str | int, ...]
+    time: str  # "log" | "header" | "t_s"
+    unit: str | None = None  # None: values kept as logged (truth)
+    scale: float = 1.0
+    offset: float = 0.0
+    width: int | None = None  # arrays (truth): 4 wheels or 2 axles
+    truth: bool = False
+    samples: int = 0
+    missing: int = 0
+    dropped: int = 0
+
+    def __post_init__(self) -> None:
+        self.t = _Growable(np.float64 if self.time == "t_s" else np.int64)
+        self.v = _Growable(np.float64, self.width)
+
+    def to_si(self, raw: np.ndarray) -> np.ndarray:
+        if self.unit is None:
+            return raw
+        if self.scale != 1.0 or self.offset != 0.0:
+            raw = raw * self.scale + self.offset
+        return to_si(raw, self.unit)
+
+
+@dataclass
+class _TopicStats:
+    name: str
+    schema: str
+    schema_encoding: str
+    message_encoding: str
+    count: int = 0
+    first_ns: int | None = None
+    last_ns: int | None = None
+
+
+@dataclass
+class _TopicIssues:
+    """Per topic: messages that could not be decoded (counted, first error kept)."""
+
+    failed: int = 0
+    first_error: str = ""
+
+    def fail(self, exc: BaseException) -> None:
+        if not self.failed:
+            self.first_error = f"{type(exc).__name__}: {exc}"[:200]
+        self.failed += 1
+
+
+@dataclass
+class _Channel:
+    stats: _TopicStats
+    decode: Callable[[list[bytes]], list] | None = None  # None: counted, not decoded
+    getters: list[tuple[_Target, Callable]] = field(default_factory=list)
+    t_getter: Callable | None = None
+    stamp_getter: Callable | None = None
+
+
+def _path_getter(path: tuple[str | int, ...], attributes: bool) -> Callable:
+    """Getter of a field path on decoded JSON (dicts, lists) or CDR messages (attributes)."""
+    if all(isinstance(p, str) for p in path):
+        if attributes:
+            return attrgetter(".".join(path))  # type: ignore[arg-type]
+        if len(path) == 1:
+            return itemgetter(path[0])
+
+    def get(message):
+        for part in path:
+            message = getattr(message, part) if attributes and isinstance(part, str) else message[part]
+        return message
+
+    return get
+
+
+def _stamp_getter(attributes: bool) -> Callable:
+    """``header.stamp`` as integer nanoseconds."""
+    if attributes:
+        return lambda m: m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
+    return lambda m: m["header"]["stamp"]["sec"] * 1_000_000_000 + m["header"]["stamp"]["nanosec"]
+
+
+def _take(messages: list, getter: Callable) -> tuple[list, int]:
+    """``getter`` over decoded ``messages`` (None: not decodable): values, None where missing.
+
+    Also returns how many decoded messages lack the field.
+    """
+    try:
+        return list(map(getter, messages)), 0
+    except _LOOKUP_ERRORS:
+        out, missing = [], 0
+        for m in messages:
+            try:
+                out.append(getter(m))
+            except _LOOKUP_ERRORS:
+                out.append(None)
+                missing += m is not None
+        return out, missing
+
+
+def _numbers(values: list, dtype, width: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Values as an array of ``dtype`` and the mask of valid (finite, well-shaped) ones."""
+    shape = (len(values), width) if width else (len(values),)
+    try:
+        arr = np.asarray(values, dtype=dtype)
+        if arr.shape != shape:
+            raise ValueError("shape")
+    except (ValueError, TypeError, OverflowError):
+        arr = np.zeros(shape, dtype=dtype)
+        valid = np.zeros(len(values), dtype=bool)
+        for i, v in enumerate(values):
+            try:
+                item = np.asarray(v, dtype=dtype)
+            except (ValueError, TypeError, OverflowError):
+                continue
+            if item.shape == shape[1:]:
+                arr[i] = item
+                valid[i] = True
+        if dtype is np.float64:
+            valid &= np.isfinite(arr) if width is None else np.isfinite(arr).all(axis=1)
+        return arr, valid
+    if dtype is not np.float64:
+        return arr, np.ones(len(values), dtype=bool)
+    return arr, (np.isfinite(arr) if width is None else np.isfinite(arr).all(axis=1))
+
+
+def _decode_json(issues: _TopicIssues) -> Callable[[list[bytes]], list]:
+    def decode(payloads: list[bytes]) -> list:
+        try:
+            messages = orjson.loads(b"[" + b",".join(payloads) + b"]")
+            if len(messages) == len(payloads) and set(map(type, messages)) == {dict}:
+                return messages
+        except orjson.JSONDecodeError:
+            pass
+        out = []
+        for payload in payloads:  # one by one, to find the bad ones
+            try:
+                message = orjson.loads(payload)
+                if type(message) is not dict:
+                    raise TypeError(f"a JSON {type(message).__name__}, not an object")
+            except (orjson.JSONDecodeError, TypeError) as exc:
+                issues.fail(exc)
+                message = None
+            out.append(message)
+        return out
+
+    return decode
+
+
+def _decode_cdr(decoder: Callable, issues: _TopicIssues) -> Callable[[list[bytes]], list]:
+    def decode(payloads: list[bytes]) -> list:
+        out = []
+        for payload in payloads:
+            try:
+                out.append(decoder(payload))
+            except Exception as exc:  # noqa: BLE001 - damaged CDR can fail anywhere in the decoder
+                issues.fail(exc)
+                out.append(None)
+        return out
+
+    return decode
+
+
+def _truth_targets() -> list[_Target]:
+    widths = {"array4": 4, "array2": 2}
+    return [
+        _Target(
+            key=f"{t.name}.{f.name}", topic=t.name, path=(f.name,), time="t_s", width=widths.get(f.kind), truth=True
+        )
+        for t in TRUTH_TOPICS
+        for f in t.fields
+        if f.kind in ("number", "array4", "array2")
+    ]
+
+
+def _mapping_targets(mapping: Mapping) -> list[_Target]:
+    return [
+        _Target(key=name, topic=s.topic, path=s.path, time=s.time, unit=s.unit, scale=s.scale, offset=s.offset)
+        for name, s in mapping.quantities.items()
+    ]
+
+
+class _Collector:
+    """What the files of one log add up to: buffers, topic statistics, issues, warnings."""
+
+    def __init__(self, mapping: Mapping | None) -> None:
+        self.builtin = mapping is None
+        self.mapping = builtin_mapping() if mapping is None else mapping
+        self.targets = _mapping_targets(self.mapping) + _truth_targets()
+        self.by_topic: dict[str, list[_Target]] = {}
+        for target in self.targets:
+            self.by_topic.setdefault(target.topic, []).append(target)
+        self.stats: dict[tuple[str, str, str, str], _TopicStats] = {}
+        self.issues: dict[str, _TopicIssues] = {}
+        self.warnings: list[str] = []
+        self.metadata: dict[str, Any] | None = None
+        self.profiles: set[str] = set()
+        self.damage: list[tuple[str, str, tuple[int, int] | None]] = []  # file, text, lost log-time span [ns]
+        self._warned: set[str] = set()
+
+    def warn_once(self, text: str) -> None:
+        if text not in self._warned:
+            self._warned.add(text)
+            self.warnings.append(text)
+
+    def channel(self, channel: Channel, schema: Schema | None, factory: DecoderFactory) -> _Channel:
+        """The plan for a channel: which fields to take and how to decode its messages."""
+        schema_name = schema.name if schema else ""
+        schema_encoding = schema.encoding if schema else ""
+        key = (channel.topic, schema_name, schema_encoding, channel.message_encoding)
+        stats = self.stats.setdefault(key, _TopicStats(*key))
+        plan = _Channel(stats)
+        targets = self.by_topic.get(channel.topic)
+        if not targets:
+            return plan
+        names = ", ".join(t.key for t in targets)
+        issues = self.issues.setdefault(channel.topic, _TopicIssues())
+        encoding = channel.message_encoding
+        if encoding == "json":
+            plan.decode, attributes = _decode_json(issues), False
+        elif encoding == "cdr" and schema is not None and schema.encoding == "ros2msg":
+            decoder = self._cdr_decoder(channel, schema, factory, names)
+            if decoder is None:
+                return plan
+            plan.decode, attributes = _decode_cdr(decoder, issues), True
+        else:
+            what = f"message encoding '{encoding}'" + (f" with schema encoding '{schema_encoding}'" if schema else "")
+            self.warn_once(
+                f"{channel.topic}: {what} not decoded (brakelab decodes json, and cdr with ros2msg schemas): "
+                f"{names} not read"
+            )
+            return plan
+        plan.getters = [(t, _path_getter(t.path, attributes)) for t in targets]
+        plan.t_getter = attrgetter("t_s") if attributes else itemgetter("t_s")
+        plan.stamp_getter = _stamp_getter(attributes)
+        return plan
+
+    def _cdr_decoder(self, channel: Channel, schema: Schema, factory: DecoderFactory, names: str):
+        captured = io.StringIO()
+        try:
+            with contextlib.redirect_stderr(captured):  # the ros2msg parser prints its complaints
+                return factory.decoder_for(channel.message_encoding, schema)
+        except Exception as exc:  # noqa: BLE001 - any schema the parser rejects is skipped
+            detail = f"{type(exc).__name__}: {exc}".strip().rstrip(":")
+            noise = captured.getvalue().strip().splitlines()
+            if noise:
+                detail += f" ({noise[0].strip()})"
+            self.warn_once(
+                f"{channel.topic}: schema '{schema.name}' cannot be decoded ({detail[:200]}): {names} not read"
+            )
+            return None
+
+    def flush(self, plan: _Channel, log_times: list[int], payloads: list[bytes] | None) -> None:
+        """Decode one batch of a channel's messages and append the mapped fields."""
+        stats = plan.stats
+        stats.count += len(log_times)
+        lo, hi = min(log_times), max(log_times)
+        stats.first_ns = lo if stats.first_ns is None else min(stats.first_ns, lo)
+        stats.last_ns = hi if stats.last_ns is None else max(stats.last_ns, hi)
+        if plan.decode is None or payloads is None:
+            return
+        messages = plan.decode(payloads)
+        clocks: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        for target, getter in plan.getters:
+            if target.time not in clocks:
+                if target.time == "log":
+                    clocks["log"] = (np.array(log_times, dtype=np.int64), np.ones(len(log_times), dtype=bool))
+                elif target.time == "t_s":
+                    clocks["t_s"] = _numbers(_take(messages, plan.t_getter)[0], np.float64)
+                else:
+                    clocks["header"] = _numbers(_take(messages, plan.stamp_getter)[0], np.int64)
+            times, time_ok = clocks[target.time]
+            raw, missing = _take(messages, getter)
+            values, ok = _numbers(raw, np.float64, target.width)
+            ok &= time_ok
+            kept = int(ok.sum())
+            target.samples += len(raw)
+            target.missing += missing
+            target.dropped += len(raw) - kept
+            if kept == len(raw):
+                target.t.extend(times)
+                target.v.extend(target.to_si(values))
+            elif kept:
+                target.t.extend(times[ok])
+                target.v.extend(target.to_si(values[ok]))
+
+    def origin_ns(self) -> int:
+        """Log epoch of relative times: brakelab's fixed epoch, else the earliest log time."""
+        if self.metadata is not None:
+            return LOG_EPOCH_NS
+        firsts = [s.first_ns for s in self.stats.values() if s.first_ns is not None]
+        return min(firsts) if firsts else 0
+
+    def result(self, path: str, sha256: str) -> LogData:
+        origin = self.origin_ns()
+        signals: dict[str, Signal] = {}
+        truth: dict[str, Signal] = {}
+        for target in self.targets:
+            t = target.t.array()
+            if not len(t):
+                continue
+            t_s = t if target.time == "t_s" else (t - origin) / 1e9
+            values = target.v.array()
+            if np.any(np.diff(t_s) < 0):
+                order = np.argsort(t_s, kind="stable")
+                t_s, values = t_s[order], values[order]
+            (truth if target.truth else signals)[target.key] = Signal(t_s=t_s, values=values)
+        for label, text, span in self.damage:
+            if span is not None and span[1] >= span[0]:
+                start, end = ((t - origin) / 1e9 for t in span)
+                text += f" (by its header, messages from {start:.3f} s to {end:.3f} s)"
+            self.warnings.append(f"{label}: {text}")
+        self._report_drops()
+        topics = [self._topic_entry(s, origin) for s in sorted(self.stats.values(), key=lambda s: s.name)]
+        source = "brakelab" if self.metadata is not None else "mapped"
+        if not signals:
+            n = sum(s.count for s in self.stats.values())
+            self.warnings.append(
+                f"nothing to analyse: none of the quantities of the mapping {self.mapping.label} is in this log "
+                f"({len(topics)} topics, {n} messages)"
+            )
+        if self.metadata is None and self.builtin:
+            profiles = ", ".join(sorted(p or "(none)" for p in self.profiles)) or "(none)"
+            self.warnings.append(
+                f"not a brakelab log (no '{METADATA_NAME}' metadata record; profile {profiles}): read with the "
+                "built-in brakelab mapping; a foreign log needs a mapping file (e.g. the bundled ros2_driverless)"
+            )
+        return LogData(
+            path=path, sha256=sha256, source=source, metadata=self.metadata or {}, signals=signals, truth=truth,
+            warnings=self.warnings, topics=topics,
+        )
+
+    def _report_drops(self) -> None:
+        for topic, issues in self.issues.items():
+            if issues.failed:
+                self.warnings.append(f"{topic}: {issues.failed} messages could not be decoded ({issues.first_error})")
+        for target in self.targets:
+            if target.dropped:
+                field_path = ".".join(str(p) for p in target.path)
+                detail = f"{target.missing} without field '{field_path}'" if target.missing else ""
+                other = target.dropped - target.missing
+                if other:
+                    detail += (", " if detail else "") + f"{other} not decodable, not finite or without a valid time"
+                self.warnings.append(
+                    f"{target.key}: {target.dropped} of {target.samples} samples from {target.topic} dropped ({detail})"
+                )
+
+    @staticmethod
+    def _topic_entry(s: _TopicStats, origin: int) -> dict[str, Any]:
+        first = (s.first_ns - origin) / 1e9 if s.first_ns is not None else None
+        last = (s.last_ns - origin) / 1e9 if s.last_ns is not None else None
+        span = (last - first) if first is not None and last is not None else 0.0
+        return {
+            "name": s.name, "schema": s.schema, "schema_encoding": s.schema_encoding,
+            "message_encoding": s.message_encoding, "count": s.count,
+            "rate_hz": (s.count - 1) / span if s.count > 1 and span > 0 else None,
+            "first_s": first, "last_s": last,
+        }
+
+
+class _FileReader:
+    """One MCAP file, record by record (file order), into a :class:`_Collector`."""
+
+    def __init__(self, path: Path, collector: _Collector, label: str) -> None:
+        self.path = path
+        self.col = collector
+        self.label = label
+        self.factory = DecoderFactory()  # caches decoders by schema id: one per file
+        self.schemas: dict[int, Schema] = {}
+        self.plans: dict[int, _Channel] = {}
+        self.pending: dict[int, tuple[list[int], list[bytes] | None]] = {}
+        self.n_pending = 0
+        self.messages = 0
+        self.first_ns: int | None = None
+        self.last_ns: int | None = None
+        self.unknown_channel = 0
+        self.unknown_opcodes: dict[int, int] = {}
+        self.damage: list[tuple[str, tuple[int, int] | None]] = []  # text, log-time span [ns] of lost messages
+        self.more_damage = 0
+        self.truncation: tuple[str, int, int] | None = None  # text, bytes recovered, file size
+
+    # -- records ------------------------------------------------------------------------------
+
+    def _schema(self, body: bytes) -> None:
+        schema = Schema.read(ReadDataStream(io.BytesIO(body)))
+        if schema.id != 0:
+            self.schemas[schema.id] = schema
+
+    def _channel(self, body: bytes) -> None:
+        channel = Channel.read(ReadDataStream(io.BytesIO(body)))
+        if channel.id in self.plans:
+            return  # repeated (chunks may repeat their channels)
+        schema = self.schemas.get(channel.schema_id) if channel.schema_id else None
+        plan = self.col.channel(channel, schema, self.factory)
+        self.plans[channel.id] = plan
+        self.pending[channel.id] = ([], [] if plan.decode is not None else None)
+
+    def _metadata(self, body: bytes) -> None:
+        record = Metadata.read(ReadDataStream(io.BytesIO(body)))
+        if record.name != METADATA_NAME:
+            return
+        values: dict[str, Any] = {}
+        for key, text in record.metadata.items():
+            try:
+                values[key] = orjson.loads(text)
+            except orjson.JSONDecodeError:
+                values[key] = text
+        self.col.metadata = (self.col.metadata or {}) | values
+
+    def _records(self, data: bytes) -> None:
+        """The records inside a chunk (hot loop: messages are parsed here, not as objects)."""
+        pos, end = 0, len(data)
+        pending = self.pending
+        unpack_head, unpack_message = _HEAD.unpack_from, _MESSAGE.unpack_from
+        try:
+            while pos < end:
+                if pos + 9 > end:
+                    raise _Damage(f"a record header is cut at offset {pos}")
+                op, length = unpack_head(data, pos)
+                body = pos + 9
+                nxt = body + length
+                if nxt > end:
+                    raise _Damage(f"a record at offset {pos} runs past the chunk's end")
+                if op == 5:  # Opcode.MESSAGE
+                    if length < _MESSAGE_FIXED_BYTES:
+                        raise _Damage(f"a message record at offset {pos} is too short")
+                    cid, log_time = unpack_message(data, body)
+                    p = pending.get(cid)
+                    if p is None:
+                        self.unknown_channel += 1
+                    else:
+                        p[0].append(log_time)
+                        if p[1] is not None:
+                            p[1].append(data[body + _MESSAGE_FIXED_BYTES : nxt])
+                elif op == Opcode.CHANNEL:
+                    self._channel(data[body:nxt])
+                elif op == Opcode.SCHEMA:
+                    self._schema(data[body:nxt])
+                pos = nxt
+        except _RECORD_ERRORS as exc:
+            raise _Damage(f"a record at offset {pos} is damaged ({exc})") from None
+
+    def _top_message(self, body: bytes) -> None:
+        if len(body) < _MESSAGE_FIXED_BYTES:
+            raise ValueError("message record too short")
+        cid, log_time = _MESSAGE.unpack_from(body, 0)
+        p = self.pending.get(cid)
+        if p is None:
+            self.unknown_channel += 1
+            return
+        p[0].append(log_time)
+        if p[1] is not None:
+            p[1].append(body[_MESSAGE_FIXED_BYTES:])
+        self.n_pending += 1
+        if self.n_pending >= _FLUSH_MESSAGES:
+            self.flush()
+
+    def _chunk(self, body: bytes, start: int) -> None:
+        try:
+            chunk = Chunk.read(ReadDataStream(io.BytesIO(body)))
+        except _RECORD_ERRORS as exc:
+            self._damaged(f"damaged chunk header at byte {start} ({exc}): chunk skipped")
+            return
+        span = (chunk.message_start_time, chunk.message_end_time)
+        if chunk.uncompressed_size > _MAX_CHUNK_BYTES:
+            self._chunk_lost(start, f"it claims {chunk.uncompressed_size} uncompressed bytes", span)
+            return
+        try:
+            if chunk.compression == "zstd":
+                data = zstandard.decompress(chunk.data, chunk.uncompressed_size)
+            elif chunk.compression == "lz4":
+                data = lz4.frame.decompress(chunk.data)
+            elif chunk.compression == "":
+                data = chunk.data
+            else:
+                self._chunk_lost(start, f"compression '{chunk.compression}' is not supported", span)
+                return
+        except (zstandard.ZstdError, RuntimeError, ValueError) as exc:
+            self._chunk_lost(start, f"it does not decompress ({exc})", span)
+            return
+        if len(data) != chunk.uncompressed_size:
+            self._chunk_lost(start, f"{len(data)} bytes instead of {chunk.uncompressed_size} once decompressed", span)
+            return
+        if chunk.uncompressed_crc:
+            crc = zlib.crc32(data)
+            if crc != chunk.uncompressed_crc:
+                self._chunk_lost(
+                    start, f"CRC mismatch: expected 0x{chunk.uncompressed_crc:08x}, computed 0x{crc:08x}", span
+                )
+                return
+        try:
+            self._records(data)
+        except _Damage as exc:
+            self._damaged(f"damaged chunk at byte {start}: {exc}; the rest of the chunk skipped")
+        self.flush()
+
+    def _drop_impossible_times(self, log_times: list[int], payloads: list[bytes] | None) -> None:
+        """Remove (in place) messages whose log time does not fit int64 ns: damaged records."""
+        keep = [i for i, t in enumerate(log_times) if t <= _MAX_LOG_TIME_NS]
+        self._damaged(f"{len(log_times) - len(keep)} messages with an impossible log time skipped")
+        if payloads is not None:
+            payloads[:] = [payloads[i] for i in keep]
+        log_times[:] = [log_times[i] for i in keep]
+
+    def _chunk_lost(self, start: int, why: str, span: tuple[int, int]) -> None:
+        self._damaged(f"corrupt chunk at byte {start} ({why}): skipped", span)
+
+    def _damaged(self, text: str, span: tuple[int, int] | None = None) -> None:
+        """Note damage (the first few in full, then only counted: memory stays bounded)."""
+        if len(self.damage) < _MAX_LISTED_DAMAGE:
+            self.damage.append((text, span))
+        else:
+            self.more_damage += 1
+
+    def flush(self) -> None:
+        for cid, (log_times, payloads) in self.pending.items():
+            if log_times and max(log_times) > _MAX_LOG_TIME_NS:
+                self._drop_impossible_times(log_times, payloads)
+            if log_times:
+                self.col.flush(self.plans[cid], log_times, payloads)
+                self.messages += len(log_times)
+                lo, hi = min(log_times), max(log_times)
+                self.first_ns = lo if self.first_ns is None else min(self.first_ns, lo)
+                self.last_ns = hi if self.last_ns is None else max(self.last_ns, hi)
+                log_times.clear()
+                if payloads is not None:
+                    payloads.clear()
+        self.n_pending = 0
+
+    # -- the file -----------------------------------------------------------------------------
+
+    def read(self, progress: Progress | None, done: int, total: int) -> None:
+        size = self.path.stat().st_size
+        with open(self.path, "rb", buffering=_PROGRESS_BYTES) as f:
+            magic = f.read(len(MCAP0_MAGIC))
+            _check_magic(self.path, magic, size)
+            crc = zlib.crc32(magic)
+            pos = len(magic)
+            reported = pos
+            ended = False  # data end or footer reached
+            first = True
+            while True:
+                head = f.read(9)
+                if len(head) < 9:
+                    where = "inside a record header" if head else "after a complete record"
+                    self._truncated(pos, size, f"the file ends {where} at byte {pos}")
+                    break
+                op, length = _HEAD.unpack(head)
+                if length > size - pos - 9:
+                    self._truncated(pos, size, f"the file ends inside the {_op_name(op)} record at byte {pos} "
+                                    f"({length} bytes long, {size - pos - 9} left)")
+                    break
+                body = f.read(length)
+                if op == Opcode.DATA_END:
+                    self._data_end(body, crc, pos)
+                    ended = True
+                    break
+                crc = zlib.crc32(body, zlib.crc32(head, crc))
+                if first and op != Opcode.HEADER:
+                    self._damaged(f"no header record at the start (found a {_op_name(op)} record)")
+                first = False
+                try:
+                    self._record(op, body, pos)
+                except _RECORD_ERRORS as exc:
+                    self._damaged(f"damaged {_op_name(op)} record at byte {pos} ({exc}): skipped")
+                pos += 9 + length
+                if progress and pos - reported >= _PROGRESS_BYTES:
+                    progress(done + pos, total)
+                    reported = pos
+                if op == Opcode.FOOTER:
+                    ended = True
+                    break
+            if ended:
+                self._check_footer(f, size)
+        self.flush()
+        if progress:
+            progress(done + size, total)
+        self._report()
+
+    def _record(self, op: int, body: bytes, pos: int) -> None:
+        if op == Opcode.MESSAGE:
+            self._top_message(body)
+        elif op == Opcode.CHUNK:
+            self._chunk(body, pos)
+        elif op == Opcode.CHANNEL:
+            self._channel(body)
+        elif op == Opcode.SCHEMA:
+            self._schema(body)
+        elif op == Opcode.METADATA:
+            self._metadata(body)
+        elif op == Opcode.HEADER:
+            self.col.profiles.add(Header.read(ReadDataStream(io.BytesIO(body))).profile)
+        elif op not in _KNOWN_OPCODES and op < 0x80:  # 0x80-0xFF: private records, skipped per the spec
+            self.unknown_opcodes[op] = self.unknown_opcodes.get(op, 0) + 1
+
+    def _data_end(self, body: bytes, crc: int, pos: int) -> None:
+        if len(body) < 4:
+            self._damaged(f"damaged data end record at byte {pos}")
+            return
+        expected = struct.unpack_from("<I", body)[0]
+        if expected and expected != crc and not self.damage:
+            self._damaged(
+                f"data section CRC mismatch (expected 0x{expected:08x}, computed 0x{crc:08x}): a record outside "
+                "the CRC-checked chunks is damaged, values read from it may be wrong"
+            )
+
+    def _check_footer(self, f, size: int) -> None:
+        if size < len(MCAP0_MAGIC) + _FOOTER_BYTES + len(MCAP0_MAGIC):
+            self._damaged("no footer (the data section is complete)")
+            return
+        f.seek(size - _FOOTER_BYTES - len(MCAP0_MAGIC))
+        tail = f.read(_FOOTER_BYTES + len(MCAP0_MAGIC))
+        if tail[0] != Opcode.FOOTER or tail[-len(MCAP0_MAGIC):] != MCAP0_MAGIC:
+            self._damaged("the end of the file is damaged (no valid footer); the data section is complete")
+
+    def _truncated(self, pos: int, size: int, where: str) -> None:
+        self.truncation = (
+            f"truncated: {where}; no data end, footer or summary (a log cut short, e.g. a logger that lost power)",
+            pos, size,
+        )
+
+    def _report(self) -> None:
+        """Damage of this file into the collector (spans of lost chunks are rendered later)."""
+        if self.unknown_channel:
+            self._damaged(f"{self.unknown_channel} messages on undeclared channels skipped")
+        for op, n in sorted(self.unknown_opcodes.items()):
+            self._damaged(f"{n} records of unknown type 0x{op:02x} skipped")
+        damage = list(self.damage)
+        if self.more_damage:
+            damage.append((f"... and {self.more_damage} more damaged records", None))
+        seconds = (self.last_ns - self.first_ns) / 1e9 if self.messages else 0.0
+        if self.truncation:
+            text, pos, size = self.truncation
+            damage.append((f"{text}: recovered {self.messages} messages, {seconds:.1f} s, {pos} of {size} bytes", None))
+        elif damage:
+            damage.append((f"recovered {self.messages} messages over {seconds:.1f} s", None))
+        self.col.damage.extend((self.label, text, span) for text, span in damage)
+
+
+def _op_name(op: int) -> str:
+    try:
+        return Opcode(op).name.lower().replace("_", " ")
+    except ValueError:
+        return f"unknown (0x{op:02x})"
+
+
+def _check_magic(path: Path, magic: bytes, size: int) -> None:
+    if size == 0:
+        raise BrakelabDataError(f"{path}: not an MCAP file (empty file)")
+    if magic != MCAP0_MAGIC:
+        if size < len(MCAP0_MAGIC):
+            why = f"only {size} bytes, shorter than the MCAP magic"
+        elif magic.startswith(b"SQLite f"):
+            why = "an SQLite database, e.g. a rosbag2 sqlite3 bag: convert it with `ros2 bag convert` to mcap"
+        else:
+            why = f"bad magic {magic!r}, expected {MCAP0_MAGIC!r}"
+        raise BrakelabDataError(f"{path}: not an MCAP file ({why})")
+
+
+def _natural_key(path: Path) -> list:
+    return [int(part) if part.isdigit() else part for part in re.split(r"(\d+)", path.name)]
+
+
+def log_files(path: str | Path) -> tuple[list[Path], list[str]]:
+    """The MCAP files of a log (a file, or a rosbag2 directory) in order, and warnings."""
+    path = Path(path)
+    if not path.exists():
+        siblings = [p.name for p in path.parent.iterdir()] if path.parent.is_dir() else []
+        raise BrakelabInputError(
+            "no such log file or rosbag2 directory", file=str(path), expected="an .mcap file or a rosbag2 directory",
+            suggestion=did_you_mean(path.name, siblings),
+        )
+    if path.is_file():
+        return [path], []
+    meta = path / "metadata.yaml"
+    if not meta.is_file():
+        files = sorted(path.glob("*.mcap"), key=_natural_key)
+        if files:
+            return files, []
+        if any(path.glob("*.db3")):
+            raise BrakelabDataError(
+                f"{path}: a rosbag2 sqlite3 bag: brakelab reads MCAP bags (convert with `ros2 bag convert`)"
+            )
+        raise BrakelabDataError(f"{path}: not a rosbag2 directory (no metadata.yaml and no .mcap files)")
+    try:
+        info = yaml.safe_load(meta.read_text(encoding="utf-8"))
+    except (yaml.YAMLError, UnicodeDecodeError) as exc:
+        raise BrakelabDataError(f"{meta}: not a valid rosbag2 metadata file ({exc})") from None
+    info = info.get("rosbag2_bagfile_information") if isinstance(info, dict) else None
+    if not isinstance(info, dict):
+        raise BrakelabDataError(f"{meta}: not a rosbag2 metadata file (no 'rosbag2_bagfile_information' mapping)")
+    storage = info.get("storage_identifier")
+    if storage != "mcap":
+        raise BrakelabDataError(
+            f"{path}: rosbag2 storage '{storage}' is not read: brakelab reads MCAP bags "
+            "(convert with `ros2 bag convert`)"
+        )
+    if info.get("compression_mode") == "FILE":
+        raise BrakelabDataError(
+            f"{path}: the bag's files are compressed as a whole ({info.get('compression_format')}): decompress it "
+            "first (`ros2 bag decompress`)"
+        )
+    names = info.get("relative_file_paths") or []
+    if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
+        raise BrakelabDataError(f"{meta}: relative_file_paths is not a list of file names")
+    files = [path / name for name in names if (path / name).is_file()]
+    missing = [name for name in names if not (path / name).is_file()]
+    if not files:
+        raise BrakelabDataError(f"{path}: none of the bag's files is there ({', '.join(missing) or 'none listed'})")
+    warnings = [f"{path}: files of the bag not found: {', '.join(missing)}"] if missing else []
+    return files, warnings
+
+
+def _sha256(files: list[Path]) -> str:
+    digest = hashlib.sha256()
+    for file in files:
+        with open(file, "rb") as f:
+            while block := f.read(_PROGRESS_BYTES):
+                digest.update(block)
+    return digest.hexdigest()
+
+
+def read_log(path: str | Path, mapping: Mapping | None = None, progress: Progress | None = None) -> LogData:
+    """Read a log (``.mcap`` file or rosbag2 directory) into LogData.
+
+    ``mapping`` says where the quantities are (default: brakelab's own log format);
+    ``progress(bytes_read, total_bytes)`` is called as the files are read. Raises
+    BrakelabDataError for a file that is not MCAP, BrakelabInputError for a missing path;
+    damage is salvaged and reported in ``warnings``.
+    """
+    files, warnings = log_files(path)
+    collector = _Collector(mapping)
+    collector.warnings.extend(warnings)
+    total = sum(f.stat().st_size for f in files)
+    done = 0
+    for file in files:
+        label = file.name if len(files) > 1 else str(file)
+        _FileReader(file, collector, label).read(progress, done, total)
+        done += file.stat().st_size
+    return collector.result(str(path), _sha256(files))
+
+
+def signal_rate_hz(signal: Signal) -> float | None:
+    """Mean sample rate of a signal [Hz], None with fewer than two distinct times."""
+    span = float(signal.t_s[-1] - signal.t_s[0]) if len(signal) > 1 else 0.0
+    return (len(signal) - 1) / span if span > 0 else None
+
+
+def quantity_status(data: LogData, mapping: Mapping | None = None) -> dict[str, dict[str, Any]]:
+    """For each quantity of QUANTITIES: found (samples, rate, source) or missing (reason).
+
+    ``mapping`` must be the one ``data`` was read with (None: the built-in mapping).
+    """
+    mapping = builtin_mapping() if mapping is None else mapping
+    in_log = {t["name"] for t in data.topics}
+    out: dict[str, dict[str, Any]] = {}
+    for name in QUANTITIES:
+        source = mapping.quantities.get(name)
+        where = {"topic": source.topic, "field": source.field, "unit": source.unit} if source else {}
+        if data.has(name):
+            signal = data.signals[name]
+            out[name] = {"found": True, "samples": len(signal), "rate_hz": signal_rate_hz(signal), **where}
+        elif source is None:
+            out[name] = {"found": False, "reason": f"not in the mapping {mapping.label}"}
+        elif source.topic not in in_log:
+            out[name] = {"found": False, "reason": f"topic {source.topic} not in the log", **where}
+        else:
+            out[name] = {
+                "found": False, "reason": f"no valid sample of {source.field} on {source.topic} (see the warnings)",
+                **where,
+            }
+    return out

@@ -1,0 +1,314 @@
+"""Damaged and foreign files: every conformance and rosbag2 file opens, truncated logs are
+salvaged to their last complete chunk, corrupt chunks are reported and skipped, files that
+are not MCAP get a clear error, and random damage (seeded and hypothesis) never raises
+anything but BrakelabDataError.
+
+Expected message counts come from the conformance files' ``.json`` record listings and, for
+brakelab logs, from the mcap library's own chunk parser (``breakup_chunk``).
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import random
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from mcap.data_stream import ReadDataStream
+from mcap.reader import make_reader
+from mcap.records import Chunk, Message
+from mcap.stream_reader import breakup_chunk
+from mcap.writer import CompressionType, Writer
+from test_sensors import analytic_stop
+
+from brakelab.errors import BrakelabDataError
+from brakelab.io.log_data import QUANTITIES
+from brakelab.io.log_reader import read_log
+from brakelab.io.mapping import Mapping, load_mapping
+from brakelab.io.mcap_log import write_log
+from brakelab.simulation.scenario import Scenario
+
+# ---------------------------------------------------------------------------- shared data
+
+
+def _conformance_expectation(json_path: Path) -> dict[str, tuple[int, int | None, int | None]]:
+    """topic -> (messages, first log time, last log time) from the conformance record listing."""
+    records = json.loads(json_path.read_text())["records"]
+    topics = {}
+    for record in records:
+        fields = dict(record["fields"])
+        if record["type"] == "Channel":
+            topics[int(fields["id"])] = fields["topic"]
+    out = {topic: (0, None, None) for topic in topics.values()}
+    for record in records:
+        if record["type"] == "Message":
+            fields = dict(record["fields"])
+            topic = topics[int(fields["channel_id"])]
+            n, lo, hi = out[topic]
+            t = int(fields["log_time"])
+            out[topic] = (n + 1, t if lo is None else min(lo, t), t if hi is None else max(hi, t))
+    return out
+
+
+def test_every_conformance_file_opens_with_nothing_to_analyse(shared_data):
+    files = sorted((shared_data / "mcap-conformance").rglob("*.mcap"))
+    assert len(files) == 416
+    problems = []
+    for path in files:
+        data = read_log(path)
+        expected = _conformance_expectation(path.with_suffix(".json"))
+        origin = min((lo for _, lo, _ in expected.values() if lo is not None), default=0)
+        got = {t["name"]: (t["count"], t["first_s"], t["last_s"]) for t in data.topics}
+        want = {
+            name: (n, None if lo is None else (lo - origin) / 1e9, None if hi is None else (hi - origin) / 1e9)
+            for name, (n, lo, hi) in expected.items()
+        }
+        if got != want:
+            problems.append(f"{path.name}: topics {got} != {want}")
+        if data.signals or not any(w.startswith("nothing to analyse") for w in data.warnings):
+            problems.append(f"{path.name}: {sorted(data.signals)} {data.warnings}")
+        damage = [w for w in data.warnings if not w.startswith(("nothing to analyse", "not a brakelab log"))]
+        if damage:
+            problems.append(f"{path.name}: unexpected warnings {damage}")
+    assert not problems, "\n".join(problems[:10])
+
+
+def test_every_rosbag2_file_and_directory_opens(shared_data):
+    root = shared_data / "rosbag2"
+    files = sorted(root.rglob("*.mcap"))
+    folders = sorted({f.parent for f in files})
+    assert len(files) == 20 and len(folders) == 12
+    mapping = load_mapping("ros2_driverless")
+    counts = {}
+    for path in files + folders:
+        for chosen in (None, mapping):
+            data = read_log(path, chosen)
+            assert not data.signals, path
+            assert any(w.startswith("nothing to analyse") for w in data.warnings), (path, data.warnings)
+            counts[path] = sum(t["count"] for t in data.topics)
+    for folder in folders:  # a directory is the sum of its files
+        assert counts[folder] == sum(counts[f] for f in files if f.parent == folder), folder
+    for path in files:  # and each file holds what the mcap library sees
+        with open(path, "rb") as f:
+            n = sum(1 for _ in make_reader(f).iter_messages(log_time_order=False))
+        assert counts[path] == n, path
+
+
+# ---------------------------------------------------------------------------- not MCAP
+
+
+@pytest.mark.parametrize(
+    "content, why",
+    [
+        (b"", "empty file"),
+        (b"\x89MC", "only 3 bytes"),
+        (b"time,speed\n0,1\n", "bad magic"),
+        (b"PK\x03\x04" + bytes(60), "bad magic"),
+        (b"SQLite format 3\x00" + bytes(100), "an SQLite database"),
+    ],
+)
+def test_a_file_that_is_not_mcap_gets_a_clear_error(tmp_path, content, why):
+    path = tmp_path / "log.mcap"
+    path.write_bytes(content)
+    with pytest.raises(BrakelabDataError) as info:
+        read_log(path)
+    assert str(info.value).startswith(f"{path}: not an MCAP file (") and why in str(info.value)
+
+
+# ---------------------------------------------------------------------------- brakelab logs, damaged
+
+
+@pytest.fixture(scope="module")
+def original(tmp_path_factory):
+    """A brakelab log of several chunks, from the real writer."""
+    result = analytic_stop(scenario=Scenario(gnss=True), duration_s=8.0)
+    return write_log(result, tmp_path_factory.mktemp("d") / "a.mcap")
+
+
+def _chunks(path: Path) -> list[tuple[int, int, int]]:
+    """(start offset, length, messages) of each chunk, by the mcap library."""
+    with open(path, "rb") as f:
+        summary = make_reader(f).get_summary()
+        out = []
+        for index in summary.chunk_indexes:
+            f.seek(index.chunk_start_offset + 9)
+            chunk = Chunk.read(ReadDataStream(f))
+            n = sum(isinstance(r, Message) for r in breakup_chunk(chunk, validate_crc=True))
+            out.append((index.chunk_start_offset, index.chunk_length, n))
+    return out
+
+
+def _copy(src: Path, dst: Path, **writer_options) -> Path:
+    """The same log re-written with other chunking / compression (schemas, channels, metadata kept)."""
+    with open(src, "rb") as f:
+        reader = make_reader(f)
+        summary = reader.get_summary()
+        metadata = list(reader.iter_metadata())
+        messages = list(reader.iter_messages(log_time_order=False))
+    with open(dst, "wb") as out:
+        writer = Writer(out, **writer_options)
+        writer.start(profile="brakelab", library="copy")
+        ids = {}
+        for channel in summary.channels.values():
+            schema = summary.schemas[channel.schema_id]
+            sid = writer.register_schema(schema.name, schema.encoding, schema.data)
+            ids[channel.id] = writer.register_channel(channel.topic, channel.message_encoding, sid)
+        for record in metadata:
+            writer.add_metadata(record.name, record.metadata)
+        for _schema, channel, message in messages:
+            writer.add_message(ids[channel.id], message.log_time, message.data, message.publish_time, message.sequence)
+        writer.finish()
+    return dst
+
+
+def _cut(src: Path, dst: Path, size: int) -> Path:
+    dst.write_bytes(src.read_bytes()[:size])
+    return dst
+
+
+def _total(data) -> int:
+    return sum(t["count"] for t in data.topics)
+
+
+def test_a_truncated_log_is_salvaged_up_to_its_last_complete_chunk(original, tmp_path):
+    full = read_log(original)
+    chunks = _chunks(original)
+    assert len(chunks) >= 3 and _total(full) == sum(n for *_, n in chunks)
+    for i, (start, length, _n) in enumerate(chunks[:-1]):
+        next_start = chunks[i + 1][0]
+        for cut in (start + 9 + length, next_start + 1, next_start + chunks[i + 1][1] // 2):
+            data = read_log(_cut(original, tmp_path / "cut.mcap", cut))
+            expected = sum(n for *_, n in chunks[: i + 1])
+            assert _total(data) == expected, (i, cut)
+            warning = next(w for w in data.warnings if "truncated" in w)
+            assert f"recovered {expected} messages" in warning and f"of {cut} bytes" in warning
+            assert "lost power" in warning
+            for name, signal in data.signals.items():  # a prefix of the intact log
+                n = len(signal)
+                np.testing.assert_array_equal(signal.t_s, full.signals[name].t_s[:n])
+                np.testing.assert_array_equal(signal.values, full.signals[name].values[:n])
+
+
+def test_a_log_cut_at_the_data_end_misses_only_its_summary(original, tmp_path):
+    full = read_log(original)
+    with open(original, "rb") as f:
+        f.seek(-8 - 29 + 9, io.SEEK_END)  # the footer's summary_start field
+        summary_start = int.from_bytes(f.read(8), "little")
+    data = read_log(_cut(original, tmp_path / "cut.mcap", summary_start))
+    assert _total(data) == _total(full)
+    assert any("no valid footer" in w and "data section is complete" in w for w in data.warnings)
+
+
+@pytest.mark.parametrize("compression", [CompressionType.ZSTD, CompressionType.NONE])
+def test_a_corrupt_chunk_is_reported_and_skipped(original, tmp_path, compression):
+    log = _copy(original, tmp_path / "copy.mcap", chunk_size=64 * 1024, compression=compression)
+    full = read_log(log)
+    chunks = _chunks(log)
+    start, length, lost = chunks[len(chunks) // 2]
+    raw = bytearray(log.read_bytes())
+    raw[start + length - 100] ^= 0x20  # inside the chunk's records
+    damaged = tmp_path / "damaged.mcap"
+    damaged.write_bytes(bytes(raw))
+    data = read_log(damaged)
+    warning = next(w for w in data.warnings if "corrupt chunk" in w)
+    assert f"corrupt chunk at byte {start}" in warning and "skipped" in warning
+    if compression == CompressionType.NONE:
+        assert "CRC mismatch" in warning
+    assert _total(data) == _total(full) - lost
+    assert any(f"recovered {_total(full) - lost} messages" in w for w in data.warnings)
+    for name in QUANTITIES:  # the rest is salvaged, up to the end of the log
+        assert data.signals[name].t_s[-1] == full.signals[name].t_s[-1]
+        assert len(data.signals[name]) < len(full.signals[name])
+
+
+def test_damage_outside_chunks_is_caught_by_the_data_section_crc(original, tmp_path):
+    log = _copy(original, tmp_path / "flat.mcap", use_chunking=False, enable_data_crcs=True)
+    raw = bytearray(log.read_bytes())
+    at = re.search(rb'"fl_radps":[0-9]', raw).end() - 1  # a digit of the first wheel speed message
+    raw[at] = ord("7") if raw[at] != ord("7") else ord("3")
+    damaged = tmp_path / "damaged.mcap"
+    damaged.write_bytes(bytes(raw))
+    data = read_log(damaged)
+    assert any("data section CRC mismatch" in w for w in data.warnings), data.warnings
+    assert _total(data) == _total(read_log(log))
+
+
+def test_messages_with_impossible_log_times_are_skipped(tmp_path):
+    path = tmp_path / "t.mcap"
+    with open(path, "wb") as stream:
+        writer = Writer(stream, use_chunking=False)
+        writer.start()
+        channel = writer.register_channel("/soc", "json", 0)
+        for log_time, value in ((5, 0.5), (2**64 - 1, 0.6), (2**63, 0.7), (9, 0.8)):  # uint64 on disk
+            writer.add_message(channel, log_time, json.dumps({"v": value}).encode(), 0)
+        writer.finish()
+    data = read_log(path, Mapping.model_validate({"quantities": {"soc": {"topic": "/soc", "field": "v", "unit": "1"}}}))
+    np.testing.assert_array_equal(data.signals["soc"].values, [0.5, 0.8])
+    np.testing.assert_allclose(data.signals["soc"].t_s, [0.0, 4e-9])
+    assert any("2 messages with an impossible log time skipped" in w for w in data.warnings)
+
+
+# ---------------------------------------------------------------------------- fuzz
+
+
+@pytest.fixture(scope="module")
+def variants(tmp_path_factory):
+    """A short brakelab log as written, in small lz4 chunks, and unchunked."""
+    folder = tmp_path_factory.mktemp("fuzz")
+    result = analytic_stop(scenario=Scenario(gnss=True, initial_speed_kmh=30), duration_s=1.5)
+    base = write_log(result, folder / "a.mcap")
+    small = _copy(base, folder / "b.mcap", chunk_size=8 * 1024, compression=CompressionType.LZ4)
+    flat = _copy(base, folder / "c.mcap", use_chunking=False)
+    return [p.read_bytes() for p in (base, small, flat)]
+
+
+def _damage(raw: bytes, cut: int | None, flips: list[tuple[int, int]]) -> bytes:
+    out = bytearray(raw if cut is None else raw[:cut])
+    for at, bit in flips:
+        if out:
+            out[at % len(out)] ^= 1 << bit
+    return bytes(out)
+
+
+def _check_damaged(raw: bytes, path: Path) -> None:
+    """read_log raises only BrakelabDataError, and what it returns is sane."""
+    path.write_bytes(raw)
+    try:
+        data = read_log(path)
+    except BrakelabDataError as exc:
+        assert str(exc).startswith(str(path))
+        return
+    for name, signal in data.signals.items():
+        assert signal.t_s.shape == signal.values.shape[:1], name
+        assert np.isfinite(signal.t_s).all() and np.isfinite(signal.values).all(), name
+        assert np.all(np.diff(signal.t_s) >= 0), name
+    assert set(data.signals) <= set(QUANTITIES)
+
+
+def test_seeded_random_truncations_and_byte_flips(variants, tmp_path):
+    rng = random.Random(20240601)
+    for case in range(300):
+        raw = variants[case % len(variants)]
+        kind = rng.choice(("cut", "flip", "both"))
+        cut = rng.randrange(len(raw)) if kind != "flip" else None
+        n_flips = rng.randint(1, 12) if kind != "cut" else 0
+        flips = [(rng.randrange(len(raw)), rng.randrange(8)) for _ in range(n_flips)]
+        _check_damaged(_damage(raw, cut, flips), tmp_path / f"case{case % 7}.mcap")
+
+
+@settings(
+    max_examples=150, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(
+    which=st.integers(0, 2),
+    cut=st.one_of(st.none(), st.integers(0, 1 << 20)),
+    flips=st.lists(st.tuples(st.integers(0, 1 << 20), st.integers(0, 7)), max_size=8),
+)
+def test_hypothesis_damage_never_raises_anything_else(variants, tmp_path, which, cut, flips):
+    raw = variants[which]
+    _check_damaged(_damage(raw, None if cut is None else cut % (len(raw) + 1), flips), tmp_path / "h.mcap")
