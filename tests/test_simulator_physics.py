@@ -32,8 +32,8 @@ def effective_mass(vehicle) -> float:
             + 2 * rear_wheel_inertia(vehicle) / w.rolling_radius_rear_m**2)
 
 
-def constant_force_stop(vehicle, decel_request, speed_kmh=80.0, **kw):
-    """A friction-only stop under a constant brake force m x decel_request from t = 0."""
+def demand_stop(vehicle, decel_request, speed_kmh=80.0, **kw):
+    """A friction-only stop on a constant deceleration request from t = 0."""
     scenario = Scenario(manoeuvre="demand", initial_speed_kmh=speed_kmh, trigger_time_s=0.0, tractive_system_on=False,
                         demand_profile=[{"t_s": 0.0, "value": decel_request}], hold_time_s=0.2, **kw)
     return simulate(vehicle, scenario)
@@ -41,20 +41,23 @@ def constant_force_stop(vehicle, decel_request, speed_kmh=80.0, **kw):
 
 def test_constant_deceleration_matches_eq_2_2():
     vehicle = load_vehicle("fenice", IDEAL)
-    result = constant_force_stop(vehicle, 6.0)
-    # eq. 2.10: the brake torque also spins down wheels and rotors, so D = F_b / (M + sum I/r^2)
-    decel = vehicle.chassis.mass_kg * 6.0 / effective_mass(vehicle)
+    result = demand_stop(vehicle, 6.0)
     v0 = kmh_to_mps(80.0)
-    assert result.metrics["stopping_distance_m"] == pytest.approx(stopping_distance_constant_decel(v0, decel), rel=0.005)
-    assert result.metrics["time_to_stop_s"] == pytest.approx(time_to_stop_constant_decel(v0, decel), rel=0.005)
+    assert result.metrics["stopping_distance_m"] == pytest.approx(stopping_distance_constant_decel(v0, 6.0), rel=0.005)
+    assert result.metrics["time_to_stop_s"] == pytest.approx(time_to_stop_constant_decel(v0, 6.0), rel=0.005)
 
 
 def test_constant_brake_force_with_drag_matches_eq_2_3():
     vehicle = load_vehicle("fenice", IDEAL | {"aero.drag_coefficient": 0.36})
-    result = constant_force_stop(vehicle, 4.0, speed_kmh=110.0)
+    scen = Scenario(manoeuvre="pedal", initial_speed_kmh=110.0, trigger_time_s=0.0, tractive_system_on=False,
+                    pedal_profile=[{"t_s": 0.0, "value": 0.06}], hold_time_s=0.2)
+    result = simulate(vehicle, scen)
+    torque = result["brake_torque_nm"]
+    rolling = result["omega_radps"][:, 0] > 5.0
+    brake_force = float(np.median(torque[rolling].sum(axis=1))) / vehicle.wheels.rolling_radius_front_m
+    assert np.ptp(torque[rolling][10:].sum(axis=1)) < 1e-6 * brake_force  # a constant brake force
     a = vehicle.aero
     drag_factor = 0.5 * a.air_density_kgpm3 * a.drag_coefficient * a.frontal_area_m2
-    brake_force = vehicle.chassis.mass_kg * 4.0
     # eq. 2.3 with the rotating inertia in the mass: M_eff dv/dt = -(F_b + C v^2)
     expected = stopping_distance_with_drag(effective_mass(vehicle), drag_factor, brake_force, kmh_to_mps(110.0))
     without_drag = stopping_distance_constant_decel(kmh_to_mps(110.0), brake_force / effective_mass(vehicle))
@@ -71,13 +74,13 @@ def _steady_decel(result) -> float:
 
 @pytest.mark.parametrize("light_wheels", [True, False])
 def test_four_percent_grade_adds_four_hundredths_of_g(light_wheels):
-    over = IDEAL | ({"wheels.spin_inertia_front_kgm2": 0.01, "wheels.spin_inertia_rear_kgm2": 0.01,
+    over = IDEAL | ({"wheels.spin_inertia_front_kgm2": 0.03, "wheels.spin_inertia_rear_kgm2": 0.03,
                      "motor.rotor_inertia_kgm2": 0.0} if light_wheels else {})
     vehicle = load_vehicle("fenice", over)
-    flat = _steady_decel(constant_force_stop(vehicle, 5.0))
-    uphill = _steady_decel(constant_force_stop(vehicle, 5.0, grade_pct=4.0))
+    flat = _steady_decel(demand_stop(vehicle, 5.0))
+    uphill = _steady_decel(demand_stop(vehicle, 5.0, grade_pct=4.0))
     delta_g = (uphill - flat) / G_MPS2
-    if light_wheels:  # rotating mass 1 kg of 278
+    if light_wheels:  # rotating mass 3 kg of 280
         assert delta_g == pytest.approx(0.04, rel=0.02)  # seed: a 4 % grade is about 0.04 g
     else:  # the grade acts on M, the wheels and rotors resist as extra mass
         exact = math.sin(math.atan(0.04)) * vehicle.chassis.mass_kg / effective_mass(vehicle)
@@ -131,7 +134,7 @@ def test_regenerated_energy_reaches_the_accumulator_after_losses():
     assert e["soc"][-1] > e["soc"][0]
 
 
-LIGHT_WHEELS = {"wheels.spin_inertia_front_kgm2": 0.01, "wheels.spin_inertia_rear_kgm2": 0.01,
+LIGHT_WHEELS = {"wheels.spin_inertia_front_kgm2": 0.03, "wheels.spin_inertia_rear_kgm2": 0.03,
                 "motor.rotor_inertia_kgm2": 0.0}
 
 
@@ -231,7 +234,7 @@ def test_series_blending_fades_regen_out_without_a_dip():
     fade = (r["phase"] == 1) & (v > kmh_to_mps(4.0)) & (v < kmh_to_mps(14.0))
     decel = -r["a_mps2"][fade]
     assert r["regen_torque_wheel_nm"][fade].max() > 10.0  # regen was really there and faded out
-    assert decel.min() > 0.9 * 3.0 * vehicle.chassis.mass_kg / effective_mass(vehicle)
+    assert decel.min() > 0.9 * 3.0  # the planner's request, within 10 % while regen hands over
 
 
 @pytest.mark.parametrize("surface", ["dry", "wet", "asphalt_wet"])

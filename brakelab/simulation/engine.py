@@ -28,7 +28,7 @@ from brakelab.physics.motion import drag_force, downforce, grade_force, regulari
 from brakelab.physics.motor import electrical_power, regen_speed_factor, torque_envelope
 from brakelab.physics.tyre import (initial_slope, load_factor, low_speed_damping, relaxation_length, slip_state_step,
                                    tyre_force)
-from brakelab.simulation.params import (P_ABS_MIN_V, P_ABS_ON, P_ABS_REAPP, P_ABS_REAPP_RATE, P_ABS_REL, P_ABS_REL_RATE, P_AMBIENT,
+from brakelab.simulation.params import (P_M_EFF, P_ABS_MIN_V, P_ABS_ON, P_ABS_REAPP, P_ABS_REAPP_RATE, P_ABS_REL, P_ABS_REL_RATE, P_AMBIENT,
                                         P_AREA, P_BALANCE, P_CAP_AH, P_CELL_CHG, P_CELL_VMAX, P_COOL0, P_COOL_DOWN,
                                         P_COOL_V, P_CX, P_CZ, P_DISC_C, P_DISC_M_F, P_DISC_M_R, P_DISC_T0, P_DL_DRAG,
                                         P_DL_VISC, P_DOWN_FRONT, P_DRIVE_ACCEL, P_DT, P_EBS_DELAY, P_ETA_G, P_ETA_M,
@@ -307,8 +307,11 @@ def _run(s, p, bat, surf, prof, rec):
             if man == 0:      # EBS: full pneumatic pressure after the reaction delay, mechanical only
                 if t >= s[S_EBS_T] + p[P_EBS_DELAY] - 1e-12:
                     p_cmd_f, p_cmd_r = _balance_bar(p[P_P_MAX], balance)
-            elif man == 1:    # deceleration request from the planner
-                f_req = mass * _interp(tb0, prof)
+            elif man == 1:    # deceleration request from the planner: the brakes give what drag and
+                # rolling resistance do not, for the car's mass and its spinning wheels and rotors
+                d_req = _interp(tb0, prof)
+                f_req = p[P_M_EFF] * d_req - drag_force(vref, p[P_RHO], p[P_CX], p[P_AREA]) - p[P_F_R] * mass * g
+                f_req = max(f_req, 0.0) if d_req > 0.0 else 0.0
             elif man == 2:    # pedal
                 pedal = _interp(tb0, prof)
             else:             # coast: Category A regen on lift-off
@@ -425,9 +428,12 @@ def _run(s, p, bat, surf, prof, rec):
             w_m[j] = s[S_OMEGA + 2 + j] * p[P_RATIO]
             tau_m[j] = s[S_TAU_M + j]
             p_elec += electrical_power(tau_m[j], w_m[j], p[P_ETA_M])
-        s[S_DEMAND] = f_req / mass if man != 3 else f_regen / mass
-        if man == 2:
+        if phase != PH_BRAKE or man == 0 or man == 2:
             s[S_DEMAND] = 0.0
+        elif man == 1:
+            s[S_DEMAND] = _interp(t - s[S_BRAKE_T0], prof)
+        else:
+            s[S_DEMAND] = p[P_OP_DECEL]
         s[S_PEDAL] = pedal
         s[S_FRIC_REQ] = 2.0 * p[P_GAIN] * (p_cmd_f + (proportioning_valve(p_cmd_r, p[P_VALVE_KNEE], p[P_VALVE_FACTOR]) if p[P_VALVE_ON] > 0.5 else p_cmd_r))
         s[S_REGEN_REQ] = f_regen * p[P_R_R]

@@ -22,7 +22,7 @@ STRATEGIES = {"friction": 0, "parallel": 1, "series": 2, "one-pedal": 3}
 FAILURES = {"none": 0, "front": 1, "rear": 2}
 
 _PARAM_NAMES = (
-    "dt", "mass", "g", "grade", "wheelbase", "lf", "h", "rho", "cx", "area", "cz", "down_front",
+    "dt", "mass", "m_eff", "g", "grade", "wheelbase", "lf", "h", "rho", "cx", "area", "cz", "down_front",
     "f_r", "r_f", "r_r", "i_f", "i_r", "sigma0", "vlow", "load_sens", "fz_nom", "tyre_zeta",
     "pitch_grad", "pitch_wn", "pitch_zeta",
     "balance", "gain", "p_max", "tmax_f", "tmax_r", "tau_br", "valve_on", "valve_knee", "valve_factor",
@@ -86,7 +86,9 @@ def build_params(vehicle: Vehicle, scenario: Scenario, dt_s: float, record_every
                                  expected=f"> {-c.mass_kg}", found=scenario.payload_kg)
     gain = caliper_gain_nm_per_pa(b.caliper_piston_diameter_m, b.caliper_pistons, b.pad_effective_radius_m, b.pad_friction)
     values = {
-        "dt": dt_s, "mass": mass, "g": G_MPS2, "grade": math.atan(scenario.grade_pct / 100.0),
+        "dt": dt_s, "mass": mass, "g": G_MPS2,
+        "m_eff": mass + 2 * w.spin_inertia_front_kgm2 / w.rolling_radius_front_m**2
+        + 2 * rear_wheel_inertia(vehicle) / w.rolling_radius_rear_m**2, "grade": math.atan(scenario.grade_pct / 100.0),
         "wheelbase": c.wheelbase_m, "lf": c.cg_to_front_axle_m, "h": c.cg_height_m,
         "rho": a.air_density_kgpm3, "cx": a.drag_coefficient_aero_kit if a.aero_kit else a.drag_coefficient,
         "area": a.frontal_area_m2, "cz": a.downforce_coefficient_aero_kit if a.aero_kit else 0.0,
