@@ -275,3 +275,36 @@ def test_same_inputs_give_identical_results():
     for name in a.channels:
         assert np.array_equal(a.channels[name], b.channels[name]), name
     assert a.metrics == b.metrics
+
+
+def test_imu_sees_gravity_through_grade_and_pitch():
+    vehicle = load_vehicle("fenice")
+    r = simulate(vehicle, Scenario(manoeuvre="demand", initial_speed_kmh=60, grade_pct=6.0, trigger_time_s=1.0,
+                                   demand_profile=[{"t_s": 0, "value": 8.0}]))
+    theta = math.atan(0.06)
+    t = r.t_s
+    cruise = (t > 0.5) & (t < 0.9)
+    # cruising uphill: besides the car's own (small) acceleration the IMU reads the grade, g sin(theta)
+    assert np.mean(r["imu_ax_mps2"][cruise] - r["a_mps2"][cruise]) == pytest.approx(G_MPS2 * math.sin(theta), rel=0.02)
+    braking = (t > 1.6) & (r["v_mps"] > 3.0)
+    pitch = r["pitch_rad"][braking]
+    # steady braking: the chassis dives by the pitch gradient, the IMU tilts with it
+    expected_pitch = math.radians(vehicle.chassis.pitch_gradient_deg_per_g) * 8.0 / G_MPS2
+    assert np.median(pitch) == pytest.approx(expected_pitch, rel=0.1)
+    a = r["a_mps2"][braking]
+    fx = (a + G_MPS2 * math.sin(theta)) * np.cos(pitch) - G_MPS2 * math.cos(theta) * np.sin(pitch)
+    assert np.allclose(r["imu_ax_mps2"][braking], fx)
+    assert np.median(r["imu_ax_mps2"][braking] - a) < G_MPS2 * math.sin(theta) - 0.05  # pitch is visible
+
+
+def test_series_keeps_the_overall_split_at_the_target():
+    vehicle = load_vehicle("fenice", {"brakes.prop_valve_enabled": True})
+    r = simulate(vehicle, Scenario(manoeuvre="demand", strategy="series", initial_speed_kmh=70,
+                                   demand_profile=[{"t_s": 0, "value": 0}, {"t_s": 0.3, "value": 7.0}]))
+    v = r["v_mps"]
+    steady = (r["phase"] == 1) & (v > kmh_to_mps(20)) & (v < kmh_to_mps(60))
+    front = r["brake_torque_nm"][steady][:, :2].sum(axis=1)
+    rear = r["brake_torque_nm"][steady][:, 2:].sum(axis=1) + r["regen_torque_wheel_nm"][steady].sum(axis=1)
+    assert r["regen_torque_wheel_nm"][steady].sum(axis=1).min() > 20.0  # regen is part of the rear share
+    share = front / (front + rear)
+    assert np.median(share) == pytest.approx(vehicle.brakes.balance_front, abs=0.01)
