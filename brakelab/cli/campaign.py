@@ -1,0 +1,102 @@
+"""``brakelab run CAMPAIGN`` and ``brakelab campaign validate|show FILE``."""
+
+from __future__ import annotations
+
+import contextlib
+import json
+from pathlib import Path
+
+import typer
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+from rich.table import Table
+
+from brakelab.cli.common import EXIT_FAILED, console, err_console, handle_errors
+
+campaign_app = typer.Typer(help="Check and list campaign files without running them.", no_args_is_help=True)
+
+
+@handle_errors
+def run_command(
+    campaign: Path = typer.Argument(..., help="Campaign file (YAML), e.g. campaigns/quick.yaml."),
+    out: Path = typer.Option(..., "--out", help="Output directory: manifest.json and runs/<run id>.mcap."),
+    jobs: int = typer.Option(None, "--jobs", help="Local worker processes (default: the number of cores; 1 = in this process)."),
+    scheduler: str = typer.Option(None, "--scheduler", help="Dask scheduler address (tcp://host:8786) instead of local processes."),
+    resume: bool = typer.Option(False, "--resume", help="Keep the runs already done in OUT; run the rest."),
+    force: bool = typer.Option(False, "--force", help="Replace the campaign outputs in OUT (only files its manifest owns)."),
+    quiet: bool = typer.Option(False, "--quiet", help="No progress bar (CI)."),
+) -> None:
+    """Expand CAMPAIGN, simulate every run and record its log; exit 1 if a run failed."""
+    from brakelab.campaign.executors import make_backend
+    from brakelab.campaign.expand import plan_campaign
+    from brakelab.campaign.runner import run_campaign
+
+    if jobs is not None and scheduler is not None:
+        raise typer.BadParameter("give --jobs or --scheduler, not both")
+    plan = plan_campaign(campaign)
+    bar = None if quiet else Progress(
+        TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
+        TextColumn("done {task.fields[done]} failed {task.fields[failed]} remaining {task.fields[remaining]}"),
+        TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn(), console=err_console,
+    )
+    with make_backend(jobs, scheduler) as backend, bar or contextlib.nullcontext():
+        show = None
+        if bar is not None:
+            err_console.print(f"{plan.campaign.name}: {len(plan.runs)} runs on {backend.description}", highlight=False)
+            task = bar.add_task(plan.campaign.name, total=len(plan.runs), done=0, failed=0, remaining=len(plan.runs))
+
+            def show(p) -> None:
+                bar.update(task, completed=p.done + p.failed, done=p.done, failed=p.failed, remaining=p.remaining)
+
+        outcome = run_campaign(plan, out, executor=backend.executor, max_in_flight=backend.max_in_flight,
+                               resume=resume, force=force, progress=show)
+    counts = outcome.manifest["counts"]
+    console.print(
+        f"{plan.campaign.name}: {counts['done']} done, {counts['failed']} failed "
+        f"({outcome.simulated} simulated, {outcome.skipped} kept from before); manifest {out / 'manifest.json'}",
+        highlight=False, soft_wrap=True,
+    )
+    for run in outcome.manifest["runs"]:
+        if run["status"] == "failed":
+            err_console.print(f"failed {run['id']} ({run['case']}): {run['error']}", highlight=False, soft_wrap=True)
+    if not outcome.ok:
+        raise typer.Exit(EXIT_FAILED)
+
+
+@campaign_app.command("validate")
+@handle_errors
+def validate_command(file: Path = typer.Argument(..., help="Campaign file (YAML).")) -> None:
+    """Check FILE (schema, names, every run) without running it; print the run count."""
+    from brakelab.campaign.expand import plan_campaign
+
+    plan = plan_campaign(file)
+    per_case: dict[str, int] = {}
+    for run in plan.runs:
+        per_case[run.case] = per_case.get(run.case, 0) + 1
+    console.print(f"{file}: valid, {len(plan.runs)} runs", highlight=False)
+    for case, count in per_case.items():
+        console.print(f"  {case}: {count}", highlight=False)
+
+
+@campaign_app.command("show")
+@handle_errors
+def show_command(file: Path = typer.Argument(..., help="Campaign file (YAML).")) -> None:
+    """List the expanded runs of FILE: id, case, seed, scenario and swept or drawn parameters."""
+    from brakelab.campaign.expand import plan_campaign
+
+    plan = plan_campaign(file)
+    table = Table(title=f"{plan.campaign.name}: {len(plan.runs)} runs")
+    table.add_column("run id", no_wrap=True)
+    for column in ("case", "seed", "scenario"):
+        table.add_column(column)
+    table.add_column("parameters", overflow="fold")
+    for run in plan.runs:
+        s = run.scenario
+        scenario = f"{s.manoeuvre} {s.initial_speed_kmh:g} km/h {s.surface} {s.strategy}" + (" abs" if s.abs else "")
+        parameters = ", ".join(f"{k}={v if isinstance(v, str) else json.dumps(v)}" for k, v in run.parameters.items())
+        table.add_row(run.id, run.case, str(run.seed), scenario, parameters)
+    console.print(table)
+
+
+def register(app: typer.Typer) -> None:
+    app.command("run")(run_command)
+    app.add_typer(campaign_app, name="campaign")

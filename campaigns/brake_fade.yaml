@@ -1,0 +1,46 @@
+# Repeated stops: disc temperature and the loss of deceleration when the pads fade.
+name: brake_fade
+description: >
+  Repeated stops with friction brakes only: brake at a constant demand down to a release
+  speed, drive back up, cruise for the cool-down, again. The issue's duty (70 -> 45 km/h at
+  0.5 g, 5 s cool-downs, 30 stops), the same without cool-downs (40 stops), and a hard duty
+  (100 -> 40 km/h at 1 g, no cool-down, 30 stops). Watch the disc temperatures
+  (/truth/wheels) against the pad's fade onset (brakes.fade_onset_temperature_c, 450 degC)
+  and the mean deceleration of each stop against the first. Each stop is one braking event;
+  its mean deceleration must stay within 80 % of the cold value (team target, an
+  assumption): 0.8 x 4.6 m/s^2 for the 0.5 g demand, 0.8 x 8.9 m/s^2 for the 1 g demand
+  (cold values of the first stop, which are below the demand because of the 0.2 s ramp and
+  the release speed).
+vehicle: fenice
+seed: 5
+defaults:
+  manoeuvre: demand
+  strategy: friction
+  max_duration_s: 1200
+cases:
+  - name: half_g_cool_5s
+    initial_speed_kmh: 70
+    release_speed_kmh: 45
+    demand_profile: [{t_s: 0, value: 0}, {t_s: 0.2, value: 4.9}]
+    stops: 30
+    cool_down_s: 5
+    criteria:
+      mean_decel_mps2: {min: 3.7, source: "team target (assumption): at most 20 % loss when hot"}
+  - name: half_g_no_cool
+    initial_speed_kmh: 70
+    release_speed_kmh: 45
+    demand_profile: [{t_s: 0, value: 0}, {t_s: 0.2, value: 4.9}]
+    stops: 40
+    cool_down_s: 0
+    drive_accel_mps2: 6
+    criteria:
+      mean_decel_mps2: {min: 3.7, source: "team target (assumption): at most 20 % loss when hot"}
+  - name: one_g_no_cool
+    initial_speed_kmh: 100
+    release_speed_kmh: 40
+    demand_profile: [{t_s: 0, value: 0}, {t_s: 0.2, value: 9.81}]
+    stops: 30
+    cool_down_s: 0
+    drive_accel_mps2: 8
+    criteria:
+      mean_decel_mps2: {min: 7.1, source: "team target (assumption): at most 20 % loss when hot"}
