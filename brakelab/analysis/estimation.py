@@ -1,0 +1,364 @@
+"""Vehicle speed and acceleration during a braking event: a Kalman filter (filterpy) and its
+RTS smoother, on a uniform grid over the event window only.
+
+All four wheels of the car are braked, so under braking every wheel reads low by its slip and a
+locked wheel reads zero while the car slides. The filter therefore dead-reckons through the
+braking on the IMU and uses the wheels only when they are trustworthy:
+
+* state ``x = [v, a, b]``: speed [m/s], acceleration [m/s^2], IMU offset [m/s^2];
+* IMU: the chassis accelerometer reads the specific force ``f = a + g sin(Theta - theta) + bias``
+  (grade ``Theta``, pitch ``theta`` nose down). The pitch change during the event is integrated
+  from the pitch-rate gyro and its gravity component removed, so that ``f_corr = a + b`` where
+  ``b`` (sensor bias plus grade plus the cruise pitch) is a slowly drifting random-walk state.
+  Without a gyro, the static pitch gradient of the vehicle is used: ``f = (1 + K) a + b``;
+* wheels: the fastest wheel of the axles that are free rolling (no line pressure, no motor
+  torque on that axle), ``v = omega r``; refused when the innovation is beyond a gate, and its
+  variance inflated when the wheel decelerates or spins up faster than the vehicle can. Before
+  braking (cruise) the wheels are trustworthy: this is what calibrates the IMU offset;
+* GNSS Doppler speed when the log has it;
+* standstill: all wheels stopped and the IMU quiet for a while gives ``v = 0`` and ``a = 0``
+  (a zero-velocity update, after the body has settled on its tyres), which also anchors the end
+  of a locked-wheel slide.
+
+Times are corrected for each sensor's latency (vehicle ``sensors.*.latency_s``): a sample
+logged at ``t`` holds the quantity at ``t - latency``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from filterpy.common import Q_discrete_white_noise
+from filterpy.kalman import KalmanFilter, rts_smoother
+from scipy.interpolate import CubicSpline
+from scipy.linalg import block_diag
+from scipy.signal import filtfilt
+
+from brakelab.io.log_data import Signal
+from brakelab.units import G_MPS2
+from brakelab.vehicle.model import Vehicle
+
+WHEELS = ("fl", "fr", "rl", "rr")
+
+# quantity -> the vehicle sensor spec whose latency applies (fields without a spec of their own
+# take their topic's, as brakelab.simulation.sensors documents)
+LATENCY_SPEC: dict[str, str] = {
+    **{f"wheel_speed_{w}_radps": "wheel_speed" for w in WHEELS},
+    "accel_x_mps2": "imu_accel",
+    "accel_z_mps2": "imu_accel",
+    "pitch_rate_radps": "imu_gyro",
+    "brake_pressure_front_pa": "brake_pressure",
+    "brake_pressure_rear_pa": "brake_pressure",
+    "motor_torque_rl_nm": "motor_torque",
+    "motor_torque_rr_nm": "motor_torque",
+    "motor_speed_rl_radps": "motor_speed",
+    "motor_speed_rr_radps": "motor_speed",
+    "battery_voltage_v": "accumulator_voltage",
+    "battery_current_a": "accumulator_current",
+    "soc": "accumulator_voltage",
+    "gnss_speed_mps": "gnss_speed",
+    "demand_decel_mps2": "demand",
+    "pedal_travel": "demand",
+    "ebs_triggered": "demand",
+}
+
+
+# quantities resampled with a cubic spline: the acceleration has content up to the IMU's Nyquist
+# (lock-up and ABS transients), which linear interpolation between samples flattens
+CUBIC = ("accel_x_mps2",)
+
+
+PITCH_BLEND_S = 1.0  # crossover of the gyro / static-pitch complementary filter [s]
+
+
+def align_latency(signals: dict[str, Signal], vehicle: Vehicle) -> dict[str, Signal]:
+    """Signals with their times moved back by the sensor latency: ``t - latency_s`` [s]."""
+    out = {}
+    for name, sig in signals.items():
+        spec = LATENCY_SPEC.get(name)
+        lat = getattr(vehicle.sensors, spec).latency_s if spec else 0.0
+        out[name] = Signal(np.asarray(sig.t_s, dtype=float) - lat, np.asarray(sig.values, dtype=float)) if lat else sig
+    return out
+
+
+@dataclass
+class Grid:
+    """Signals resampled on a uniform time grid (NaN where a signal has no sample near)."""
+
+    t_s: np.ndarray
+    dt_s: float
+    channels: dict[str, np.ndarray] = field(default_factory=dict)
+    gnss: tuple[np.ndarray, np.ndarray] | None = None  # (grid index, speed [m/s]) of GNSS fixes
+
+    def get(self, name: str) -> np.ndarray | None:
+        return self.channels.get(name)
+
+    def __len__(self) -> int:
+        return len(self.t_s)
+
+
+def resample(signals: dict[str, Signal], t0_s: float, t1_s: float, rate_hz: float) -> Grid:
+    """Interpolation of every signal on ``t0 + k/rate`` over [t0, t1] (linear; cubic for CUBIC).
+
+    A grid point farther than 2.5 sample periods of its signal from any sample is NaN (a dropout
+    is not bridged). GNSS fixes are kept as sparse measurements at their nearest grid point.
+    """
+    dt = 1.0 / rate_hz
+    n = int(np.floor((t1_s - t0_s) * rate_hz + 1e-9)) + 1
+    t = t0_s + dt * np.arange(n)
+    grid = Grid(t_s=t, dt_s=dt)
+    for name, sig in signals.items():
+        ts = sig.t_s
+        lo = max(int(np.searchsorted(ts, t0_s - 1.0)), 0)
+        hi = min(int(np.searchsorted(ts, t1_s + 1.0)), len(ts))
+        ts, ys = ts[lo:hi], sig.values[lo:hi]
+        if len(ts) < 2:
+            continue
+        if name == "gnss_speed_mps":
+            inside = (ts >= t0_s) & (ts <= t1_s) & np.isfinite(ys)
+            idx = np.rint((ts[inside] - t0_s) * rate_hz).astype(int)
+            grid.gnss = (idx, ys[inside])
+            continue
+        good = np.isfinite(ys)
+        ts, ys = ts[good], ys[good]
+        if len(ts) < 2:
+            continue
+        period = float(np.median(np.diff(ts)))
+        y = CubicSpline(ts, ys)(t) if name in CUBIC and len(ts) >= 4 else np.interp(t, ts, ys)
+        pos = np.clip(np.searchsorted(ts, t), 1, len(ts) - 1)
+        gap = np.minimum(np.abs(t - ts[pos - 1]), np.abs(ts[pos] - t))
+        y[gap > 2.5 * max(period, dt)] = np.nan
+        grid.channels[name] = y
+    return grid
+
+
+def wheel_linear_speeds(grid: Grid, vehicle: Vehicle) -> np.ndarray:
+    """(n, 4) wheel circumferential speeds omega r, FL FR RL RR (NaN when not logged) [m/s]."""
+    radii = (vehicle.wheels.rolling_radius_front_m,) * 2 + (vehicle.wheels.rolling_radius_rear_m,) * 2
+    out = np.full((len(grid), 4), np.nan)
+    for i, w in enumerate(WHEELS):
+        omega = grid.get(f"wheel_speed_{w}_radps")
+        if omega is not None:
+            out[:, i] = omega * radii[i]
+    return out
+
+
+def free_rolling_axles(grid: Grid, pressure_free_pa: float, torque_free_nm: float) -> tuple[np.ndarray, np.ndarray]:
+    """(front, rear) masks of samples where the axle is neither braked nor driven.
+
+    An axle without a pressure channel counts as free (the innovation gate then guards it); the
+    rear is not free while either motor gives torque (drive slip or regeneration).
+    """
+    n = len(grid)
+    front = np.ones(n, dtype=bool)
+    rear = np.ones(n, dtype=bool)
+    pf = grid.get("brake_pressure_front_pa")
+    pr = grid.get("brake_pressure_rear_pa")
+    if pf is not None:
+        front &= ~(np.nan_to_num(pf, nan=np.inf) > pressure_free_pa)
+    if pr is not None:
+        rear &= ~(np.nan_to_num(pr, nan=np.inf) > pressure_free_pa)
+    for m in ("motor_torque_rl_nm", "motor_torque_rr_nm"):
+        tq = grid.get(m)
+        if tq is not None:
+            rear &= ~(np.abs(np.nan_to_num(tq, nan=np.inf)) > torque_free_nm)
+    return front, rear
+
+
+@dataclass(frozen=True)
+class SpeedSettings:
+    """Tuning of the speed filter (SI)."""
+
+    jerk_std_mps3: float = 400.0  # process noise of the acceleration state (piecewise white jerk)
+    bias_walk_mps2_per_sqrt_s: float = 0.003  # drift of the IMU offset state
+    imu_noise_floor_mps2: float = 0.02
+    wheel_noise_floor_mps: float = 0.005
+    gnss_noise_floor_mps: float = 0.02
+    pressure_free_pa: float = 1.0e5  # an axle is free rolling below 1 bar ...
+    torque_free_nm: float = 2.0  # ... and (rear) with less motor torque than this
+    gate_sigma: float = 5.0  # innovation gate of wheel and GNSS speeds
+    wheel_accel_margin_mps2: float = 2.0  # wheel decelerating / spinning up faster than the car by this
+    inflation: float = 1.0e4  # R factor for such wheel samples
+    still_wheel_mps: float = 0.06  # standstill: every wheel slower than this ...
+    still_accel_mps2: float = 0.4  # ... and |f_corr - b| below this ...
+    still_min_s: float = 0.1  # ... for at least this long
+    still_settle_s: float = 0.25  # the first part of a standstill is left to the IMU (the body rocks on the tyres)
+    zupt_noise_mps: float = 0.003
+
+
+@dataclass
+class SpeedEstimate:
+    """Smoothed estimate on the grid, with what the filter used."""
+
+    t_s: np.ndarray
+    v_mps: np.ndarray
+    a_mps2: np.ndarray
+    bias_mps2: np.ndarray
+    v_std_mps: np.ndarray
+    a_std_mps2: np.ndarray
+    f_corr_mps2: np.ndarray  # IMU specific force with the pitch change removed [m/s^2]
+    v_wheel_mps: np.ndarray  # speed offered by the wheels (fastest free-rolling wheel), NaN if none
+    wheel_used: np.ndarray  # bool: wheel speed update applied with its nominal variance
+    standstill: np.ndarray  # bool: zero-velocity update applied
+    imu_gain: float  # H of a in the IMU model: 1 with the gyro, 1 + K without [-]
+
+
+def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    """[start, stop) index pairs of the True runs of ``mask``."""
+    m = np.concatenate(([False], mask, [False]))
+    d = np.flatnonzero(m[1:] != m[:-1])
+    return list(zip(d[::2].tolist(), d[1::2].tolist()))
+
+
+def pitch_corrected_specific_force(grid: Grid, calib: slice, vehicle: Vehicle,
+                                   blend_s: float = PITCH_BLEND_S) -> tuple[np.ndarray, float]:
+    """(f_corr, gain of a): the IMU's specific force with the pitch change since the cruise
+    removed, f + g sin(delta theta) [m/s^2, -].
+
+    The pitch is the gyro's integral (its offset the median over the calibration samples)
+    blended with the static pitch of the deceleration, K D / g (pitch gradient K [rad/g]): a
+    complementary filter, zero-phase, crossover ``blend_s``. The gyro gives the fast pitching,
+    the static model keeps its integral from drifting (a stopped car sits level again).
+    Without a gyro the static model alone gives f = (1 + K) a + b: f is returned as it is, with
+    the gain 1 + K."""
+    f = grid.get("accel_x_mps2")
+    q = grid.get("pitch_rate_radps")
+    k_rad_per_g = np.deg2rad(vehicle.chassis.pitch_gradient_deg_per_g)
+    if q is None or np.isfinite(q).mean() <= 0.9 or len(grid) < 16:
+        return f.copy(), 1.0 + k_rad_per_g
+    q_cal = q[calib][np.isfinite(q[calib])]
+    q0 = float(np.median(q_cal)) if q_cal.size else 0.0
+    rate = np.where(np.isfinite(q), q, q0) - q0  # a dropout adds no pitch
+    theta_gyro = np.concatenate(([0.0], np.cumsum(0.5 * (rate[1:] + rate[:-1])) * grid.dt_s))
+    f_ok = np.where(np.isfinite(f), f, np.nanmedian(f))
+    f_cal = float(np.median(f_ok[calib])) if calib.stop > calib.start else 0.0
+    theta_static = k_rad_per_g * (f_cal - f_ok) / (G_MPS2 * (1.0 + k_rad_per_g))  # K D / g, D from f
+    alpha = grid.dt_s / (blend_s + grid.dt_s)
+    drift = filtfilt([alpha], [1.0, alpha - 1.0], theta_gyro - theta_static)
+    theta = theta_gyro - drift
+    cal = theta[calib] if calib.stop > calib.start else theta[:1]
+    return f + G_MPS2 * np.sin(theta - float(np.mean(cal))), 1.0
+
+
+def wheel_reference_speed(grid: Grid, vehicle: Vehicle, settings: SpeedSettings) -> np.ndarray:
+    """Fastest wheel speed of the free-rolling axles, NaN where no axle is free [m/s]."""
+    vw = wheel_linear_speeds(grid, vehicle)
+    front, rear = free_rolling_axles(grid, settings.pressure_free_pa, settings.torque_free_nm)
+    usable = np.column_stack([front, front, rear, rear]) & np.isfinite(vw)
+    cand = np.where(usable, vw, -np.inf)
+    best = cand.max(axis=1)
+    return np.where(np.isfinite(best), best, np.nan)
+
+
+def standstill_mask(grid: Grid, f_corr: np.ndarray, bias: float, vehicle: Vehicle, settings: SpeedSettings) -> np.ndarray:
+    """Samples of standstill: every logged wheel below ``still_wheel_mps`` and the IMU quiet
+    (|f_corr - bias| below ``still_accel_mps2``) for at least ``still_min_s``, less the first
+    ``still_settle_s`` of each such run (a stopped car rocks back on its tyres: the IMU sees that
+    motion, a zero-velocity update would not)."""
+    vw = wheel_linear_speeds(grid, vehicle)
+    logged = np.isfinite(vw).any(axis=0)
+    if not logged.any():
+        return np.zeros(len(grid), dtype=bool)
+    still = np.all(np.abs(np.nan_to_num(vw[:, logged], nan=np.inf)) < settings.still_wheel_mps, axis=1)
+    still &= np.abs(np.nan_to_num(f_corr - bias, nan=np.inf)) < settings.still_accel_mps2
+    out = np.zeros(len(grid), dtype=bool)
+    n_min = max(int(round(settings.still_min_s / grid.dt_s)), 1)
+    n_settle = int(round(settings.still_settle_s / grid.dt_s))
+    for a, b in _runs(still):
+        if b - a >= n_min + n_settle:
+            out[a + n_settle:b] = True
+    return out
+
+
+def _calibration(v_wheel: np.ndarray, f_corr: np.ndarray, calib: slice, dt: float) -> tuple[float, float, float]:
+    """(offset b, IMU noise std, wheel noise std) from the pre-event cruise: b = mean(f) minus
+    the slope of a line fitted to the wheel speed; the noise levels from successive differences
+    (std(diff)/sqrt 2: blind to a slowly changing speed)."""
+    v = v_wheel[calib]
+    f = f_corr[calib]
+    ok = np.isfinite(v) & np.isfinite(f)
+    if ok.sum() < 10:
+        return float(np.nanmean(f)) if np.isfinite(f).any() else 0.0, np.nan, np.nan
+    tt = np.arange(len(v))[ok] * dt
+    slope = np.polyfit(tt, v[ok], 1)[0]
+    sw = float(np.std(np.diff(v[ok])) / np.sqrt(2.0))
+    sf = float(np.std(np.diff(f[ok])) / np.sqrt(2.0))
+    return float(np.mean(f[ok]) - slope), sf, sw
+
+
+def estimate_speed(grid: Grid, vehicle: Vehicle, calib: slice, settings: SpeedSettings = SpeedSettings()) -> SpeedEstimate:
+    """Kalman filter (filterpy) forward over the grid, RTS smoother back.
+
+    ``calib`` selects the pre-event cruise samples (free rolling, used for the IMU offset, the
+    gyro offset and the noise levels).
+    """
+    dt = grid.dt_s
+    n = len(grid)
+    f_corr, h_a = pitch_corrected_specific_force(grid, calib, vehicle)
+    v_wheel = wheel_reference_speed(grid, vehicle, settings)
+    b0, sf, sw = _calibration(v_wheel, f_corr, calib, dt)
+    r_imu = max(sf if np.isfinite(sf) else 0.0, settings.imu_noise_floor_mps2) ** 2
+    r_wheel = max(sw if np.isfinite(sw) else 0.0, settings.wheel_noise_floor_mps) ** 2
+    r_gnss = max(vehicle.sensors.gnss_speed.noise_std, settings.gnss_noise_floor_mps) ** 2
+    still = standstill_mask(grid, f_corr, b0, vehicle, settings)
+    # wheel acceleration (central difference) for the "faster than the car can" test
+    a_wheel = np.gradient(v_wheel, dt) if n > 1 else np.zeros(n)
+    gnss_at = np.full(n, np.nan)
+    if grid.gnss is not None:
+        idx, val = grid.gnss
+        keep = (idx >= 0) & (idx < n)
+        gnss_at[idx[keep]] = val[keep]
+
+    F = np.array([[1.0, dt, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])
+    Q = block_diag(Q_discrete_white_noise(dim=2, dt=dt, var=settings.jerk_std_mps3**2),
+                   [[settings.bias_walk_mps2_per_sqrt_s**2 * dt]])
+    kf = KalmanFilter(dim_x=3, dim_z=1)
+    kf.F = F
+    kf.Q = Q
+    first_v = np.flatnonzero(np.isfinite(v_wheel))
+    v0 = float(v_wheel[first_v[0]]) if first_v.size else (float(np.nanmean(gnss_at)) if np.isfinite(gnss_at).any() else 0.0)
+    f0 = float(f_corr[0]) if np.isfinite(f_corr[0]) else b0
+    kf.x = np.array([[v0], [(f0 - b0) / h_a], [b0]])
+    kf.P = np.diag([0.5**2, 2.0**2, 0.3**2])
+    H_v, H_a, H_imu = [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, h_a, 1.0]
+    r_zupt = settings.zupt_noise_mps**2
+    gate2 = settings.gate_sigma**2
+    xs = np.empty((n, 3))
+    Ps = np.empty((n, 3, 3))
+    used = np.zeros(n, dtype=bool)
+    for k in range(n):
+        if k:
+            kf.predict()
+        # this step's measurements, judged on the prediction, then one (stacked) update
+        rows, zs, rs = [], [], []
+        if np.isfinite(f_corr[k]):
+            rows.append(H_imu), zs.append(f_corr[k]), rs.append(r_imu)
+        if still[k]:
+            rows += [H_v, H_a]
+            zs += [0.0, 0.0]
+            rs += [r_zupt, r_zupt]
+        else:
+            zw = v_wheel[k]
+            if np.isfinite(zw):
+                r = r_wheel
+                if abs(a_wheel[k] - kf.x[1, 0]) > settings.wheel_accel_margin_mps2:
+                    r *= settings.inflation
+                if (zw - kf.x[0, 0]) ** 2 <= gate2 * (kf.P[0, 0] + r):
+                    rows.append(H_v), zs.append(zw), rs.append(r)
+                    used[k] = r == r_wheel
+            zg = gnss_at[k]
+            if np.isfinite(zg) and (zg - kf.x[0, 0]) ** 2 <= gate2 * (kf.P[0, 0] + r_gnss):
+                rows.append(H_v), zs.append(zg), rs.append(r_gnss)
+        if rows:
+            kf.update(np.array(zs)[:, None], np.diag(rs), np.array(rows))
+        xs[k] = kf.x[:, 0]
+        Ps[k] = kf.P
+    Fs = np.broadcast_to(F, (n, 3, 3))
+    Qs = np.broadcast_to(Q, (n, 3, 3))
+    xsm, Psm, _, _ = rts_smoother(xs, Ps, Fs, Qs)
+    return SpeedEstimate(
+        t_s=grid.t_s, v_mps=xsm[:, 0], a_mps2=xsm[:, 1], bias_mps2=xsm[:, 2],
+        v_std_mps=np.sqrt(np.maximum(Psm[:, 0, 0], 0.0)), a_std_mps2=np.sqrt(np.maximum(Psm[:, 1, 1], 0.0)),
+        f_corr_mps2=f_corr, v_wheel_mps=v_wheel, wheel_used=used, standstill=still, imu_gain=h_a,
+    )

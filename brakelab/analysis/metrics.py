@@ -1,0 +1,314 @@
+"""Braking metrics of one event from its estimates (names are an interface: reports and
+criteria use them; ``docs/metrics.md`` defines each one with its unit and source).
+
+Every function returns the metrics it could compute and, for each one it could not, the
+reason (a missing channel, a car that did not stop, a friction peak not observed).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from brakelab.analysis.estimation import WHEELS, Grid, SpeedEstimate
+from brakelab.analysis.friction import FrictionEstimate
+from brakelab.analysis.wheels import WheelEstimate
+from brakelab.physics.closed_form import (braking_energy, ideal_front_share, mean_braking_power, mfdd,
+                                          stopping_distance_with_drag)
+from brakelab.simulation.params import rear_wheel_inertia
+from brakelab.units import G_MPS2, KMH_PER_MPS
+from brakelab.vehicle.model import Vehicle
+
+ONSET_DECEL_MPS2 = 1.0  # deceleration onset: first time the deceleration exceeds this
+ADHESION_MIN_SPEED_MPS = 1.0  # adhesion utilisation is taken while faster than this
+ADHESION_SMOOTHING = 5  # samples of the moving mean before the maximum (25 ms at 200 Hz)
+ABS_DROP_PA = 2.0e5  # an ABS release: line pressure falls by at least this ...
+ABS_DROP_FRACTION = 0.05  # ... and this share of the pressure it fell from, then rises again
+
+METRIC_NAMES: tuple[str, ...] = (
+    "initial_speed_kmh", "final_speed_kmh", "stopped", "stopping_distance_m", "time_to_stop_s", "reaction_time_s",
+    "mean_decel_mps2", "peak_decel_mps2", "mfdd_mps2", "mu_peak_est", "mu_peak_std", "mu_observable", "mu_used_max",
+    "braking_efficiency", "brake_balance_front", "ideal_brake_balance_front", "adhesion_utilisation_front",
+    "adhesion_utilisation_rear", *(f"locked_{w}" for w in WHEELS), *(f"lockup_duration_s_{w}" for w in WHEELS),
+    "all_wheels_locked", "front_locked", "rear_locked", "first_axle_locked", "lockup_order", "abs_cycles",
+    "abs_cycles_front", "abs_cycles_rear", "energy_kinetic_j", "energy_absorbed_j", "mean_brake_power_w",
+    "energy_friction_j", "energy_regen_j", "regen_share", "stopping_distance_eq22_m", "stopping_distance_eq23_m",
+)
+
+
+@dataclass
+class EventWindow:
+    """Indices on the grid: actuation start, deceleration onset, end (standstill or release)."""
+
+    k_start: int
+    k_end: int
+    t_start_s: float
+    t_end_s: float
+    t_control_s: float | None
+    stopped: bool
+
+
+@dataclass
+class MetricSet:
+    values: dict[str, Any] = field(default_factory=dict)
+    unavailable: dict[str, str] = field(default_factory=dict)
+
+    def put(self, name: str, value: Any) -> None:
+        """Store a value as a plain Python number, bool, str or list (numpy scalars converted)."""
+        if isinstance(value, np.generic):
+            value = value.item()
+        elif isinstance(value, list):
+            value = [v.item() if isinstance(v, np.generic) else v for v in value]
+        self.values[name] = value
+
+    def miss(self, reason: str, *names: str) -> None:
+        for name in names:
+            self.values[name] = None
+            self.unavailable[name] = reason
+
+
+def _at(t: np.ndarray, y: np.ndarray, t_q: float) -> float:
+    return float(np.interp(t_q, t, y))
+
+
+def _first_crossing(t: np.ndarray, y: np.ndarray, level: float, k0: int, k1: int) -> float | None:
+    """First time in [k0, k1] where ``y`` rises to ``level`` (linear between samples)."""
+    seg = y[k0:k1 + 1]
+    idx = np.flatnonzero(seg >= level)
+    if not idx.size:
+        return None
+    j = k0 + int(idx[0])
+    if j == k0:
+        return float(t[j])
+    y0, y1 = y[j - 1], y[j]
+    return float(t[j - 1] + (level - y0) / (y1 - y0) * (t[j] - t[j - 1])) if y1 != y0 else float(t[j])
+
+
+def _distance(t: np.ndarray, v: np.ndarray, t0: float, t1: float) -> float:
+    """Integral of v over [t0, t1] (trapezoid, end samples interpolated) [m]."""
+    inside = (t > t0) & (t < t1)
+    tt = np.concatenate(([t0], t[inside], [t1]))
+    vv = np.concatenate(([_at(t, v, t0)], v[inside], [_at(t, v, t1)]))
+    return float(np.trapezoid(vv, tt))
+
+
+def _integral(t: np.ndarray, y: np.ndarray, k0: int, k1: int) -> float:
+    seg = np.nan_to_num(y[k0:k1 + 1])
+    return float(np.trapezoid(seg, t[k0:k1 + 1])) if k1 > k0 else 0.0
+
+
+def _moving_mean(y: np.ndarray, n: int) -> np.ndarray:
+    """Mean of each run of ``n`` samples; NaN where the run holds a NaN."""
+    if len(y) < n:
+        return np.full(1, np.nan) if len(y) == 0 else np.array([np.mean(y)])
+    return np.convolve(y, np.ones(n) / n, mode="valid")
+
+
+def motion_metrics(w: EventWindow, est: SpeedEstimate, vehicle: Vehicle, out: MetricSet) -> dict[str, float | None]:
+    """Speeds, distances, times, decelerations, MFDD, kinetic energy and eq. 2.2 / 2.3.
+
+    Returns the intermediate values other groups need (onset time, MFDD)."""
+    t, v, a = est.t_s, est.v_mps, est.a_mps2
+    mass = vehicle.chassis.mass_kg
+    v0 = _at(t, v, w.t_start_s)
+    ve = 0.0 if w.stopped else _at(t, v, w.t_end_s)
+    out.put("initial_speed_kmh", v0 * KMH_PER_MPS)
+    out.put("final_speed_kmh", ve * KMH_PER_MPS)
+    out.put("stopped", w.stopped)
+    dist = _distance(t, v, w.t_start_s, w.t_end_s)
+    duration = w.t_end_s - w.t_start_s
+    out.put("stopping_distance_m", dist)
+    out.put("time_to_stop_s", duration)
+    t_on = _first_crossing(t, -a, ONSET_DECEL_MPS2, w.k_start, w.k_end)
+    if w.t_control_s is None:
+        out.miss("no EBS trigger, demand or pedal channel: the control's actuation time is unknown", "reaction_time_s")
+    elif t_on is None:
+        out.miss(f"the deceleration never exceeded {ONSET_DECEL_MPS2} m/s^2", "reaction_time_s")
+    else:
+        out.put("reaction_time_s", t_on - w.t_control_s)
+    out.put("peak_decel_mps2", float(np.max(-a[w.k_start:w.k_end + 1])))
+    e_kin = braking_energy(mass, v0, ve)
+    out.put("energy_kinetic_j", e_kin)
+    out.put("mean_brake_power_w", mean_braking_power(mass, math.sqrt(max(v0**2 - ve**2, 0.0)), duration)
+            if duration > 0 else None)
+    res: dict[str, float | None] = {"t_onset": t_on, "mfdd": None, "t_b": None, "t_e": None}
+    if t_on is None or w.t_end_s <= t_on:
+        out.miss(f"the deceleration never exceeded {ONSET_DECEL_MPS2} m/s^2", "mean_decel_mps2",
+                 "stopping_distance_eq22_m", "stopping_distance_eq23_m")
+    else:
+        v_on = _at(t, v, t_on)
+        d_mean = (v_on - ve) / (w.t_end_s - t_on)
+        out.put("mean_decel_mps2", d_mean)
+        s_on = _distance(t, v, w.t_start_s, t_on)
+        # eq. 2.2 from the measured mean deceleration, after the distance run before the onset
+        out.put("stopping_distance_eq22_m", s_on + (v_on**2 - ve**2) / (2.0 * d_mean))
+        ae = vehicle.aero
+        cx = ae.drag_coefficient_aero_kit if ae.aero_kit else ae.drag_coefficient
+        c_drag = 0.5 * ae.air_density_kgpm3 * cx * ae.frontal_area_m2
+        k_on = int(np.searchsorted(t, t_on))
+        mean_drag = c_drag * float(np.mean(v[k_on:w.k_end + 1] ** 2)) if w.k_end >= k_on else 0.0
+        f_b = mass * d_mean - mean_drag  # eq. 2.3's brake force: the mean deceleration less the drag
+        if f_b > 0:
+            sd = stopping_distance_with_drag(mass, c_drag, f_b, v_on) - stopping_distance_with_drag(mass, c_drag, f_b, ve)
+            out.put("stopping_distance_eq23_m", s_on + sd)
+        else:
+            out.miss("the drag alone explains the deceleration", "stopping_distance_eq23_m")
+    # UN R13 MFDD: distances from v0 to 0.8 v0 and to 0.1 v0
+    t_b = _first_crossing(t, -v, -0.8 * v0, w.k_start, w.k_end)
+    t_e = _first_crossing(t, -v, -0.1 * v0, w.k_start, w.k_end)
+    if t_b is None or t_e is None or t_e <= t_b:
+        out.miss(f"the speed did not fall to 0.1 v0 ({0.1 * v0 * KMH_PER_MPS:.1f} km/h) within the event", "mfdd_mps2")
+    else:
+        res["mfdd"] = mfdd(v0 * KMH_PER_MPS, _distance(t, v, w.t_start_s, t_b), _distance(t, v, w.t_start_s, t_e))
+        res["t_b"], res["t_e"] = t_b, t_e
+        out.put("mfdd_mps2", res["mfdd"])
+    return res
+
+
+def friction_metrics(w: EventWindow, fr: FrictionEstimate | None, mfdd_mps2: float | None, has_pressure: bool,
+                     vehicle: Vehicle, out: MetricSet) -> None:
+    """Peak mu (with std and observability), braking efficiency (eq. 2.17), ideal balance (eq. 2.16)."""
+    names = ("mu_peak_est", "mu_peak_std", "mu_observable", "mu_used_max")
+    if not has_pressure or fr is None:
+        out.miss("no brake line pressure channel: the braking force of a wheel (eq. 2.10) is unknown", *names,
+                 "braking_efficiency", "ideal_brake_balance_front")
+        return
+    if not math.isfinite(fr.mu_used_max):
+        out.miss(f"no usable wheel samples ({fr.reason})", *names, "braking_efficiency", "ideal_brake_balance_front")
+        return
+    out.put("mu_peak_est", fr.mu_peak)
+    out.put("mu_peak_std", fr.mu_peak_std)
+    out.put("mu_observable", fr.observable)
+    out.put("mu_used_max", fr.mu_used_max)
+    if not fr.observable:
+        why = f"peak friction not observable ({fr.reason}); mu_peak_est is a lower bound"
+        out.miss(why, "braking_efficiency", "ideal_brake_balance_front")
+        return
+    c = vehicle.chassis
+    out.put("ideal_brake_balance_front", ideal_front_share(fr.mu_peak, c.wheelbase_m, c.cg_to_front_axle_m, c.cg_height_m))
+    if mfdd_mps2 is None:
+        out.miss("MFDD unavailable", "braking_efficiency")
+    else:
+        out.put("braking_efficiency", mfdd_mps2 / (fr.mu_peak * G_MPS2))  # eq. 2.17 with D_act = MFDD
+
+
+def force_metrics(w: EventWindow, est: SpeedEstimate, wh: WheelEstimate | None, mot: dict, has_pressure: bool,
+                  out: MetricSet) -> None:
+    """Achieved front share of braking force and adhesion utilisation f = F/N of each axle."""
+    names = ("brake_balance_front", "adhesion_utilisation_front", "adhesion_utilisation_rear")
+    if not has_pressure or wh is None:
+        out.miss("no brake line pressure channel: axle braking forces (eq. 2.10) are unknown", *names)
+        return
+    t = est.t_s
+    if mot["t_b"] is not None:
+        k0, k1 = int(np.searchsorted(t, mot["t_b"])), int(np.searchsorted(t, mot["t_e"]))
+    else:
+        k0 = int(np.searchsorted(t, mot["t_onset"])) if mot["t_onset"] is not None else w.k_start
+        k1 = w.k_end
+    ff = _integral(t, wh.axle_force_n[:, 0], k0, k1)
+    fr = _integral(t, wh.axle_force_n[:, 1], k0, k1)
+    out.put("brake_balance_front", ff / (ff + fr) if ff + fr > 0 else None)
+    fast = est.v_mps > ADHESION_MIN_SPEED_MPS
+    for ax, name in ((0, "adhesion_utilisation_front"), (1, "adhesion_utilisation_rear")):
+        f = wh.axle_force_n[w.k_start:w.k_end + 1, ax] / np.maximum(wh.axle_load_n[w.k_start:w.k_end + 1, ax], 1.0)
+        f = np.where(fast[w.k_start:w.k_end + 1], f, np.nan)
+        sm = _moving_mean(f, ADHESION_SMOOTHING)
+        sm = sm[np.isfinite(sm)]
+        if sm.size:
+            out.put(name, float(np.max(sm)))
+        else:
+            out.miss(f"the car was never faster than {ADHESION_MIN_SPEED_MPS} m/s", name)
+
+
+def lockup_metrics(w: EventWindow, wh: WheelEstimate | None, dt: float, out: MetricSet) -> None:
+    """Lock-up flags, durations and order (slip above 0.9 while faster than 1 m/s for 20 ms)."""
+    names = [f"locked_{x}" for x in WHEELS] + [f"lockup_duration_s_{x}" for x in WHEELS] + [
+        "all_wheels_locked", "front_locked", "rear_locked", "first_axle_locked", "lockup_order"]
+    if wh is None or not np.isfinite(wh.slip[w.k_start:w.k_end + 1]).all(axis=0).any():
+        out.miss("no wheel speed channel", *names)
+        return
+    seg = wh.locked[w.k_start:w.k_end + 1]
+    logged = np.isfinite(wh.omega_radps[w.k_start:w.k_end + 1]).any(axis=0)
+    onset = []
+    for i, x in enumerate(WHEELS):
+        if not logged[i]:
+            out.miss(f"no wheel speed channel for {x}", f"locked_{x}", f"lockup_duration_s_{x}")
+            continue
+        locked = bool(seg[:, i].any())
+        out.put(f"locked_{x}", locked)
+        out.put(f"lockup_duration_s_{x}", float(seg[:, i].sum() * dt))
+        if locked:
+            onset.append((int(np.argmax(seg[:, i])), i))
+    flags = [bool(seg[:, i].any()) for i in range(4)]
+    out.put("all_wheels_locked", bool(all(flags) and logged.all()))
+    out.put("front_locked", flags[0] or flags[1])
+    out.put("rear_locked", flags[2] or flags[3])
+    order = [WHEELS[i] for _, i in sorted(onset)]
+    out.put("lockup_order", order)
+    out.put("first_axle_locked", ("front" if order[0] in ("fl", "fr") else "rear") if order else "none")
+
+
+def abs_cycles(pressure_pa: np.ndarray) -> int:
+    """Release-and-reapply cycles of a line pressure: a fall of at least ABS_DROP_PA and
+    ABS_DROP_FRACTION of the pressure it fell from, followed by a rise of as much."""
+    p = np.nan_to_num(pressure_pa)
+    cycles = 0
+    peak = p[0] if len(p) else 0.0
+    trough = None
+    for x in p.tolist():
+        if trough is None:
+            peak = max(peak, x)
+            if peak - x >= max(ABS_DROP_PA, ABS_DROP_FRACTION * peak):
+                trough = x
+        else:
+            trough = min(trough, x)
+            if x - trough >= max(ABS_DROP_PA, ABS_DROP_FRACTION * x):
+                cycles += 1
+                peak, trough = x, None
+    return cycles
+
+
+def abs_metrics(w: EventWindow, grid: Grid, out: MetricSet) -> None:
+    """ABS cycles of each circuit from its line pressure (and their sum)."""
+    total = 0
+    for ax, name in (("front", "abs_cycles_front"), ("rear", "abs_cycles_rear")):
+        p = grid.get(f"brake_pressure_{ax}_pa")
+        if p is None:
+            out.miss(f"no {ax} brake line pressure channel", name, "abs_cycles")
+            continue
+        n = abs_cycles(p[w.k_start:w.k_end + 1])
+        out.put(name, n)
+        total += n
+    if "abs_cycles" not in out.unavailable:
+        out.put("abs_cycles", total)
+
+
+def energy_metrics(w: EventWindow, grid: Grid, est: SpeedEstimate, wh: WheelEstimate | None, vehicle: Vehicle,
+                   has_pressure: bool, out: MetricSet) -> None:
+    """Friction brake heat, regenerated energy at the accumulator, absorbed energy, regen share."""
+    t = est.t_s
+    k0, k1 = w.k_start, w.k_end
+    e_kin = out.values.get("energy_kinetic_j") or 0.0
+    radii_inertia = np.array([vehicle.wheels.spin_inertia_front_kgm2] * 2 + [rear_wheel_inertia(vehicle)] * 2)
+    if wh is not None and np.isfinite(wh.omega_radps[[k0, k1]]).all():
+        om0, om1 = wh.omega_radps[k0], (wh.omega_radps[k1] if not w.stopped else np.zeros(4))
+        e_rot = 0.5 * float(np.sum(radii_inertia * (om0**2 - om1**2)))
+    else:
+        e_rot = 0.0
+    absorbed = e_kin + e_rot
+    out.put("energy_absorbed_j", absorbed)
+    if has_pressure and wh is not None:
+        power = np.nansum(np.nan_to_num(wh.brake_torque_nm) * np.nan_to_num(wh.omega_radps), axis=1)
+        out.put("energy_friction_j", _integral(t, power, k0, k1))
+    else:
+        out.miss("no brake line pressure channel", "energy_friction_j")
+    u, i = grid.get("battery_voltage_v"), grid.get("battery_current_a")
+    if u is None or i is None:
+        out.miss("no accumulator voltage and current channels", "energy_regen_j", "regen_share")
+        return
+    e_regen = max(_integral(t, -u * i, k0, k1), 0.0)  # current positive = discharge
+    out.put("energy_regen_j", e_regen)
+    out.put("regen_share", e_regen / absorbed if absorbed > 0 else None)

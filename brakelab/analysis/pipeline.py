@@ -1,0 +1,299 @@
+"""Analysis of one log: events -> speed estimate -> wheels -> friction -> metrics -> criteria.
+
+:func:`analyse_log` takes a :class:`~brakelab.io.log_data.LogData` (already read) and a vehicle
+and touches no file. It reads only ``log.signals`` (what a real logger records); the truth
+topics are for :func:`truth_columns`, the validation helper.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from pydantic import ValidationError
+
+from brakelab import __version__
+from brakelab.analysis.estimation import (WHEELS, Grid, SpeedEstimate, SpeedSettings, align_latency, estimate_speed,
+                                          pitch_corrected_specific_force, resample, standstill_mask,
+                                          wheel_reference_speed)
+from brakelab.analysis.events import BrakingEvent, EventSettings, find_events
+from brakelab.analysis.friction import PRIOR, FrictionEstimate, estimate_friction
+from brakelab.analysis.metrics import (METRIC_NAMES, EventWindow, MetricSet, abs_metrics, energy_metrics,
+                                       force_metrics, friction_metrics, lockup_metrics, motion_metrics)
+from brakelab.analysis.wheels import WheelEstimate, wheel_estimate
+from brakelab.campaign.criteria import Criterion, Verdict, evaluate_criteria
+from brakelab.errors import BrakelabDataError, BrakelabInputError
+from brakelab.io.log_data import LogData, Signal
+from brakelab.vehicle.model import Vehicle
+
+GRID_HZ = 200.0
+STANDSTILL_MPS = 0.01  # the event ends when the estimated speed falls to this
+MAX_EVENT_S = 120.0  # longest braking analysed
+ZUPT_KEPT_S = 0.2  # standstill kept in the window after the zero-velocity updates start
+SHORT_CALIBRATION_S = 0.3  # a shorter cruise before braking is noted
+
+
+@dataclass
+class EventResult:
+    """One analysed braking event."""
+
+    event: BrakingEvent
+    metrics: dict[str, Any]
+    unavailable: dict[str, str]  # metric -> why it could not be computed
+    series: pd.DataFrame  # estimates next to measurements on the analysis grid
+    t_end_s: float  # standstill or release
+    notes: list[str] = field(default_factory=list)
+    verdicts: list[Verdict] = field(default_factory=list)
+
+    @property
+    def passed(self) -> bool:
+        return all(v.passed for v in self.verdicts)
+
+
+@dataclass
+class AnalysisResult:
+    """The analysis of one log."""
+
+    path: str
+    sha256: str
+    vehicle: Vehicle
+    vehicle_source: str  # "log metadata" or "given"
+    events: list[EventResult]
+    rejected: list[BrakingEvent]
+    warnings: list[str]
+    brakelab_version: str = __version__
+
+    @property
+    def passed(self) -> bool:
+        return all(e.passed for e in self.events)
+
+    @property
+    def verdicts(self) -> list[Verdict]:
+        return [v for e in self.events for v in e.verdicts]
+
+
+def vehicle_for(log: LogData, vehicle: Vehicle | None) -> tuple[Vehicle, str, list[str]]:
+    """The vehicle of a brakelab log's metadata (with the run's ``payload_kg`` added to its mass:
+    the car as tested), else ``vehicle``: (vehicle, source, warnings)."""
+    meta = log.metadata.get("vehicle") if isinstance(log.metadata, dict) else None
+    if meta:
+        try:
+            from_log = Vehicle.model_validate(meta)
+        except ValidationError as err:
+            raise BrakelabDataError(f"{log.path}: the vehicle in the log's metadata is not valid "
+                                    f"({err.errors()[0]['msg']})") from None
+        scenario = log.metadata.get("scenario")
+        payload = scenario.get("payload_kg", 0.0) if isinstance(scenario, dict) else 0.0
+        if payload:  # the car as tested: the run's payload (a driver less, ballast) is part of its mass
+            chassis = from_log.chassis.model_copy(update={"mass_kg": from_log.chassis.mass_kg + float(payload)})
+            from_log = from_log.model_copy(update={"chassis": chassis})
+        notes = []
+        if vehicle is not None and vehicle != from_log:
+            notes.append(f"the log records its vehicle ({from_log.name}); it is used instead of the one given "
+                         f"({vehicle.name})")
+        return from_log, "log metadata", notes
+    if vehicle is None:
+        raise BrakelabInputError("the log has no brakelab vehicle metadata: a vehicle is needed", file=log.path,
+                                 field="vehicle", suggestion="pass --vehicle NAME or FILE")
+    return vehicle, "given", []
+
+
+def _window(grid: Grid, k0: int, k1: int) -> Grid:
+    """The grid cut to [k0, k1)."""
+    gn = None
+    if grid.gnss is not None:
+        idx, val = grid.gnss
+        keep = (idx >= k0) & (idx < k1)
+        gn = (idx[keep] - k0, val[keep])
+    return Grid(t_s=grid.t_s[k0:k1], dt_s=grid.dt_s, channels={k: v[k0:k1] for k, v in grid.channels.items()}, gnss=gn)
+
+
+def _series(grid: Grid, est: SpeedEstimate, wh: WheelEstimate | None) -> pd.DataFrame:
+    cols: dict[str, np.ndarray] = {
+        "t_s": grid.t_s, "v_est_mps": est.v_mps, "v_std_mps": est.v_std_mps, "a_est_mps2": est.a_mps2,
+        "a_std_mps2": est.a_std_mps2, "imu_offset_mps2": est.bias_mps2, "f_corr_mps2": est.f_corr_mps2,
+        "v_wheel_ref_mps": est.v_wheel_mps, "wheel_used": est.wheel_used, "standstill": est.standstill,
+    }
+    for name, values in grid.channels.items():
+        cols[name] = values
+    if grid.gnss is not None:
+        g = np.full(len(grid), np.nan)
+        g[grid.gnss[0]] = grid.gnss[1]
+        cols["gnss_speed_mps"] = g
+    if wh is not None:
+        for i, w in enumerate(WHEELS):
+            cols[f"slip_{w}"] = wh.slip[:, i]
+            cols[f"slip_kinematic_{w}"] = wh.slip_kinematic[:, i]
+            cols[f"wheel_accel_{w}_radps2"] = wh.alpha_radps2[:, i]
+            cols[f"brake_torque_{w}_nm"] = wh.brake_torque_nm[:, i]
+            cols[f"fx_{w}_n"] = wh.fx_n[:, i]
+            cols[f"fz_{w}_n"] = wh.fz_n[:, i]
+            cols[f"mu_used_{w}"] = wh.mu_used[:, i]
+            cols[f"locked_{w}"] = wh.locked[:, i]
+        for j, ax in enumerate(("front", "rear")):
+            cols[f"fx_{ax}_n"] = wh.axle_force_n[:, j]
+            cols[f"fz_{ax}_n"] = wh.axle_load_n[:, j]
+    return pd.DataFrame(cols)
+
+
+def _end_of_event(ev: BrakingEvent, est: SpeedEstimate, k_start: int) -> tuple[int, float, bool]:
+    """(grid index, time, stopped) of standstill, or of the release when the car did not stop."""
+    t, v = est.t_s, est.v_mps
+    below = np.flatnonzero(v[k_start:] <= STANDSTILL_MPS)
+    k_rel = min(int(np.searchsorted(t, ev.t_release_s)), len(t) - 1)
+    if below.size and k_start + int(below[0]) <= k_rel:
+        k = k_start + int(below[0])
+        if k > k_start and v[k - 1] != v[k]:
+            t_stop = t[k - 1] + (v[k - 1] - STANDSTILL_MPS) / (v[k - 1] - v[k]) * (t[k] - t[k - 1])
+        else:
+            t_stop = t[k]
+        return k, float(t_stop), True
+    return k_rel, float(t[k_rel]), False
+
+
+def analyse_event(signals: dict[str, Signal], ev: BrakingEvent, vehicle: Vehicle, t_data_end: float,
+                  settings: EventSettings, speed: SpeedSettings) -> EventResult:
+    """Estimate and measure one accepted event."""
+    t1 = min(ev.t_release_s, ev.t_start_s + MAX_EVENT_S) + settings.post_window_s
+    # grid points on multiples of the grid step from the log epoch, like the logger's own samples
+    t0 = np.ceil(ev.t_calib_start_s * GRID_HZ - 1e-9) / GRID_HZ
+    grid = resample(signals, t0, min(t1, t_data_end), GRID_HZ)
+    k_start = int(np.searchsorted(grid.t_s, ev.t_start_s))
+    calib = slice(0, max(k_start, 1))
+    if grid.get("accel_x_mps2") is None:
+        ms = MetricSet()
+        ms.miss("no longitudinal acceleration (IMU) channel: the speed cannot be estimated through the braking",
+                *METRIC_NAMES)
+        return EventResult(ev, ms.values, ms.unavailable, pd.DataFrame({"t_s": grid.t_s}), ev.t_release_s)
+    # cut the window a little after the first standstill (a held EBS stop can last long)
+    f_corr, _ = pitch_corrected_specific_force(grid, calib, vehicle)
+    vw = wheel_reference_speed(grid, vehicle, speed)
+    ok = np.isfinite(vw[calib]) & np.isfinite(f_corr[calib])
+    b0 = float(np.mean(f_corr[calib][ok])) if ok.any() else 0.0
+    still = standstill_mask(grid, f_corr, b0, vehicle, speed)
+    after = np.flatnonzero(still[k_start:])
+    if after.size:  # zero-velocity updates start at after[0]: keep enough for the filter to find them again
+        k_cut = k_start + int(after[0]) + int((speed.still_min_s + ZUPT_KEPT_S) * GRID_HZ)
+        grid = _window(grid, 0, min(k_cut, len(grid)))
+    est = estimate_speed(grid, vehicle, calib, speed)
+    k_end, t_end, stopped = _end_of_event(ev, est, k_start)
+    window = EventWindow(k_start=k_start, k_end=k_end, t_start_s=ev.t_start_s, t_end_s=t_end,
+                         t_control_s=ev.t_control_s, stopped=stopped)
+    has_wheels = any(grid.get(f"wheel_speed_{w}_radps") is not None for w in WHEELS)
+    has_pressure = grid.get("brake_pressure_front_pa") is not None and grid.get("brake_pressure_rear_pa") is not None
+    wh: WheelEstimate | None = None
+    fr: FrictionEstimate | None = None
+    if has_wheels:
+        wh = wheel_estimate(grid, est, vehicle, PRIOR)
+        if has_pressure:
+            fr = estimate_friction(wh, est.v_mps, vehicle)
+    ms = MetricSet()
+    mot = motion_metrics(window, est, vehicle, ms)
+    friction_metrics(window, fr, mot["mfdd"], has_pressure, vehicle, ms)
+    force_metrics(window, est, wh, mot, has_pressure, ms)
+    lockup_metrics(window, wh, grid.dt_s, ms)
+    abs_metrics(window, grid, ms)
+    energy_metrics(window, grid, est, wh, vehicle, has_pressure, ms)
+    notes = list(ev.notes)
+    if ev.t_start_s - ev.t_calib_start_s < SHORT_CALIBRATION_S:
+        notes.append(f"only {ev.t_start_s - ev.t_calib_start_s:.2f} s of free rolling before braking to calibrate "
+                     "the IMU offset on: the speed estimate leans on the standstill at the end")
+    if fr is not None:
+        notes.append(f"friction: {fr.reason}")
+    if not stopped:
+        notes.append(f"released at {ms.values['final_speed_kmh']:.1f} km/h before standstill")
+    values = {name: ms.values.get(name) for name in METRIC_NAMES}
+    return EventResult(ev, values, ms.unavailable, _series(grid, est, wh), t_end, notes)
+
+
+def analyse_log(log: LogData, vehicle: Vehicle | None = None, criteria: Mapping[str, Criterion] | None = None,
+                *, events: EventSettings = EventSettings(), speed: SpeedSettings = SpeedSettings()) -> AnalysisResult:
+    """Find the braking events of ``log``, estimate and measure each, judge ``criteria``.
+
+    The vehicle comes from the log's metadata when it is a brakelab log, else ``vehicle``.
+    """
+    veh, source, warnings = vehicle_for(log, vehicle)
+    warnings = list(log.warnings) + warnings
+    signals = align_latency({k: s for k, s in log.signals.items() if len(s)}, veh)
+    found = find_events(signals, veh, events) if signals else []
+    results: list[EventResult] = []
+    rejected = [e for e in found if not e.accepted]
+    said = any(w.startswith("nothing to analyse") for w in warnings)
+    if not signals and not said:
+        warnings.append("nothing to analyse: the log holds none of the quantities brakelab needs")
+    elif signals and not found:
+        warnings.append("nothing to analyse: no braking event found (no actuation or deceleration above threshold)")
+    t_end = max(float(s.t_s[-1]) for s in signals.values()) if signals else 0.0
+    for ev in (e for e in found if e.accepted):
+        res = analyse_event(signals, ev, veh, t_end, events, speed)
+        if criteria:
+            res.verdicts = evaluate_criteria(criteria, res.metrics)
+        results.append(res)
+    if found and not results:
+        warnings.append("nothing to analyse: every braking event was rejected (see the reasons)")
+    return AnalysisResult(path=log.path, sha256=log.sha256, vehicle=veh, vehicle_source=source, events=results,
+                          rejected=rejected, warnings=warnings)
+
+
+def truth_columns(series: pd.DataFrame, log: LogData) -> pd.DataFrame:
+    """Validation helper: ``series`` with the log's ground truth interpolated at its times
+    (columns ``truth:<topic.field>``). Never used by the analysis itself."""
+    out = series.copy()
+    t = series["t_s"].to_numpy()
+    for name, sig in sorted(log.truth.items()):
+        if len(sig) < 2:
+            continue
+        values = np.asarray(sig.values, dtype=float)
+        columns = [(name, values)] if values.ndim == 1 else [(f"{name}[{j}]", values[:, j]) for j in range(values.shape[1])]
+        for col, y in columns:
+            out[f"truth:{col}"] = np.interp(t, sig.t_s, y, left=np.nan, right=np.nan)
+    return out
+
+
+def truth_comparison(result: AnalysisResult, log: LogData) -> list[dict[str, float | None]]:
+    """Validation helper: per event, the estimation errors against the log's ground truth.
+
+    ``v_rmse_mps`` and ``a_rmse_mps2`` over [start, end] (the deceleration also while the true
+    speed is above 0.1 m/s, ``a_rmse_moving_mps2``: the standstill step falls between two IMU
+    samples), slip errors while the true speed is above 3 m/s (``slip_p99``, ``slip_max``,
+    ``slip_rms``) and, for a log whose metadata holds the simulator's truth metrics (its first
+    braking), the relative errors of stopping distance, MFDD and (when observable) peak mu.
+    """
+    out = []
+    truth_metrics = log.metadata.get("truth_metrics") if isinstance(log.metadata, dict) else None
+    for k, ev in enumerate(result.events):
+        df = truth_columns(ev.series, log)
+        t = df["t_s"].to_numpy()
+        inside = (t >= ev.event.t_start_s) & (t <= ev.t_end_s)
+        row: dict[str, float | None] = {}
+        if "truth:/truth/vehicle.v_mps" in df:
+            vt = df["truth:/truth/vehicle.v_mps"].to_numpy()
+            at = df["truth:/truth/vehicle.a_mps2"].to_numpy()
+            ev_ = df["v_est_mps"].to_numpy() - vt
+            ea = df["a_est_mps2"].to_numpy() - at
+            row["v_rmse_mps"] = float(np.sqrt(np.nanmean(ev_[inside] ** 2)))
+            row["a_rmse_mps2"] = float(np.sqrt(np.nanmean(ea[inside] ** 2)))
+            moving = inside & (vt > 0.1)
+            row["a_rmse_moving_mps2"] = float(np.sqrt(np.nanmean(ea[moving] ** 2))) if moving.any() else None
+            fast = inside & (vt > 3.0)
+            errs = [np.abs(df[f"slip_{w}"].to_numpy() - df[f"truth:/truth/wheels.slip[{i}]"].to_numpy())[fast]
+                    for i, w in enumerate(WHEELS) if f"slip_{w}" in df and f"truth:/truth/wheels.slip[{i}]" in df]
+            e = np.concatenate(errs) if errs else np.array([])
+            e = e[np.isfinite(e)]
+            row.update(slip_p99=float(np.percentile(e, 99)) if e.size else None,
+                       slip_max=float(np.max(e)) if e.size else None,
+                       slip_rms=float(np.sqrt(np.mean(e**2))) if e.size else None)
+        if k == 0 and isinstance(truth_metrics, dict):
+            for name in ("stopping_distance_m", "mfdd_mps2", "time_to_stop_s", "initial_speed_kmh"):
+                a, b = ev.metrics.get(name), truth_metrics.get(name)
+                row[f"{name}_rel_err"] = (a / b - 1.0) if a is not None and b else None
+        mu_t = log.truth.get("/truth/vehicle.mu_surface_peak")
+        if mu_t is not None and len(mu_t) and ev.metrics.get("mu_peak_est") is not None:
+            truth_mu = float(np.interp(ev.event.t_start_s, mu_t.t_s, mu_t.values))
+            row["mu_truth"] = truth_mu
+            row["mu_peak_rel_err"] = ev.metrics["mu_peak_est"] / truth_mu - 1.0
+        out.append(row)
+    return out

@@ -1,0 +1,152 @@
+"""``brakelab analyse LOG...``: braking events, estimates and metrics of each log, with criteria.
+
+Exit codes: 0 done (and every criterion passed), 1 a criterion failed or was unavailable,
+2 bad input (a log that cannot be read, a bad mapping, vehicle or criteria file).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import typer
+from pydantic import ValidationError
+from rich.table import Table
+
+from brakelab.analysis.metrics import METRIC_NAMES
+from brakelab.analysis.pipeline import AnalysisResult, analyse_log
+from brakelab.campaign.criteria import Criterion
+from brakelab.cli.common import EXIT_BAD_INPUT, EXIT_FAILED, console, err_console, handle_errors
+from brakelab.cli.inspect import _progress
+from brakelab.errors import BrakelabDataError, BrakelabInputError, did_you_mean
+from brakelab.io.analysis_output import analysis_document, event_record, metrics_csv, write_analysis
+from brakelab.io.campaign_file import read_campaign_file
+from brakelab.io.log_reader import read_log
+from brakelab.io.mapping import load_mapping
+from brakelab.io.validation import raise_for_validation
+from brakelab.io.vehicle_file import load_vehicle
+
+FORMATS = ("table", "json", "csv")
+
+
+def load_criteria(path: str | Path) -> dict[str, Criterion]:
+    """Criteria from a YAML file: ``{metric: {max: x, min: y, equals: v, source: "..."}}``, at
+    the top level or under a ``criteria:`` key (the form of a campaign's criteria)."""
+    source = read_campaign_file(path)
+    data = source.data
+    prefix: tuple = ()
+    if isinstance(data, dict) and set(data) == {"criteria"}:
+        data, prefix = data["criteria"], ("criteria",)
+    if not isinstance(data, dict) or not data:
+        raise BrakelabInputError("a criteria file is a mapping of metric names to limits", file=source.label,
+                                 expected="{metric: {max: ..., min: ..., equals: ..., source: ...}}")
+    out: dict[str, Criterion] = {}
+    for name, spec in data.items():
+        loc = prefix + (name,)
+        if name not in METRIC_NAMES:
+            raise source.error("unknown metric", loc,
+                               suggestion=did_you_mean(str(name), METRIC_NAMES) or "metrics: " + ", ".join(METRIC_NAMES))
+        try:
+            out[name] = Criterion.model_validate(spec)
+        except ValidationError as err:
+            try:
+                raise_for_validation(err, Criterion, file=source.label,
+                                     line_of=lambda sub, loc=loc: source.line_of(loc + tuple(sub)))
+            except BrakelabInputError as exc:  # name the metric in the field
+                field = ".".join(str(p) for p in loc) + (f".{exc.field}" if exc.field != "(top level)" else "")
+                raise BrakelabInputError(exc.message, file=exc.file, field=field, expected=exc.expected,
+                                         found=exc.found, suggestion=exc.suggestion, line=exc.line) from None
+    return out
+
+
+def _fmt(value: Any) -> str:
+    if value is None:
+        return "n/a"
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, float):
+        return f"{value:.4g}"
+    if isinstance(value, list):
+        return ",".join(map(str, value)) or "none"
+    return str(value)
+
+
+def _print_table(result: AnalysisResult) -> None:
+    console.print(f"log: {result.path}  sha256: {result.sha256[:16]}...  vehicle: {result.vehicle.name} "
+                  f"({result.vehicle_source})", highlight=False)
+    for warning in result.warnings:
+        console.print(f"[yellow]warning:[/yellow] {warning}", highlight=False, soft_wrap=True)
+    for ev in result.rejected:
+        console.print(f"[yellow]rejected[/yellow] braking at {ev.t_start_s:.3f} s ({ev.trigger}): {ev.reason}",
+                      highlight=False, soft_wrap=True)
+    if not result.events:
+        return
+    records = [event_record(k, e) for k, e in enumerate(result.events)]
+    table = Table(title="braking events", title_justify="left")
+    table.add_column("metric")
+    for rec in records:
+        table.add_column(f"event {rec['event']} ({rec['trigger']}, {rec['t_start_s']:.2f} s)", justify="right")
+    for name in METRIC_NAMES:
+        table.add_row(name, *[_fmt(rec[name]) for rec in records])
+    console.print(table)
+    for rec in records:
+        for note in rec["notes"]:
+            console.print(f"event {rec['event']}: {note}", highlight=False, soft_wrap=True)
+        for v in rec.get("criteria", []):
+            colour = "green" if v["status"] == "pass" else "red"
+            src = f" ({v['source']})" if v["source"] else ""
+            console.print(f"event {rec['event']}: [{colour}]{v['status']}[/{colour}] {v['metric']} {v['limit']}{src}: "
+                          f"{v['message']}", highlight=False, soft_wrap=True)
+
+
+def register(app: typer.Typer) -> None:
+    @app.command("analyse")
+    @handle_errors
+    def analyse_cmd(
+        logs: list[Path] = typer.Argument(..., help="MCAP files or rosbag2 directories.", show_default=False),
+        mapping: str = typer.Option(None, "--mapping", "-m",
+                                    help="Mapping file or bundled mapping name (default: brakelab's own logs)."),
+        vehicle: str = typer.Option(None, "--vehicle",
+                                    help="Built-in vehicle or vehicle YAML file, for logs without brakelab metadata "
+                                         "[default: fenice]."),
+        out: Path = typer.Option(None, "--out", help="Write JSON, CSV and per-event time series here."),
+        fmt: str = typer.Option("table", "--format", help="table, json (one object per log) or csv."),
+        criteria_file: Path = typer.Option(None, "--criteria", help="YAML file of criteria on the metrics."),
+        force: bool = typer.Option(False, "--force", help="Replace existing output files."),
+    ) -> None:
+        """Find braking events, estimate speed, slip and friction, and measure each event."""
+        if fmt not in FORMATS:
+            raise BrakelabInputError("unknown output format", field="--format", expected=" or ".join(FORMATS),
+                                     found=fmt, suggestion=did_you_mean(fmt, FORMATS))
+        chosen = load_mapping(mapping) if mapping else None
+        given = load_vehicle(vehicle) if vehicle else None
+        fallback = given or load_vehicle("fenice")
+        criteria = load_criteria(criteria_file) if criteria_file else None
+        results: list[AnalysisResult] = []
+        bad = False
+        for path in logs:
+            try:
+                with _progress(path, fmt == "table" and err_console.is_terminal) as progress:
+                    log = read_log(path, chosen, progress=progress)
+                # a brakelab log records its vehicle: the default is only for logs that do not
+                veh = given if (given is not None or log.metadata.get("vehicle")) else fallback
+                result = analyse_log(log, veh, criteria)
+            except (BrakelabDataError, BrakelabInputError) as exc:
+                err_console.print(f"[bold red]error:[/bold red] {exc}", highlight=False, soft_wrap=True)
+                bad = True
+                continue
+            results.append(result)
+            if fmt == "json":
+                typer.echo(json.dumps(analysis_document(result), allow_nan=False))
+            elif fmt == "table":
+                _print_table(result)
+        if fmt == "csv":
+            typer.echo(metrics_csv(results), nl=False)
+        if out is not None and results:
+            for written in write_analysis(results, out, overwrite=force):
+                err_console.print(f"wrote {written}", highlight=False)
+        if bad:
+            raise typer.Exit(EXIT_BAD_INPUT)
+        if criteria and not all(r.passed and r.events for r in results):
+            raise typer.Exit(EXIT_FAILED)

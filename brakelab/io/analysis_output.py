@@ -1,0 +1,120 @@
+"""Write the results of ``brakelab analyse``: metrics as JSON and CSV, per-event time series as
+CSV, into an output directory.
+
+One log gives ``<name>.analysis.json`` (the document of :func:`analysis_document`),
+``<name>.metrics.csv`` (one row per event) and ``<name>.event<k>.csv`` (estimates next to the
+measurements on the analysis grid, one row per grid point). Numbers are written with 10
+significant digits (JSON) or ``%.9g`` (CSV), NaN as null / empty: the same inputs give the
+same bytes. Files are written atomically and never over an existing file unless asked.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+from collections.abc import Iterable
+from pathlib import Path
+from typing import Any
+
+from brakelab.analysis.metrics import METRIC_NAMES
+from brakelab.analysis.pipeline import AnalysisResult, EventResult
+from brakelab.report.files import write_files
+from brakelab.report.results import plain  # JSON-ready values, floats at 12 significant digits
+
+CSV_FLOAT_FORMAT = "%.9g"
+EVENT_COLUMNS = ("event", "t_start_s", "t_end_s", "trigger")
+
+
+def event_record(index: int, ev: EventResult) -> dict[str, Any]:
+    """One event of the JSON document: its metrics, then where and why."""
+    rec: dict[str, Any] = {"event": index, "t_start_s": ev.event.t_start_s, "t_end_s": ev.t_end_s,
+                           "trigger": ev.event.trigger}
+    rec.update({name: ev.metrics.get(name) for name in METRIC_NAMES})
+    rec["unavailable"] = dict(ev.unavailable)
+    rec["notes"] = list(ev.notes)
+    if ev.verdicts:
+        rec["criteria"] = [{"metric": v.metric, "limit": v.criterion.describe(), "source": v.criterion.source,
+                            "value": v.value, "status": v.status, "message": v.message} for v in ev.verdicts]
+    return plain(rec)
+
+
+def analysis_document(result: AnalysisResult) -> dict[str, Any]:
+    """The JSON object of one log: ``{"brakelab_version", "log": {"path", "sha256"},
+    "events": [{metric: value, ...}], ...}`` with the vehicle used, rejected events, warnings
+    and, when criteria were given, whether they all passed."""
+    doc: dict[str, Any] = {
+        "brakelab_version": result.brakelab_version,
+        "log": {"path": result.path, "sha256": result.sha256},
+        "vehicle": {"name": result.vehicle.name, "source": result.vehicle_source},
+        "events": [event_record(k, e) for k, e in enumerate(result.events)],
+        "rejected_events": [{"t_start_s": e.t_start_s, "trigger": e.trigger, "reason": e.reason} for e in result.rejected],
+        "warnings": list(result.warnings),
+    }
+    if result.verdicts:
+        doc["criteria_passed"] = result.passed
+    return plain(doc)
+
+
+def _cell(value: Any) -> str:
+    if value is None:
+        return ""
+    if isinstance(value, (list, tuple)):
+        return ",".join(str(v) for v in value)
+    if isinstance(value, float):
+        return CSV_FLOAT_FORMAT % value if math.isfinite(value) else ""
+    return str(value)
+
+
+def metrics_csv(results: Iterable[AnalysisResult]) -> str:
+    """One CSV row per event of each log: log path, sha256, event, times, trigger, metrics."""
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(("log", "sha256", *EVENT_COLUMNS, *METRIC_NAMES))
+    for result in results:
+        for k, ev in enumerate(result.events):
+            rec = event_record(k, ev)
+            writer.writerow([result.path, result.sha256] + [_cell(rec[c]) for c in EVENT_COLUMNS + METRIC_NAMES])
+    return buf.getvalue()
+
+
+def series_csv(ev: EventResult) -> str:
+    """The event's time series as CSV (booleans as 0/1, NaN empty)."""
+    df = ev.series.copy()
+    for col in df.columns:
+        if df[col].dtype == bool:
+            df[col] = df[col].astype(int)
+    return df.to_csv(index=False, float_format=CSV_FLOAT_FORMAT, lineterminator="\n")
+
+
+def output_stem(path: str) -> str:
+    """File name stem for a log: ``runs/r1.mcap`` -> ``r1``, ``bags/bag1/`` -> ``bag1``."""
+    p = Path(path.rstrip("/\\"))
+    return p.stem if p.suffix == ".mcap" else p.name
+
+
+def analysis_files(result: AnalysisResult, stem: str) -> dict[str, bytes]:
+    """File name -> content of one log's outputs."""
+    files = {
+        f"{stem}.analysis.json": (json.dumps(analysis_document(result), indent=2, allow_nan=False) + "\n").encode(),
+        f"{stem}.metrics.csv": metrics_csv([result]).encode(),
+    }
+    for k, ev in enumerate(result.events):
+        files[f"{stem}.event{k}.csv"] = series_csv(ev).encode()
+    return files
+
+
+def unique_stems(results: list[AnalysisResult]) -> list[str]:
+    """Output stems of several logs; logs whose names clash get the first 8 hex of their hash."""
+    stems = [output_stem(r.path) for r in results]
+    return [f"{s}-{r.sha256[:8]}" if stems.count(s) > 1 else s for s, r in zip(stems, results)]
+
+
+def write_analysis(results: list[AnalysisResult], out_dir: str | Path, *, overwrite: bool = False) -> list[Path]:
+    """Write every log's outputs into ``out_dir``. Nothing is written when any target exists
+    already (unless ``overwrite``)."""
+    files: dict[str, bytes] = {}
+    for result, stem in zip(results, unique_stems(results)):
+        files.update(analysis_files(result, stem))
+    return write_files(out_dir, files, overwrite=overwrite)

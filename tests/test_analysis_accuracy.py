@@ -1,0 +1,88 @@
+"""Accuracy of the analysis on simulated logs with the default sensor noise, against truth.
+
+Each case is simulated (``brakelab.simulation.engine.simulate``), written as a brakelab MCAP
+log, read back (``read_log``) and analysed (``analyse_log``) from the sensor topics only; the
+truth topics and the simulator's truth metrics of the log judge the result (issue 4):
+
+* speed RMSE <= 0.1 m/s over the event, lock-ups included, no GNSS;
+* deceleration RMSE <= 0.15 m/s^2 while the car moves (v > 0.1 m/s: the standstill step
+  itself falls between two IMU samples);
+* slip error (99th percentile) <= 0.02 while faster than 3 m/s;
+* stopping distance within 1 %, MFDD within 2 %;
+* peak mu within 5 % when the tyre reaches the peak (lock-up or ABS), on dry and wet; flagged
+  unobservable on gentle stops, where the reported lower bound stays below the truth.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from brakelab.analysis.pipeline import analyse_log, truth_comparison
+from brakelab.io.log_reader import read_log
+from brakelab.io.mcap_log import write_log
+from brakelab.io.vehicle_file import load_vehicle
+from brakelab.simulation.engine import simulate
+from brakelab.simulation.scenario import Scenario
+
+GENTLE = ({"t_s": 0.0, "value": 0.0}, {"t_s": 0.5, "value": 3.0})
+CASES: dict[str, tuple[dict, str]] = {  # name -> (scenario, what the tyre does)
+    "ebs_dry": ({}, "peak"),
+    "ebs_wet": ({"surface": "wet"}, "peak"),
+    "ebs_dry_abs": ({"abs": True}, "peak"),
+    "ebs_wet_abs": ({"surface": "wet", "abs": True}, "peak"),
+    "ebs_40kmh": ({"initial_speed_kmh": 40.0}, "peak"),
+    "demand_dry": ({"manoeuvre": "demand"}, "gentle"),
+    "gentle_wet": ({"manoeuvre": "demand", "surface": "wet", "demand_profile": GENTLE}, "gentle"),
+    "pedal_parallel": ({"manoeuvre": "pedal", "strategy": "parallel"}, "peak"),
+    "series_60kmh": ({"manoeuvre": "demand", "strategy": "series", "initial_speed_kmh": 60.0}, "gentle"),
+}
+
+
+@pytest.fixture(scope="module")
+def analysed(tmp_path_factory):
+    vehicle = load_vehicle("fenice")
+    out = {}
+    folder = tmp_path_factory.mktemp("accuracy")
+    for k, (name, (scenario, _)) in enumerate(CASES.items()):
+        result = simulate(vehicle, Scenario(**scenario), seed=100 + k)
+        log = read_log(write_log(result, folder / f"{name}.mcap"))
+        analysis = analyse_log(log)
+        out[name] = (analysis, truth_comparison(analysis, log))
+    return out
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_estimates_against_truth(analysed, name):
+    analysis, comparison = analysed[name]
+    assert len(analysis.events) == 1, [e.reason for e in analysis.rejected]
+    m, c = analysis.events[0].metrics, comparison[0]
+    assert c["v_rmse_mps"] <= 0.1
+    assert c["a_rmse_moving_mps2"] <= 0.15
+    assert c["slip_p99"] <= 0.02
+    assert abs(c["stopping_distance_m_rel_err"]) <= 0.01
+    assert abs(c["mfdd_mps2_rel_err"]) <= 0.02
+    if CASES[name][1] == "peak":
+        assert m["mu_observable"] is True, analysis.events[0].notes
+        assert abs(c["mu_peak_rel_err"]) <= 0.05
+    else:
+        assert m["mu_observable"] is False
+        assert m["mu_peak_est"] < c["mu_truth"]  # a lower bound, never a confident wrong number
+        assert m["braking_efficiency"] is None and "not observable" in analysis.events[0].unavailable["braking_efficiency"]
+
+
+def test_regen_energy_at_the_accumulator(analysed):
+    """Series blending regenerates: the energy from voltage x current matches the truth."""
+    analysis, _ = analysed["series_60kmh"]
+    m = analysis.events[0].metrics
+    assert m["energy_regen_j"] > 1000.0
+    assert 0.0 < m["regen_share"] < 1.0
+
+
+def test_lockup_flags_follow_the_truth(analysed):
+    analysis, _ = analysed["ebs_wet"]
+    m = analysis.events[0].metrics
+    assert m["all_wheels_locked"] is True and m["first_axle_locked"] == "front"
+    analysis, _ = analysed["demand_dry"]
+    assert analysis.events[0].metrics["lockup_order"] == []
+    analysis, _ = analysed["ebs_dry_abs"]
+    assert analysis.events[0].metrics["abs_cycles"] > 0

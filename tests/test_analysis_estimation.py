@@ -1,0 +1,126 @@
+"""Speed and acceleration filter on constructed signals with a closed-form truth.
+
+The car cruises, brakes at a constant deceleration to a stop with all wheels locked (they read
+zero while it slides) and stands still; the IMU reads a + offset - g pitch with the pitch of a
+static pitch gradient, and noise.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from brakelab.analysis.estimation import (Grid, SpeedSettings, align_latency, estimate_speed, resample,
+                                          standstill_mask)
+from brakelab.io.log_data import Signal
+from brakelab.io.vehicle_file import load_vehicle
+from brakelab.units import G_MPS2
+
+VEH = load_vehicle("fenice")
+R = VEH.wheels.rolling_radius_front_m
+K = np.deg2rad(VEH.chassis.pitch_gradient_deg_per_g)  # [rad/g]
+V0, D, T_BRAKE, OFFSET = 20.0, 10.0, 2.0, 0.3
+T_STOP = T_BRAKE + V0 / D
+
+
+def truth(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    v = np.clip(V0 - D * (t - T_BRAKE), 0.0, V0)
+    a = np.where((t >= T_BRAKE) & (t < T_STOP), -D, 0.0)
+    return v, a
+
+
+def signals(seed: int = 1, gyro: bool = True, gnss: bool = False, lock: bool = True) -> dict[str, Signal]:
+    rng = np.random.default_rng(seed)
+    t = np.arange(0.0, T_STOP + 1.0, 0.005)
+    v, a = truth(t)
+    pitch = np.zeros_like(t)  # first-order response (50 ms) to the static pitch K D / g
+    target = K * (-a) / G_MPS2
+    for k in range(1, t.size):
+        pitch[k] = pitch[k - 1] + (target[k] - pitch[k - 1]) * (1.0 - np.exp(-(t[k] - t[k - 1]) / 0.05))
+    out = {"accel_x_mps2": Signal(t, a + OFFSET - G_MPS2 * np.sin(pitch) + rng.normal(0, 0.05, t.size))}
+    if gyro:
+        out["pitch_rate_radps"] = Signal(t, np.gradient(pitch, t) + rng.normal(0, 0.002, t.size))
+    braking = (t >= T_BRAKE) & (t < T_STOP + 0.5)
+    wheel_v = np.where(braking & (t > T_BRAKE + 0.05), 0.0, v) if lock else v * np.where(braking, 0.9, 1.0)
+    for w in ("fl", "fr", "rl", "rr"):
+        out[f"wheel_speed_{w}_radps"] = Signal(t, wheel_v / R + rng.normal(0, 0.05, t.size))
+    out["brake_pressure_front_pa"] = Signal(t, np.where(braking, 80e5, 0.0))
+    out["brake_pressure_rear_pa"] = Signal(t, np.where(braking, 20e5, 0.0))
+    if gnss:
+        tg = np.arange(0.0, T_STOP + 1.0, 0.1)
+        out["gnss_speed_mps"] = Signal(tg, truth(tg)[0] + rng.normal(0, 0.05, tg.size))
+    return out
+
+
+def run(sig: dict[str, Signal]):
+    grid = resample(sig, 0.0, T_STOP + 1.0, 200.0)
+    est = estimate_speed(grid, VEH, slice(0, int(T_BRAKE * 200)))
+    v, a = truth(grid.t_s)
+    inside = (grid.t_s >= T_BRAKE) & (grid.t_s <= T_STOP)
+    return est, v, a, inside
+
+
+@pytest.mark.parametrize("gyro", [True, False])
+def test_dead_reckons_through_a_locked_slide(gyro):
+    est, v, a, inside = run(signals(gyro=gyro))
+    rmse = np.sqrt(np.mean((est.v_mps - v)[inside] ** 2))
+    assert rmse < 0.05, rmse
+    # the locked wheels were never believed while the car slid
+    assert not est.wheel_used[inside & (est.t_s > T_BRAKE + 0.1)].any()
+    moving = inside & (est.t_s > T_BRAKE + 0.05) & (est.t_s < T_STOP - 0.05)
+    assert np.sqrt(np.mean((est.a_mps2 - a)[moving] ** 2)) < 0.08  # the IMU noise is 0.05
+    # the offset is calibrated on the cruise and at standstill
+    assert est.bias_mps2[inside].mean() == pytest.approx(OFFSET, abs=0.02)
+
+
+def test_believing_the_locked_wheels_would_fail():
+    """The same data with the free-rolling test off (pressure missing, gate wide): the filter
+    follows the locked wheels and the error is large, so the test above can fail."""
+    sig = signals()
+    del sig["brake_pressure_front_pa"], sig["brake_pressure_rear_pa"]
+    grid = resample(sig, 0.0, T_STOP + 1.0, 200.0)
+    est = estimate_speed(grid, VEH, slice(0, 400), SpeedSettings(gate_sigma=1e6, wheel_accel_margin_mps2=1e6))
+    v, _ = truth(grid.t_s)
+    inside = (grid.t_s >= T_BRAKE) & (grid.t_s <= T_STOP)
+    assert np.sqrt(np.mean((est.v_mps - v)[inside] ** 2)) > 1.0
+
+
+def test_gate_and_inflation_refuse_locked_wheels_without_pressure_channels():
+    sig = signals()
+    del sig["brake_pressure_front_pa"], sig["brake_pressure_rear_pa"]
+    est, v, _, inside = run(sig)
+    assert np.sqrt(np.mean((est.v_mps - v)[inside] ** 2)) < 0.1
+
+
+def test_gnss_speed_is_fused():
+    est, v, _, inside = run(signals(gnss=True, seed=2))
+    assert np.sqrt(np.mean((est.v_mps - v)[inside] ** 2)) < 0.05
+
+
+def test_slipping_wheels_under_pressure_are_not_used():
+    est, v, _, inside = run(signals(lock=False))  # wheels read 10 % low while braked
+    assert np.sqrt(np.mean((est.v_mps - v)[inside] ** 2)) < 0.05
+
+
+def test_standstill_is_found_after_the_stop_only():
+    sig = signals()
+    grid = resample(sig, 0.0, T_STOP + 1.0, 200.0)
+    still = standstill_mask(grid, grid.get("accel_x_mps2") - OFFSET, 0.0, VEH, SpeedSettings())
+    first = grid.t_s[np.argmax(still)]
+    settle = SpeedSettings().still_settle_s
+    assert T_STOP + settle <= first <= T_STOP + settle + 0.05
+    assert not still[grid.t_s < T_STOP].any()
+
+
+def test_latency_alignment_and_dropouts():
+    t = np.arange(0.0, 1.0, 0.005)
+    sig = {"wheel_speed_fl_radps": Signal(t, t.copy()), "accel_x_mps2": Signal(t, t.copy())}
+    aligned = align_latency(sig, VEH)
+    assert aligned["wheel_speed_fl_radps"].t_s[0] == pytest.approx(-VEH.sensors.wheel_speed.latency_s)
+    assert aligned["accel_x_mps2"].t_s[0] == pytest.approx(-VEH.sensors.imu_accel.latency_s)
+    keep = (t < 0.4) | (t > 0.6)  # a 0.2 s dropout is not bridged
+    g = resample({"wheel_speed_fl_radps": Signal(t[keep], t[keep])}, 0.0, 0.99, 200.0)
+    y = g.get("wheel_speed_fl_radps")
+    assert np.isnan(y[(g.t_s > 0.43) & (g.t_s < 0.57)]).all()
+    assert np.allclose(y[g.t_s < 0.39], g.t_s[g.t_s < 0.39])
+    assert isinstance(g, Grid) and len(g) == 199

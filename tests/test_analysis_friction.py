@@ -1,0 +1,77 @@
+"""Peak friction estimate on friction-used samples drawn from known Burckhardt curves."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from brakelab.analysis.friction import estimate_friction
+from brakelab.analysis.wheels import WheelEstimate
+from brakelab.io.vehicle_file import load_vehicle
+from brakelab.physics.tyre import SURFACES, burckhardt_mu, burckhardt_peak, load_factor
+
+VEH = load_vehicle("fenice")
+
+
+def wheels_from(slip: np.ndarray, surface: str, noise: float, seed: int, fz: float = 600.0) -> WheelEstimate:
+    """Four wheels following ``slip`` (n,) on ``surface``, friction used with noise, at load ``fz``."""
+    s = SURFACES[surface]
+    rng = np.random.default_rng(seed)
+    n = slip.size
+    lf = load_factor(fz, VEH.tyre.nominal_load_n, VEH.tyre.load_sensitivity)
+    mu = np.array([burckhardt_mu(x, s.c1, s.c2, s.c3, 0.0, 0.0) for x in slip]) * lf
+    mu4 = mu[:, None] + rng.normal(0.0, noise, (n, 4))
+    slip4 = np.repeat(slip[:, None], 4, axis=1)
+    fz4 = np.full((n, 4), fz)
+    zeros = np.zeros((n, 4))
+    return WheelEstimate(omega_radps=np.full((n, 4), 50.0), alpha_radps2=zeros, slip_kinematic=slip4, slip=slip4,
+                         brake_torque_nm=zeros, regen_torque_nm=zeros, fx_n=mu4 * fz4, fx_from_torque=np.ones((n, 4), bool),
+                         fz_n=fz4, mu_used=mu4, locked=slip4 > 0.9, axle_force_n=np.zeros((n, 2)),
+                         axle_load_n=np.full((n, 2), 2 * fz), total_ground_force_n=np.zeros(n))
+
+
+@pytest.mark.parametrize("surface", ["fs_dry", "fs_wet", "asphalt_dry", "asphalt_wet"])
+def test_peak_found_when_the_tyre_passes_it(surface):
+    s = SURFACES[surface]
+    slip = np.linspace(0.0, 0.6, 300)
+    fr = estimate_friction(wheels_from(slip, surface, 0.02, seed=3), np.full(slip.size, 15.0), VEH)
+    true_peak = burckhardt_peak(s.c1, s.c2, s.c3)[1]
+    assert fr.observable, fr.reason
+    assert fr.mu_peak == pytest.approx(true_peak, rel=0.02)
+    assert abs(fr.mu_peak - true_peak) < 4 * fr.mu_peak_std
+    assert fr.slip_peak == pytest.approx(burckhardt_peak(s.c1, s.c2, s.c3)[0], abs=0.05)
+
+
+def test_gentle_braking_gives_a_lower_bound_not_a_peak():
+    slip = np.linspace(0.0, 0.03, 300)  # never near the peak slip (0.17)
+    s = SURFACES["fs_dry"]
+    fr = estimate_friction(wheels_from(slip, "fs_dry", 0.02, seed=4), np.full(slip.size, 15.0), VEH)
+    assert not fr.observable
+    assert "slip reached" in fr.reason
+    used = burckhardt_mu(0.03, s.c1, s.c2, s.c3, 0.0, 0.0)
+    assert fr.mu_peak == fr.mu_used_max
+    assert used - 0.05 < fr.mu_peak < burckhardt_peak(s.c1, s.c2, s.c3)[1]
+
+
+def test_the_answer_does_not_depend_on_the_order_of_the_samples():
+    slip = np.concatenate([np.linspace(0.0, 0.5, 200), np.linspace(0.5, 0.05, 200)])
+    a = estimate_friction(wheels_from(slip, "fs_wet", 0.02, seed=5), np.full(slip.size, 15.0), VEH)
+    b = estimate_friction(wheels_from(slip[::-1], "fs_wet", 0.02, seed=5), np.full(slip.size, 15.0), VEH)
+    assert a.mu_peak == pytest.approx(b.mu_peak, rel=0.01)
+
+
+def test_load_sensitivity_is_removed():
+    """Heavily loaded wheels use less friction; the estimate is the surface at nominal load."""
+    slip = np.linspace(0.0, 0.6, 300)
+    s = SURFACES["fs_dry"]
+    wheels = wheels_from(slip, "fs_dry", 0.01, seed=6, fz=1000.0)
+    fr = estimate_friction(wheels, np.full(slip.size, 15.0), VEH)
+    assert fr.mu_peak == pytest.approx(burckhardt_peak(s.c1, s.c2, s.c3)[1], rel=0.02)
+    assert wheels.mu_used.max() < 0.98 * fr.mu_peak  # what the loaded tyre used is below the nominal peak
+    assert fr.mu_used_max == pytest.approx(fr.mu_peak, rel=0.02)  # ... and the lower bound is at nominal load
+
+
+def test_slow_samples_are_not_used():
+    slip = np.linspace(0.0, 0.6, 300)
+    fr = estimate_friction(wheels_from(slip, "fs_dry", 0.02, seed=7), np.full(slip.size, 2.0), VEH)
+    assert not fr.observable and fr.samples == 0

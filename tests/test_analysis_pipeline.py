@@ -1,0 +1,130 @@
+"""analyse_log on real (simulated) logs: the vehicle it uses, missing channels, logs with nothing
+to analyse, criteria, foreign (mapped) logs, determinism and random channel loss."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import random
+
+import numpy as np
+import pytest
+
+from brakelab.analysis.metrics import METRIC_NAMES
+from brakelab.analysis.pipeline import analyse_log
+from brakelab.campaign.criteria import Criterion
+from brakelab.errors import BrakelabInputError
+from brakelab.io.analysis_output import analysis_document
+from brakelab.io.log_data import Signal
+from brakelab.io.log_reader import read_log
+from brakelab.io.mcap_log import write_log
+from brakelab.io.vehicle_file import load_vehicle
+from brakelab.simulation.engine import simulate
+from brakelab.simulation.scenario import Scenario
+
+FENICE = load_vehicle("fenice")
+
+
+@pytest.fixture(scope="module")
+def regen_log(tmp_path_factory):
+    """A demand stop with series regeneration, GNSS logged."""
+    result = simulate(FENICE, Scenario(manoeuvre="demand", strategy="series", gnss=True), seed=7)
+    return read_log(write_log(result, tmp_path_factory.mktemp("logs") / "regen.mcap"))
+
+
+def _without(log, *names):
+    return dataclasses.replace(log, signals={k: v for k, v in log.signals.items() if k not in names})
+
+
+def test_every_metric_is_a_value_or_unavailable_with_a_reason(regen_log):
+    (ev,) = analyse_log(regen_log).events
+    assert set(ev.metrics) == set(METRIC_NAMES)
+    for name, value in ev.metrics.items():
+        assert value is not None or ev.unavailable.get(name), name
+    assert ev.metrics["energy_regen_j"] > 0 and ev.metrics["stopped"] is True
+
+
+@pytest.mark.parametrize("dropped, metric, words", [
+    (("brake_pressure_front_pa", "brake_pressure_rear_pa"), "mu_peak_est", "pressure"),
+    (("brake_pressure_front_pa", "brake_pressure_rear_pa"), "adhesion_utilisation_front", "pressure"),
+    (("battery_voltage_v", "battery_current_a"), "energy_regen_j", "accumulator"),
+    (("demand_decel_mps2", "pedal_travel", "ebs_triggered"), "reaction_time_s", "demand"),
+    (("accel_x_mps2",), "stopping_distance_m", "IMU"),
+])
+def test_missing_channels_make_metrics_unavailable_with_the_reason(regen_log, dropped, metric, words):
+    (ev,) = analyse_log(_without(regen_log, *dropped)).events
+    assert ev.metrics[metric] is None
+    assert words in ev.unavailable[metric]
+
+
+def test_the_log_records_its_vehicle(tmp_path):
+    heavy = FENICE.model_copy(update={"chassis": FENICE.chassis.model_copy(update={"mass_kg": 320.0})})
+    log = read_log(write_log(simulate(heavy, Scenario(), seed=2), tmp_path / "heavy.mcap"))
+    result = analyse_log(log, FENICE)
+    assert result.vehicle.chassis.mass_kg == 320.0 and result.vehicle_source == "log metadata"
+    assert any("instead of the one given" in w for w in result.warnings)
+    # the kinetic energy uses the recorded mass (eq. 2.4)
+    v0 = result.events[0].metrics["initial_speed_kmh"] / 3.6
+    assert result.events[0].metrics["energy_kinetic_j"] == pytest.approx(0.5 * 320.0 * v0**2)
+
+
+def test_a_mapped_log_needs_a_vehicle_and_then_gives_the_same_answers(regen_log):
+    foreign = dataclasses.replace(regen_log, source="mapped", metadata={}, truth={})
+    with pytest.raises(BrakelabInputError, match="vehicle"):
+        analyse_log(foreign)
+    a = analyse_log(regen_log).events[0].metrics
+    b = analyse_log(foreign, FENICE).events[0].metrics
+    assert a == b
+
+
+def test_criteria_are_judged_on_each_event(regen_log):
+    criteria = {"stopping_distance_m": Criterion(max=60.0, source="test"),
+                "mean_decel_mps2": Criterion(min=50.0),
+                "mu_peak_std": Criterion(max=1.0)}
+    result = analyse_log(regen_log, criteria=criteria)
+    statuses = {v.metric: v.status for v in result.verdicts}
+    assert statuses == {"stopping_distance_m": "pass", "mean_decel_mps2": "fail", "mu_peak_std": "pass"}
+    assert result.passed is False
+
+
+def test_analysis_is_deterministic(regen_log):
+    one = json.dumps(analysis_document(analyse_log(regen_log)))
+    two = json.dumps(analysis_document(analyse_log(regen_log)))
+    assert one == two
+
+
+def test_conformance_and_rosbag2_files_have_nothing_to_analyse(shared_data):
+    files = sorted((shared_data / "mcap-conformance").rglob("*.mcap"))[::8]
+    files += sorted((shared_data / "rosbag2").rglob("*.mcap"))
+    assert len(files) > 60
+    for path in files:
+        result = analyse_log(read_log(path), FENICE)
+        assert result.events == [] and result.rejected == []
+        assert any(w.startswith("nothing to analyse") for w in result.warnings), (path, result.warnings)
+
+
+def test_a_log_without_braking_says_so(regen_log):
+    cruise = {k: Signal(v.t_s[v.t_s < 0.45], v.values[v.t_s < 0.45]) for k, v in regen_log.signals.items()}
+    result = analyse_log(dataclasses.replace(regen_log, signals=cruise))
+    assert result.events == [] and result.rejected == []
+    assert any("no braking event" in w for w in result.warnings)
+
+
+def test_random_channel_loss_and_truncation_never_raise(regen_log):
+    """Seeded: drop channels, cut them short, put NaN in; the analysis reports, never raises."""
+    rng = random.Random(4)
+    names = sorted(regen_log.signals)
+    for _ in range(40):
+        signals = {}
+        for name in (n for n in names if rng.random() > 0.3):
+            sig = regen_log.signals[name]
+            t0, t1 = (rng.uniform(-1.0, 2.0), rng.uniform(0.5, 5.0)) if rng.random() < 0.3 else (-1.0, 99.0)
+            keep = (sig.t_s >= t0) & (sig.t_s <= t1)
+            values = sig.values[keep].copy()
+            if values.size and rng.random() < 0.2:
+                values[rng.randrange(values.size)] = np.nan
+            signals[name] = Signal(sig.t_s[keep], values)
+        result = analyse_log(dataclasses.replace(regen_log, signals=signals), FENICE)
+        json.dumps(analysis_document(result), allow_nan=False)
+        for ev in result.events:
+            assert all(v is not None or ev.unavailable.get(k) for k, v in ev.metrics.items())

@@ -1,0 +1,116 @@
+"""Per-wheel torques, forces, loads and slip against closed forms (seed eq. 2.10, 2.12, 2.13)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from brakelab.analysis.estimation import Grid, SpeedEstimate
+from brakelab.analysis.wheels import Curve, axle_loads, transient_slip, wheel_estimate
+from brakelab.io.vehicle_file import load_vehicle
+from brakelab.physics.closed_form import axle_loads as closed_axle_loads
+from brakelab.physics.motion import drag_force
+from brakelab.units import G_MPS2
+
+VEH = load_vehicle("fenice")
+DRY = Curve(1.872, 30.0, 0.35)
+DT = 0.005
+
+
+def _estimate(t, v, a) -> SpeedEstimate:
+    n = len(t)
+    z = np.zeros(n)
+    return SpeedEstimate(t_s=t, v_mps=v, a_mps2=a, bias_mps2=z, v_std_mps=z, a_std_mps2=z, f_corr_mps2=a,
+                         v_wheel_mps=v, wheel_used=np.zeros(n, bool), standstill=np.zeros(n, bool), imu_gain=1.0)
+
+
+def _grid(t, omega, p_front, p_rear, motor=None) -> Grid:
+    ch = {f"wheel_speed_{w}_radps": omega[:, i] for i, w in enumerate(("fl", "fr", "rl", "rr"))}
+    ch["brake_pressure_front_pa"] = p_front
+    ch["brake_pressure_rear_pa"] = p_rear
+    if motor is not None:
+        ch["motor_torque_rl_nm"] = ch["motor_torque_rr_nm"] = motor
+    return Grid(t_s=t, dt_s=DT, channels=ch)
+
+
+def test_fx_from_pressure_regen_and_wheel_deceleration_eq_2_10():
+    t = np.arange(0.0, 1.0, DT)
+    n = t.size
+    alpha = -40.0  # every wheel decelerates at 40 rad/s^2 [rad/s^2]
+    omega = np.column_stack([80.0 + alpha * t] * 4)
+    p_f, p_r = np.full(n, 50e5), np.full(n, 20e5)
+    motor = np.full(n, -10.0)  # regenerating 10 N m at each rear motor shaft
+    v = omega[:, 0] * VEH.wheels.rolling_radius_front_m / 0.95  # 5 % slip
+    we = wheel_estimate(_grid(t, omega, p_f, p_r, motor), _estimate(t, v, np.full(n, alpha * 0.203)), VEH, DRY)
+    b, m, w = VEH.brakes, VEH.motor, VEH.wheels
+    # caliper gain written out from the vehicle file (FENICE: 6.74 N m/bar)
+    piston_area = b.caliper_pistons / 2 * math.pi * b.caliper_piston_diameter_m**2 / 4  # one side
+    gain = 2 * b.pad_friction * piston_area * b.pad_effective_radius_m
+    assert gain * 1e5 == pytest.approx(6.74, abs=0.01)
+    k = n // 2
+    om = omega[k, 0]
+    pad = 1.0 - b.pad_friction_speed_coefficient_spm * om * b.pad_effective_radius_m
+    sign = om / math.sqrt(om**2 + b.regular_sign_scale_radps**2)
+    t_front = gain * 50e5 * pad * sign
+    t_rear = min(gain * 20e5 * pad, b.max_torque_rear_nm) * sign
+    regen = 10.0 * m.reduction_ratio / m.gearbox_efficiency  # the gearbox loss adds to the retarding torque
+    drag = m.driveline_drag_torque_nm * sign + m.driveline_viscous_nms * om
+    i_rear = w.spin_inertia_rear_kgm2 + m.rotor_inertia_kgm2 * m.reduction_ratio**2
+    assert we.brake_torque_nm[k, 0] == pytest.approx(t_front, rel=1e-9)
+    assert we.brake_torque_nm[k, 2] == pytest.approx(t_rear, rel=1e-9)
+    assert we.fx_n[k, 0] == pytest.approx((t_front + w.spin_inertia_front_kgm2 * alpha) / w.rolling_radius_front_m, rel=1e-6)
+    assert we.fx_n[k, 2] == pytest.approx((t_rear + regen + drag + i_rear * alpha) / w.rolling_radius_rear_m, rel=1e-6)
+    assert we.fx_from_torque[k].all()
+
+
+def test_front_torque_is_capped_at_its_limit():
+    t = np.arange(0.0, 0.2, DT)
+    omega = np.full((t.size, 4), 100.0)
+    we = wheel_estimate(_grid(t, omega, np.full(t.size, 200e5), np.zeros(t.size)),
+                        _estimate(t, np.full(t.size, 20.3), np.zeros(t.size)), VEH, DRY)
+    assert np.allclose(we.brake_torque_nm[:, 0], VEH.brakes.max_torque_front_nm * 100 / math.sqrt(100**2 + 1))
+
+
+def test_loads_follow_eq_2_13_with_the_estimated_deceleration():
+    t = np.arange(0.0, 0.1, DT)
+    v = np.full(t.size, 15.0)
+    a = np.full(t.size, -12.0)
+    loads, ground = axle_loads(_estimate(t, v, a), VEH)
+    c, ae = VEH.chassis, VEH.aero
+    drag = drag_force(15.0, ae.air_density_kgpm3, ae.drag_coefficient, ae.frontal_area_m2)
+    # eq. 2.13's h/L W/g Dx with the ground braking force m D - drag as W/g Dx
+    d_eff = (c.mass_kg * 12.0 - drag) / c.mass_kg
+    front, rear = closed_axle_loads(c.mass_kg, c.wheelbase_m, c.cg_to_front_axle_m, c.cg_height_m, d_eff)
+    assert loads[0, 0] == pytest.approx(front)
+    assert loads[0, 1] == pytest.approx(rear)
+    assert loads[0].sum() == pytest.approx(c.mass_kg * G_MPS2)
+    assert ground[0] == pytest.approx(c.mass_kg * 12.0 - drag)
+
+
+def test_transient_slip_settles_on_eq_2_12_and_lags_a_step():
+    t = np.arange(0.0, 1.0, DT)
+    v = np.full(t.size, 20.0)
+    s_kin = np.where(t < 0.5, 0.0, 0.05)
+    omega = np.column_stack([v * (1 - s_kin) / VEH.wheels.rolling_radius_front_m] * 4)
+    kappa = transient_slip(v, omega, VEH, DRY, DT)
+    assert kappa[-1, 0] == pytest.approx(0.05, abs=1e-4)
+    step = np.flatnonzero(t >= 0.5)[0]
+    # relaxation: sigma / V = 15 ms at low slip, so one step (5 ms) after it the state is well short
+    assert 0.005 < kappa[step, 0] < 0.04
+
+
+def test_held_wheels_take_their_force_from_the_vehicle_balance():
+    t = np.arange(0.0, 0.5, DT)
+    n = t.size
+    omega = np.column_stack([np.zeros(n), np.zeros(n), np.full(n, 70.0), np.full(n, 70.0)])  # fronts held
+    v = np.full(n, 15.0)
+    a = np.full(n, -14.0)
+    we = wheel_estimate(_grid(t, omega, np.full(n, 150e5), np.full(n, 10e5)), _estimate(t, v, a), VEH, DRY)
+    assert not we.fx_from_torque[:, :2].any() and we.fx_from_torque[:, 2:].all()
+    assert we.locked[:, :2].all() and not we.locked[:, 2:].any()
+    k = n // 2
+    total = we.total_ground_force_n[k]
+    assert we.axle_force_n[k].sum() == pytest.approx(total)
+    assert we.fx_n[k, 0] == pytest.approx((total - we.fx_n[k, 2] - we.fx_n[k, 3]) / 2)
