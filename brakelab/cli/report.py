@@ -1,0 +1,98 @@
+"""``brakelab report DIR``: analyse a campaign's logs, judge its criteria, compare with a
+baseline and write ``DIR/report/`` (HTML, Markdown, JSON, CSV, JUnit).
+
+Exit code 0 when every run ran and passed and nothing regressed, 1 otherwise, 2 for bad input
+(including a baseline from another campaign).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+from rich.console import Console
+
+from brakelab.cli.common import EXIT_FAILED, console, handle_errors, is_ci
+
+CI_HELP = (
+    "CI mode: plain output, and the Markdown summary appended to $GITHUB_STEP_SUMMARY when set (also on with CI=true)."
+)
+
+
+def print_outcome(outcome, out: Console) -> None:
+    """A few plain lines: verdict counts, regressions, files written."""
+    res = outcome.results
+    counts = res.verdict_counts
+    out.print(
+        f"{res.name}: {len(res.runs)} runs, {sum(r.passed for r in res.runs)} passed; criteria "
+        f"{counts['pass']} passed, {counts['fail']} failed, {counts['unavailable']} unavailable; "
+        f"{outcome.runs_in_error} runs in error",
+        highlight=False,
+    )
+    for r in res.runs:
+        for v in r.failed_criteria:
+            shown = "unavailable" if v.status == "unavailable" else f"{v.value}"
+            out.print(
+                f"  FAIL {r.id} {r.label()}: {v.name} = {shown}, limit {v.limit}"
+                + (f" ({v.source})" if v.source else ""),
+                highlight=False,
+                soft_wrap=True,
+            )
+        if r.error:
+            out.print(f"  ERROR {r.id} {r.label()}: {r.error}", highlight=False, soft_wrap=True)
+    if outcome.comparison is not None:
+        c = outcome.comparison
+        out.print(
+            f"baseline: {len(c.regressions)} regressions, {len(c.improvements)} improvements over "
+            f"{c.compared_runs} runs",
+            highlight=False,
+        )
+        for d in c.regressions[:20]:
+            out.print(
+                f"  REGRESSION {d.run_id} {d.run_label}: {d.metric} {d.old} -> {d.new} (tolerance {d.tolerance})",
+                highlight=False,
+                soft_wrap=True,
+            )
+        if len(c.regressions) > 20:
+            out.print(f"  ... {len(c.regressions) - 20} more in the report", highlight=False)
+    for rel in outcome.outputs:
+        out.print(f"wrote {outcome.out_dir / rel}", highlight=False)
+
+
+@handle_errors
+def report_command(
+    out_dir: Path = typer.Argument(..., help="Campaign output directory (holds manifest.json and runs/)."),
+    baseline: Path = typer.Option(None, "--baseline", help="Baseline: a campaign directory or a results.json."),
+    tolerance: Path = typer.Option(None, "--tolerance", help="Tolerance file (YAML) for the baseline comparison."),
+    formats: str = typer.Option(
+        "html,md,json,csv,junit", "--format", help="Comma-separated: html, md, json, csv, junit."
+    ),
+    runs: str = typer.Option(None, "--runs", help="Run ids to draw as well (comma-separated), or 'all'."),
+    jobs: int = typer.Option(None, "--jobs", help="Processes for analysis and plots (default: the number of cores)."),
+    ci: bool = typer.Option(False, "--ci", help=CI_HELP),
+) -> None:
+    """Write DIR/report/ and exit 1 if a run failed a criterion, did not run, or regressed."""
+    from brakelab.campaign.executors import make_backend
+    from brakelab.report.baseline import read_tolerances
+    from brakelab.report.build import github_summary_path, parse_formats, write_report
+
+    tolerances = read_tolerances(tolerance) if tolerance is not None else None
+    fmts = parse_formats(formats)
+    summary = github_summary_path(ci)
+    with make_backend(jobs) as backend:
+        outcome = write_report(
+            out_dir,
+            baseline=baseline,
+            tolerances=tolerances,
+            formats=fmts,
+            runs=runs,
+            summary_path=summary,
+            executor=backend.executor,
+        )
+    print_outcome(outcome, Console(color_system=None, highlight=False) if ci or is_ci() else console)
+    if outcome.exit_code:
+        raise typer.Exit(EXIT_FAILED)
+
+
+def register(app: typer.Typer) -> None:
+    app.command("report")(report_command)

@@ -1,0 +1,192 @@
+"""Assemble a campaign report: read the manifest and logs, analyse, judge, compare, write.
+
+:func:`write_report` is the library entry point (``brakelab report`` and the end of
+``brakelab run`` call it). Everything written depends only on the manifest, the logs, the
+baseline and the options, so the same inputs give the same bytes.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import os
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+from functools import partial
+from pathlib import Path
+
+from brakelab import __version__
+from brakelab.campaign.executors import InProcessExecutor
+from brakelab.errors import BrakelabInputError, did_you_mean
+from brakelab.io.manifest import MANIFEST_NAME, read_manifest
+from brakelab.report import runs as run_data
+from brakelab.report import views
+from brakelab.report.baseline import REPORT_DIR, RESULTS_NAME, Comparison, Tolerances, compare, read_baseline
+from brakelab.report.files import write_files
+from brakelab.report.figures import render
+from brakelab.report.html import FigureEntry, ReportPage, RunView, report_html
+from brakelab.report.junit import junit_xml
+from brakelab.report.markdown import KEY_METRICS, summary_markdown
+from brakelab.report.results import CampaignResults, results_csv, results_json
+
+FORMATS = ("html", "md", "json", "csv", "junit")
+FILE_NAMES = {
+    "html": "report.html",
+    "md": "summary.md",
+    "json": RESULTS_NAME,
+    "csv": "results.csv",
+    "junit": "junit.xml",
+}
+MAX_DEFAULT_RUN_VIEWS = 6  # failing runs drawn without --runs (each view costs about 1.5 s)
+
+
+def github_summary_path(ci: bool = False) -> str | None:
+    """``$GITHUB_STEP_SUMMARY`` in CI mode (``ci``, or a true ``CI`` environment variable), when set."""
+    on = ci or os.environ.get("CI", "").lower() not in ("", "0", "false", "no")
+    return (os.environ.get("GITHUB_STEP_SUMMARY") or None) if on else None
+
+
+def parse_formats(text: str | Iterable[str]) -> tuple[str, ...]:
+    """'html,md' -> ('html', 'md'); unknown names are a usage error with a suggestion."""
+    items = [t.strip() for t in (text.split(",") if isinstance(text, str) else text) if t.strip()]
+    for item in items:
+        if item not in FORMATS:
+            raise BrakelabInputError(
+                "unknown report format",
+                field="--format",
+                expected=", ".join(FORMATS),
+                found=item,
+                suggestion=did_you_mean(item, FORMATS),
+            )
+    if not items:
+        raise BrakelabInputError("no report format given", field="--format", expected=", ".join(FORMATS))
+    return tuple(dict.fromkeys(items))
+
+
+@dataclass(frozen=True)
+class ReportOutcome:
+    """What :func:`write_report` did and found."""
+
+    out_dir: Path  # the campaign directory
+    outputs: tuple[str, ...]  # files written, POSIX paths relative to the campaign directory
+    results: CampaignResults
+    comparison: Comparison | None
+    runs_in_error: int  # not simulated, or the log could not be read or analysed
+    failed_criteria: int  # criteria that failed or were unavailable
+    regressions: int
+    summary_markdown: str = field(repr=False, default="")
+
+    @property
+    def exit_code(self) -> int:
+        """0 when everything ran and passed and nothing regressed, else 1."""
+        return 1 if (self.runs_in_error or self.failed_criteria or self.regressions) else 0
+
+
+def _select_views(results: CampaignResults, runs: str | Iterable[str] | None) -> tuple[list[tuple[str, str]], int]:
+    """(run id, why) to draw, and how many failing runs were left out over the default limit."""
+    ids = [r.id for r in results.runs]
+    if runs == "all" or (not isinstance(runs, str) and runs is not None and list(runs) == ["all"]):
+        return [(r.id, "asked for (--runs all)") for r in results.runs], 0
+    asked: list[str] = []
+    if runs:
+        asked = [x.strip() for x in (runs.split(",") if isinstance(runs, str) else runs) if x.strip()]
+        for rid in asked:
+            if rid not in ids:
+                raise BrakelabInputError(
+                    "no such run in this campaign",
+                    field="--runs",
+                    found=rid,
+                    suggestion=did_you_mean(rid, ids) or "run ids are listed in results.csv",
+                )
+    chosen: dict[str, str] = {}
+    failing = [r.id for r in results.runs if not r.passed]
+    omitted = max(0, len(failing) - MAX_DEFAULT_RUN_VIEWS)
+    for rid in failing[:MAX_DEFAULT_RUN_VIEWS]:
+        chosen[rid] = "failed a criterion or did not run"
+    for rid, why in views.sweep_extremes(results):
+        chosen.setdefault(rid, why)
+    for rid in asked:
+        chosen[rid] = "asked for (--runs)" if rid not in chosen else chosen[rid] + "; asked for (--runs)"
+    order = {rid: i for i, rid in enumerate(ids)}
+    return sorted(chosen.items(), key=lambda kv: order[kv[0]]), omitted
+
+
+def write_report(
+    out_dir: str | Path,
+    baseline: str | Path | CampaignResults | None = None,
+    tolerances: Tolerances | None = None,
+    formats: str | Iterable[str] = FORMATS,
+    runs: str | Iterable[str] | None = None,
+    summary_path: str | Path | None = None,
+    executor: cf.Executor | None = None,
+) -> ReportOutcome:
+    """Analyse the campaign in ``out_dir`` and write ``out_dir/report/`` (see the module doc).
+
+    ``baseline``: an earlier campaign directory, report directory or ``results.json`` (or its
+    results); ``runs``: run ids to draw as well (``"all"`` for every run); ``summary_path``:
+    a file the Markdown summary is appended to (``$GITHUB_STEP_SUMMARY``); ``executor``:
+    where the logs are analysed and the run views drawn (default: this process; the campaign
+    runner passes its own). The results do not depend on it.
+    """
+    executor = executor or InProcessExecutor()
+    out = Path(out_dir)
+    fmts = parse_formats(formats)
+    manifest = read_manifest(out)
+    if manifest is None:
+        raise BrakelabInputError(
+            f"not a campaign output directory: no {MANIFEST_NAME}",
+            file=str(out),
+            suggestion="run 'brakelab run CAMPAIGN --out DIR' first",
+        )
+    base = read_baseline(baseline) if isinstance(baseline, (str, Path)) else baseline
+    loaded = list(executor.map(partial(run_data.load_run, out), manifest.get("runs", [])))
+    results = CampaignResults(
+        campaign=manifest.get("campaign", {}), brakelab_version=__version__, runs=[d.result for d in loaded]
+    )
+    comparison = compare(results, base, tolerances) if base is not None else None
+    selected, omitted = _select_views(results, runs)
+    by_id = {d.result.id: d for d in loaded}
+
+    files: dict[str, bytes] = {}
+    md = summary_markdown(results, comparison)
+    repeats = views.repeat_rows(results)
+    if "json" in fmts:
+        extra = {"repeats": repeats, "baseline": comparison.to_json() if comparison else None}
+        files[FILE_NAMES["json"]] = results_json(results, extra)
+    if "csv" in fmts:
+        files[FILE_NAMES["csv"]] = results_csv(results)
+    if "md" in fmts:
+        files[FILE_NAMES["md"]] = md.encode()
+    if "junit" in fmts:
+        files[FILE_NAMES["junit"]] = junit_xml(results, comparison)
+    if "html" in fmts:
+        number = 0
+        campaign_figs = []
+        for caption, anchor, fig in views.campaign_figures(results, loaded):
+            number += 1
+            campaign_figs.append(FigureEntry(number, caption, render(fig, "png"), anchor))
+        run_views = []
+        drawn = executor.map(views.rendered_run_figures, [by_id[rid] for rid, _ in selected])
+        for (rid, why), figures in zip(selected, drawn):
+            view = RunView(by_id[rid].result, why)
+            for caption, anchor, png in figures:
+                number += 1
+                view.figures.append(FigureEntry(number, caption, png, anchor))
+            run_views.append(view)
+        page = ReportPage(results, comparison, campaign_figs, repeats, run_views, omitted)
+        files[FILE_NAMES["html"]] = report_html(page, KEY_METRICS)
+
+    written = write_files(out / REPORT_DIR, files, overwrite=True)
+    if summary_path:
+        with open(summary_path, "a", encoding="utf-8") as stream:
+            stream.write(md + "\n")
+    failed = sum(len(r.failed_criteria) for r in results.runs)
+    return ReportOutcome(
+        out_dir=out,
+        outputs=tuple(p.relative_to(out).as_posix() for p in written),
+        results=results,
+        comparison=comparison,
+        runs_in_error=sum(r.in_error for r in results.runs),
+        failed_criteria=failed,
+        regressions=len(comparison.regressions) if comparison else 0,
+        summary_markdown=md,
+    )

@@ -1,0 +1,76 @@
+"""Figure style and deterministic rendering shared by the design diagrams and the report.
+
+Figures are built on :class:`matplotlib.figure.Figure` (no pyplot state). Rendering fixes
+what would otherwise change from one run to the next: the SVG id salt and the date and
+software metadata, so the same inputs give the same bytes. (Constrained layout is redone at
+each render and may move by a rounding error from the previous one: render a figure built
+the same way, in the same order, to get the same bytes.)
+"""
+
+from __future__ import annotations
+
+import io
+from contextlib import contextmanager
+
+import matplotlib
+from matplotlib.figure import Figure
+
+# Readable in print: large enough type, thick lines, dashes that survive greyscale.
+STYLE = {
+    "font.size": 9.0,
+    "axes.titlesize": 10.0,
+    "axes.titley": 1.0,  # fixed title position: no costly search for a free spot at each draw
+    "axes.titlepad": 4.0,
+    "axes.labelsize": 9.0,
+    "legend.fontsize": 8.0,
+    "xtick.labelsize": 8.0,
+    "ytick.labelsize": 8.0,
+    "lines.linewidth": 1.6,
+    "axes.grid": True,
+    "grid.alpha": 0.35,
+    "grid.linewidth": 0.6,
+    "axes.spines.top": False,
+    "axes.spines.right": False,
+    "legend.frameon": False,
+    "figure.dpi": 100.0,
+    "savefig.bbox": "standard",
+    "svg.hashsalt": "brakelab",
+    "svg.fonttype": "path",
+    "path.simplify": True,
+    "agg.path.chunksize": 20000,
+}
+
+# Colour-blind safe (Okabe-Ito), with line styles so a greyscale print still tells them apart.
+COLOURS = ("#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9", "#000000", "#999999")
+DASHES = ("-", "--", "-.", ":")
+WHEEL_COLOURS = {"fl": "#0072B2", "fr": "#56B4E9", "rl": "#D55E00", "rr": "#E69F00"}
+
+PNG_DPI = 130
+_METADATA = {
+    "png": {"Software": None},
+    "svg": {"Date": None, "Creator": "brakelab"},
+}
+_EXTRA = {"png": {"pil_kwargs": {"compress_level": 1}}, "svg": {}}  # fast zlib level: 10 % larger, 4x faster
+
+
+@contextmanager
+def style():
+    """Context in which figures are built and rendered."""
+    with matplotlib.rc_context(STYLE):
+        yield
+
+
+def new_figure(width_in: float = 7.0, height_in: float = 4.2, constrained: bool = True) -> Figure:
+    """A blank figure of the given size [in] (build it inside :func:`style`). Without
+    ``constrained`` layout the caller places the axes (one draw less when rendering)."""
+    return Figure(figsize=(width_in, height_in), layout="constrained" if constrained else None)
+
+
+def render(fig: Figure, fmt: str) -> bytes:
+    """The figure as PNG or SVG bytes, identical for identical figures."""
+    if fmt not in _METADATA:
+        raise ValueError(f"unsupported figure format {fmt!r}")
+    buf = io.BytesIO()
+    with style():
+        fig.savefig(buf, format=fmt, dpi=PNG_DPI, metadata=_METADATA[fmt], **_EXTRA[fmt])
+    return buf.getvalue()

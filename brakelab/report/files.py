@@ -1,0 +1,45 @@
+"""Writing output files: atomically (temporary name, then rename), never over a user's file
+unless told to."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+
+from brakelab.errors import BrakelabInputError
+
+
+def check_writable(out_dir: str | Path, names: Iterable[str], *, overwrite: bool) -> list[Path]:
+    """The target paths; a BrakelabInputError if ``out_dir`` is a file, or (without
+    ``overwrite``) if any target exists already."""
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise BrakelabInputError("the output path is a file", file=str(out), expected="a directory")
+    targets = [out / name for name in names]
+    existing = [p for p in targets if p.exists()]
+    if existing and not overwrite:
+        raise BrakelabInputError(
+            "file exists already; nothing was written",
+            file=str(existing[0]),
+            suggestion="use --force to replace it, or another --out",
+        )
+    return targets
+
+
+def write_files(out_dir: str | Path, files: Mapping[str, bytes], *, overwrite: bool) -> list[Path]:
+    """Write ``files`` (name -> bytes) into ``out_dir`` atomically (temporary name, rename).
+
+    Without ``overwrite`` nothing is written when any of them exists already.
+    """
+    targets = check_writable(out_dir, files, overwrite=overwrite)
+    Path(out_dir).mkdir(parents=True, exist_ok=True)
+    for path, data in zip(targets, files.values()):
+        tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+        try:
+            tmp.write_bytes(data)
+            os.replace(tmp, path)
+        except BaseException:
+            tmp.unlink(missing_ok=True)
+            raise
+    return targets

@@ -1,0 +1,306 @@
+"""``report.html``: one self-contained page (inline CSS, figures as base64 PNG, no script, no
+network), readable on screen and in print.
+"""
+
+from __future__ import annotations
+
+import base64
+from dataclasses import dataclass, field
+from html import escape
+
+from brakelab.report.baseline import Comparison
+from brakelab.report.results import CampaignResults, RunResult, fmt_value
+
+METRIC_COLUMNS = 3  # metric/value pairs per row in a run's metric table
+
+CSS = """
+body { font-family: "DejaVu Sans", Helvetica, Arial, sans-serif; font-size: 14px; color: #1a1a1a;
+       max-width: 1100px; margin: 0 auto; padding: 0 1.2em 3em; line-height: 1.4; }
+h1 { font-size: 1.6em; margin: 0.8em 0 0.2em; } h2 { font-size: 1.3em; border-bottom: 2px solid #ccc;
+       margin-top: 2em; padding-bottom: 0.2em; } h3 { font-size: 1.1em; margin-top: 1.6em; }
+.meta { color: #444; font-size: 0.92em; } .badge { display: inline-block; padding: 0.05em 0.5em;
+       border-radius: 0.3em; font-size: 0.8em; vertical-align: middle; color: #fff; }
+.badge.pass { background: #1b7a3a; } .badge.fail { background: #b3261e; }
+table { border-collapse: collapse; margin: 0.6em 0 1em; font-size: 0.86em; }
+th, td { border: 1px solid #bbb; padding: 0.2em 0.45em; text-align: right; vertical-align: top; }
+th { background: #eee; } td.l, th.l { text-align: left; }
+td.pass { background: #e3f4e6; } td.fail { background: #fbe0dd; font-weight: bold; }
+td.unavailable { background: #fff1cc; } td.k { text-align: left; color: #333; }
+td.regression { background: #fbe0dd; } td.improvement { background: #e3f4e6; }
+figure { margin: 1em 0 1.6em; page-break-inside: avoid; break-inside: avoid; }
+figure img { max-width: 100%; height: auto; border: 1px solid #ddd; }
+figcaption { font-size: 0.9em; color: #333; margin-top: 0.3em; }
+code { font-size: 0.92em; } .note { color: #555; font-size: 0.9em; }
+nav ol { margin: 0.3em 0; } details summary { cursor: pointer; }
+@media print { body { max-width: none; font-size: 11px; } h2 { page-break-before: auto; }
+       a { color: inherit; text-decoration: none; } details > * { display: block; } }
+"""
+
+
+@dataclass(frozen=True)
+class FigureEntry:
+    """A numbered figure: PNG bytes and its caption."""
+
+    number: int
+    caption: str
+    png: bytes
+    anchor: str
+
+    def html(self) -> str:
+        data = base64.b64encode(self.png).decode()
+        cap = escape(self.caption)
+        return (
+            f'<figure id="{self.anchor}"><img src="data:image/png;base64,{data}" '
+            f'alt="Figure {self.number}: {cap}"><figcaption><b>Figure {self.number}.</b> {cap}</figcaption></figure>'
+        )
+
+
+@dataclass
+class RunView:
+    run: RunResult
+    why: str  # failing, sweep extreme, asked for
+    figures: list[FigureEntry] = field(default_factory=list)
+
+
+@dataclass
+class ReportPage:
+    results: CampaignResults
+    comparison: Comparison | None
+    campaign_figures: list[FigureEntry]
+    repeats: list[dict]  # rows: group, metric, n, mean, std, ci_low, ci_high
+    run_views: list[RunView]
+    omitted_views: int  # failing runs not shown (over the limit)
+    notes: list[str] = field(default_factory=list)
+
+
+def _table(head: list[str], rows: list[list[str]], left: int = 1) -> str:
+    """Rows of already-escaped cells (a cell may be (html, css class))."""
+
+    def cell(tag: str, i: int, c) -> str:
+        text, cls = c if isinstance(c, tuple) else (c, "")
+        classes = " ".join(x for x in (cls, "l" if i < left else "") if x)
+        attr = f' class="{classes}"' if classes else ""
+        return f"<{tag}{attr}>{text}</{tag}>"
+
+    out = [
+        "<table><thead><tr>" + "".join(cell("th", i, escape(h)) for i, h in enumerate(head)) + "</tr></thead><tbody>"
+    ]
+    out += ["<tr>" + "".join(cell("td", i, c) for i, c in enumerate(row)) + "</tr>" for row in rows]
+    return "\n".join(out) + "</tbody></table>"
+
+
+def _e(value) -> str:
+    return escape(fmt_value(value))
+
+
+def _verdict_cell(verdicts: list) -> str | tuple[str, str]:
+    """One run's verdicts on one criterion: the value, or for a run of several braking events
+    how many events failed (worst status wins)."""
+    if not verdicts:
+        return ""
+    if len(verdicts) == 1:
+        v = verdicts[0]
+        text = "unavailable" if v.status == "unavailable" else _e(v.value)
+        return f'<span title="{escape(v.message)}">{text}</span>', v.status
+    bad = [v for v in verdicts if v.status != "pass"]
+    status = "fail" if any(v.status == "fail" for v in bad) else ("unavailable" if bad else "pass")
+    text = f"{len(bad)} of {len(verdicts)} events fail" if bad else f"all {len(verdicts)} events pass"
+    title = "; ".join(f"{v.name}: {v.message}" for v in bad[:10])
+    return f'<span title="{escape(title)}">{text}</span>', status
+
+
+def _verdict_section(page: ReportPage) -> str:
+    res = page.results
+    counts = res.verdict_counts
+    not_run = [r for r in res.runs if r.in_error]
+    out = [
+        '<section id="verdicts"><h2>1. Verdicts</h2>',
+        f"<p>{len(res.runs)} runs: {sum(r.passed for r in res.runs)} passed every criterion, "
+        f"{len(res.failed_runs) - len(not_run)} failed one or more, {len(not_run)} in error (not run, or log not analysable). "
+        f"Criteria judged: {counts['pass']} passed, {counts['fail']} failed, {counts['unavailable']} unavailable "
+        "(a metric that cannot be computed fails).</p>",
+    ]
+    for case in dict.fromkeys(r.case for r in res.runs):
+        runs = [r for r in res.runs if r.case == case]
+        crit = list(dict.fromkeys((v.metric, v.limit, v.source) for r in runs for v in r.verdicts))
+        head = ["run", "id", "status"] + [f"{m} {lim}" + (f" ({src})" if src else "") for m, lim, src in crit]
+        rows = []
+        for r in runs:
+            by: dict[tuple, list] = {}
+            for v in r.verdicts:
+                by.setdefault((v.metric, v.limit, v.source), []).append(v)
+            row = [
+                escape(r.label()),
+                f"<code>{escape(r.id)}</code>",
+                ("pass", "pass") if r.passed else (escape(r.status if r.status != "done" else "FAIL"), "fail"),
+            ]
+            row += [_verdict_cell(by.get(key, [])) for key in crit]
+            rows.append(row)
+        out += [f"<h3>Case {escape(case)}</h3>", _table(head, rows, left=2)]
+        errors = [r for r in runs if r.error]
+        for r in errors:
+            out.append(
+                f'<p class="note">{escape(r.label())} (<code>{escape(r.id)}</code>): {escape(r.error or "")}</p>'
+            )
+    out.append("</section>")
+    return "\n".join(out)
+
+
+def _baseline_section(page: ReportPage) -> str:
+    c = page.comparison
+    out = ['<section id="baseline"><h2>2. Baseline comparison</h2>']
+    if c is None:
+        out.append("<p>No baseline given (<code>--baseline DIR_OR_JSON</code>).</p></section>")
+        return "\n".join(out)
+    base = c.baseline_campaign
+    out.append(
+        f"<p>Baseline: campaign <b>{escape(str(base.get('name')))}</b>, file sha256 "
+        f"<code>{escape(str(base.get('sha256', ''))[:12])}</code>. {c.compared_runs} runs and "
+        f"{c.compared_values} values compared: <b>{len(c.regressions)} regressions</b>, "
+        f"{len(c.improvements)} improvements, "
+        f"{sum(d.kind == 'within' for d in c.differences)} changes within tolerance.</p>"
+    )
+    moved = [d for d in c.differences if d.kind != "within"]
+    if moved:
+        rows = [
+            [
+                escape(d.run_label),
+                escape(d.metric),
+                _e(d.old),
+                _e(d.new),
+                _e(d.delta),
+                escape(d.tolerance),
+                (escape(d.kind), d.kind),
+            ]
+            for d in moved
+        ]
+        out.append(_table(["run", "metric", "baseline", "now", "change", "tolerance", "verdict"], rows, left=2))
+    if c.missing_in_baseline:
+        out.append(f"<p class='note'>New runs without a baseline: {escape(', '.join(c.missing_in_baseline))}</p>")
+    if c.missing_now:
+        out.append(f"<p class='note'>Baseline runs not in these results: {escape(', '.join(c.missing_now))}</p>")
+    out.append("</section>")
+    return "\n".join(out)
+
+
+def _campaign_section(page: ReportPage) -> str:
+    out = ['<section id="campaign"><h2>3. Campaign metrics</h2>']
+    if not page.campaign_figures and not page.repeats:
+        out.append("<p>No sweep, strategy comparison, repeated stops or repeats in this campaign.</p>")
+    out += [f.html() for f in page.campaign_figures]
+    if page.repeats:
+        out.append("<h3>Repeats: mean, spread and 95 % confidence interval of the mean (Student t)</h3>")
+        rows = [
+            [
+                escape(r["group"]),
+                escape(r["metric"]),
+                str(r["n"]),
+                _e(r["mean"]),
+                _e(r["std"]),
+                f"{_e(r['ci_low'])} .. {_e(r['ci_high'])}",
+            ]
+            for r in page.repeats
+        ]
+        out.append(_table(["group", "metric", "n", "mean", "std", "95 % CI"], rows, left=2))
+    out.append("</section>")
+    return "\n".join(out)
+
+
+def _run_section(page: ReportPage) -> str:
+    out = ['<section id="runs"><h2>4. Run views</h2>']
+    if not page.run_views:
+        out.append(
+            "<p>No run view: every run passed and no sweep or run was asked for (<code>--runs id,...|all</code>).</p>"
+        )
+    if page.omitted_views:
+        out.append(
+            f"<p class='note'>{page.omitted_views} more failing runs are not drawn; "
+            "ask for them with <code>--runs id,...</code> or <code>--runs all</code>.</p>"
+        )
+    for view in page.run_views:
+        r = view.run
+        badge = '<span class="badge pass">pass</span>' if r.passed else '<span class="badge fail">FAIL</span>'
+        out.append(f'<h3 id="run-{escape(r.id)}">{escape(r.label())} <code>{escape(r.id)}</code> {badge}</h3>')
+        out.append(
+            f"<p class='note'>Shown because: {escape(view.why)}. Seed {escape(str(r.seed))}, log "
+            f"<code>{escape(str(r.log))}</code> (sha256 <code>{escape(str(r.log_sha256 or '')[:12])}</code>).</p>"
+        )
+        if r.warnings:
+            items = "".join(f"<li>{escape(w)}</li>" for w in r.warnings)
+            out.append(
+                f"<details{' open' if len(r.warnings) <= 3 else ''}><summary>{len(r.warnings)} note(s) of the "
+                f"analysis</summary><ul class='note'>{items}</ul></details>"
+            )
+        if len(r.events) == 1:  # metric/value pairs side by side
+            pairs = [((escape(k), "k"), _e(v)) for k, v in r.events[0].items()]
+            rows = [[c for p in pairs[i : i + METRIC_COLUMNS] for c in p] for i in range(0, len(pairs), METRIC_COLUMNS)]
+            rows[-1] += [""] * (2 * METRIC_COLUMNS - len(rows[-1]))
+            out.append(
+                "<details open><summary>Metrics of the braking event</summary>"
+                + _table(["metric", "value"] * METRIC_COLUMNS, rows, left=0)
+                + "</details>"
+            )
+        elif r.events:
+            names = list(dict.fromkeys(k for e in r.events for k in e))
+            rows = [[escape(n)] + [_e(e.get(n)) for e in r.events] for n in names]
+            out.append(
+                f"<details><summary>Metrics of the {len(r.events)} braking events</summary>"
+                + _table(["metric"] + [f"event {i}" for i in range(len(r.events))], rows)
+                + "</details>"
+            )
+        out += [f.html() for f in view.figures]
+    out.append("</section>")
+    return "\n".join(out)
+
+
+def _all_runs_section(page: ReportPage, key_metrics: tuple[str, ...]) -> str:
+    res = page.results
+    present = [m for m in key_metrics if any(m in r.metrics for r in res.runs)]
+    rows = [
+        [
+            escape(r.label()),
+            f"<code>{escape(r.id)}</code>",
+            escape(str(r.seed)),
+            ("pass", "pass") if r.passed else ("FAIL", "fail"),
+        ]
+        + [_e(r.metrics.get(m)) for m in present]
+        for r in res.runs
+    ]
+    return (
+        '<section id="all-runs"><h2>5. All runs</h2>'
+        + _table(["run", "id", "seed", "verdict", *present], rows, left=2)
+        + "</section>"
+    )
+
+
+def report_html(page: ReportPage, key_metrics: tuple[str, ...]) -> bytes:
+    """The whole page as UTF-8 bytes."""
+    res = page.results
+    c = res.campaign
+    ok = not res.failed_runs and not (page.comparison and page.comparison.regressions)
+    badge = '<span class="badge pass">PASS</span>' if ok else '<span class="badge fail">FAIL</span>'
+    title = f"brakelab report: {c.get('name', '?')}"
+    parts = [
+        "<!DOCTYPE html>",
+        '<html lang="en"><head><meta charset="utf-8">',
+        '<meta name="viewport" content="width=device-width, initial-scale=1">',
+        f"<title>{escape(title)}</title><style>{CSS}</style></head><body>",
+        f"<header><h1>{escape(title)} {badge}</h1>",
+        f"<p class='meta'>Campaign file <code>{escape(str(c.get('file', '?')))}</code>, sha256 "
+        f"<code>{escape(str(c.get('sha256', '')))}</code>; vehicle <code>{escape(str(c.get('vehicle', '?')))}</code>; "
+        f"campaign seed {escape(str(c.get('seed', '?')))}; brakelab {escape(res.brakelab_version)}.</p>",
+        *[f"<p class='note'>{escape(n)}</p>" for n in page.notes],
+        "</header>",
+        "<nav><b>Contents</b><ol><li><a href='#verdicts'>Verdicts</a></li><li><a href='#baseline'>Baseline "
+        "comparison</a></li><li><a href='#campaign'>Campaign metrics</a></li><li><a href='#runs'>Run views</a></li>"
+        "<li><a href='#all-runs'>All runs</a></li></ol></nav>",
+        _verdict_section(page),
+        _baseline_section(page),
+        _campaign_section(page),
+        _run_section(page),
+        _all_runs_section(page, key_metrics),
+        "<footer><p class='note'>Written by brakelab from the campaign's manifest and logs; the same inputs give "
+        "the same file. Plots: PNG, numbered in order of appearance.</p></footer>",
+        "</body></html>",
+    ]
+    return ("\n".join(parts) + "\n").encode()

@@ -1,0 +1,277 @@
+"""The results of a campaign as the report holds them: runs, their metrics and verdicts.
+
+Plain data (JSON-ready values) so the same object gives ``results.json``, ``results.csv``,
+the Markdown summary, the JUnit file and the HTML tables, and a baseline is simply an earlier
+``results.json``. Floats are rounded to :data:`DIGITS` significant digits so that the files
+do not change with the last bit of a float; NaN and infinities become null.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+RESULTS_FORMAT = "brakelab-report-results"
+RESULTS_FORMAT_VERSION = 1
+DIGITS = 10
+
+
+def plain(obj: Any) -> Any:
+    """JSON-ready copy: numpy scalars to Python, floats rounded, NaN/inf to None."""
+    if isinstance(obj, dict):
+        return {str(k): plain(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple, np.ndarray)):
+        return [plain(v) for v in obj]
+    if isinstance(obj, (bool, np.bool_)):
+        return bool(obj)
+    if isinstance(obj, (int, np.integer)):
+        return int(obj)
+    if isinstance(obj, (float, np.floating)):
+        x = float(obj)
+        return float(f"{x:.{DIGITS}g}") if math.isfinite(x) else None
+    return obj
+
+
+@dataclass(frozen=True)
+class CriterionResult:
+    """One criterion judged on one run (``brakelab.campaign.criteria.Verdict``, flattened)."""
+
+    metric: str
+    limit: str  # '<= 10', '>= 5', 'in [5, 8]', '== True'
+    source: str  # the rule it comes from, e.g. 'FSAE DT.3.2.5'
+    value: Any
+    status: str  # pass | fail | unavailable
+    message: str
+    event: int | None = None  # braking event index when the run has several
+
+    @property
+    def passed(self) -> bool:
+        return self.status == "pass"
+
+    @property
+    def name(self) -> str:
+        """'stopping_distance_m', or 'event 3: stopping_distance_m' in a run of several stops."""
+        return self.metric if self.event is None else f"event {self.event}: {self.metric}"
+
+    def to_json(self) -> dict[str, Any]:
+        return plain(
+            {
+                "metric": self.metric,
+                "event": self.event,
+                "limit": self.limit,
+                "source": self.source,
+                "value": self.value,
+                "status": self.status,
+                "message": self.message,
+            }
+        )
+
+
+@dataclass
+class RunResult:
+    """One run of the campaign: what the manifest says, and what the analysis found."""
+
+    id: str
+    case: str
+    parameters: dict[str, Any]
+    seed: int | None
+    status: str  # manifest status: done | failed | pending
+    error: str | None
+    log: str | None
+    log_sha256: str | None
+    scenario: dict[str, Any] = field(default_factory=dict)
+    metrics: dict[str, Any] = field(default_factory=dict)  # run-level metrics (the ones criteria judge)
+    events: list[dict[str, Any]] = field(default_factory=list)  # per braking event
+    verdicts: list[CriterionResult] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)
+
+    @property
+    def failed_criteria(self) -> list[CriterionResult]:
+        return [v for v in self.verdicts if not v.passed]
+
+    @property
+    def in_error(self) -> bool:
+        """Not simulated, or its log could not be read or analysed."""
+        return self.status != "done" or self.error is not None
+
+    @property
+    def passed(self) -> bool:
+        """Simulated, analysed, and every criterion passed."""
+        return not self.in_error and not self.failed_criteria
+
+    @property
+    def key(self) -> str:
+        """What identifies the run across reruns of a changed campaign: case and parameters."""
+        return json.dumps({"case": self.case, "parameters": plain(self.parameters)}, sort_keys=True)
+
+    def label(self) -> str:
+        """'case (param=value, ...)' for tables."""
+        if not self.parameters:
+            return self.case
+        inner = ", ".join(f"{k}={param_text(v)}" for k, v in self.parameters.items())
+        return f"{self.case} ({inner})"
+
+    def to_json(self) -> dict[str, Any]:
+        return plain(
+            {
+                "id": self.id,
+                "case": self.case,
+                "parameters": self.parameters,
+                "seed": self.seed,
+                "status": self.status,
+                "error": self.error,
+                "log": self.log,
+                "log_sha256": self.log_sha256,
+                "scenario": self.scenario,
+                "passed": self.passed,
+                "metrics": self.metrics,
+                "events": self.events,
+                "verdicts": [v.to_json() for v in self.verdicts],
+                "warnings": self.warnings,
+            }
+        )
+
+    @classmethod
+    def from_json(cls, data: dict[str, Any]) -> "RunResult":
+        return cls(
+            id=data["id"],
+            case=data["case"],
+            parameters=data.get("parameters") or {},
+            seed=data.get("seed"),
+            status=data["status"],
+            error=data.get("error"),
+            log=data.get("log"),
+            log_sha256=data.get("log_sha256"),
+            scenario=data.get("scenario") or {},
+            metrics=data.get("metrics") or {},
+            events=data.get("events") or [],
+            verdicts=[CriterionResult(**v) for v in data.get("verdicts") or []],
+            warnings=data.get("warnings") or [],
+        )
+
+
+@dataclass
+class CampaignResults:
+    """Every run of a campaign, in plan order."""
+
+    campaign: dict[str, Any]  # name, file, sha256, vehicle, seed (from the manifest)
+    brakelab_version: str
+    runs: list[RunResult]
+
+    @property
+    def name(self) -> str:
+        return str(self.campaign.get("name", ""))
+
+    @property
+    def verdict_counts(self) -> dict[str, int]:
+        counts = {"pass": 0, "fail": 0, "unavailable": 0}
+        for run in self.runs:
+            for v in run.verdicts:
+                counts[v.status] += 1
+        return counts
+
+    @property
+    def failed_runs(self) -> list[RunResult]:
+        """Runs that did not simulate or analyse, or failed a criterion."""
+        return [r for r in self.runs if not r.passed]
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "format": RESULTS_FORMAT,
+            "format_version": RESULTS_FORMAT_VERSION,
+            "brakelab_version": self.brakelab_version,
+            "campaign": plain(self.campaign),
+            "summary": {
+                "runs": len(self.runs),
+                "runs_in_error": sum(r.in_error for r in self.runs),
+                "runs_passed": sum(r.passed for r in self.runs),
+                "criteria": self.verdict_counts,
+            },
+            "runs": [r.to_json() for r in self.runs],
+        }
+
+    @classmethod
+    def from_json(cls, data: dict[str, Any]) -> "CampaignResults":
+        return cls(
+            campaign=data["campaign"],
+            brakelab_version=data.get("brakelab_version", ""),
+            runs=[RunResult.from_json(r) for r in data["runs"]],
+        )
+
+
+def event_metric_names(runs: list[RunResult]) -> list[str]:
+    """Names of the scalar event metrics of the runs (lists such as the lock-up order left
+    out), in first-seen order."""
+    names = dict.fromkeys(k for run in runs for event in run.events for k in event)
+    scalar = (bool, int, float, str, type(None))
+    return [n for n in names if all(isinstance(e.get(n), scalar) for run in runs for e in run.events)]
+
+
+def results_csv(results: CampaignResults) -> bytes:
+    """One row per run and braking event: run columns, parameters, then event metrics."""
+    params = list(dict.fromkeys(k for r in results.runs for k in r.parameters))
+    metrics = event_metric_names(results.runs)
+    head = ["run_id", "case", *[f"param:{p}" for p in params], "seed", "status", "passed", "failed_criteria", "event"]
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(head + metrics)
+    for run in results.runs:
+        base = [
+            run.id,
+            run.case,
+            *[_csv(run.parameters.get(p)) for p in params],
+            _csv(run.seed),
+            run.status,
+            _csv(run.passed),
+            ";".join(v.name for v in run.failed_criteria),
+        ]
+        for i, event in enumerate(run.events or [{}]):
+            writer.writerow(base + [i if run.events else ""] + [_csv(event.get(m)) for m in metrics])
+    return buf.getvalue().encode()
+
+
+def _csv(value: Any) -> str:
+    value = plain(value)
+    if value is None:
+        return ""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (list, dict)):
+        return json.dumps(value, separators=(",", ":"))
+    return str(value)
+
+
+def fmt_value(value: Any, digits: int = 4) -> str:
+    """A value for a table: numbers to ``digits`` significant digits (large ones whole), None
+    as an en dash, booleans as True/False (as criteria write them)."""
+    value = plain(value)
+    if value is None:
+        return "\u2013"
+    if isinstance(value, float):
+        return f"{value:.0f}" if 10**digits <= abs(value) < 1e12 else f"{value:.{digits}g}"
+    return str(value)
+
+
+def param_text(value: Any) -> str:
+    """A parameter value for a label: numbers short, a demand profile as 'to 8 in 0.3 s'."""
+    value = plain(value)
+    if isinstance(value, list) and value and all(isinstance(p, dict) and {"t_s", "value"} <= set(p) for p in value):
+        last = value[-1]
+        return f"to {fmt_value(last['value'])} in {fmt_value(last['t_s'])} s"
+    if isinstance(value, (list, dict)):
+        return json.dumps(value, separators=(",", ":"))
+    return fmt_value(value)
+
+
+def results_json(results: CampaignResults, extra: dict[str, Any] | None = None) -> bytes:
+    """``results.json`` bytes (keys in a fixed order, two-space indent)."""
+    data = results.to_json()
+    if extra:
+        data.update(plain(extra))
+    return (json.dumps(data, indent=2, allow_nan=False, ensure_ascii=False) + "\n").encode()

@@ -1,0 +1,295 @@
+"""The campaign report on a bundled campaign, made by the real pipeline: simulate
+(campaigns/quick.yaml), record, read, analyse, judge, write. HTML in headless Chromium,
+JUnit against a JUnit XSD, Markdown tables, determinism, CLI behaviour."""
+
+from __future__ import annotations
+
+import json
+import os
+import select
+import shutil
+import subprocess
+import tempfile
+import time
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import pytest
+import xmlschema
+from markdown_it import MarkdownIt
+from typer.testing import CliRunner
+
+from brakelab.campaign.executors import make_backend
+from brakelab.campaign.expand import plan_campaign
+from brakelab.campaign.runner import run_campaign
+from brakelab.cli.main import app
+from brakelab.errors import BrakelabInputError
+from brakelab.report.build import FILE_NAMES, write_report
+
+REPO = Path(__file__).resolve().parents[1]
+XSD = Path(__file__).parent / "data" / "junit.xsd"
+
+
+@pytest.fixture(scope="module")
+def quick(tmp_path_factory):
+    """The quick campaign simulated once, and its report."""
+    out = tmp_path_factory.mktemp("quick")
+    run_campaign(plan_campaign(REPO / "campaigns" / "quick.yaml"), out, force=True)
+    outcome = write_report(out)
+    return out, outcome
+
+
+def _files(out: Path) -> dict[str, bytes]:
+    return {name: (out / "report" / name).read_bytes() for name in FILE_NAMES.values()}
+
+
+def test_every_file_is_written_and_the_verdicts_agree(quick):
+    out, outcome = quick
+    files = _files(out)
+    assert set(outcome.outputs) == {f"report/{n}" for n in FILE_NAMES.values()}
+    data = json.loads(files["results.json"])
+    verdicts = [v for r in data["runs"] for v in r["verdicts"]]
+    assert verdicts, "quick.yaml has criteria on every case"
+    failed = [v for v in verdicts if v["status"] != "pass"]
+    assert data["summary"]["criteria"]["fail"] + data["summary"]["criteria"]["unavailable"] == len(failed)
+    # the exit code follows the verdicts
+    assert outcome.exit_code == (1 if failed or data["summary"]["runs_in_error"] else 0)
+    # every manifest run is in the results, in plan order, with its log hash
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert [r["id"] for r in data["runs"]] == [r["id"] for r in manifest["runs"]]
+    assert [r["log_sha256"] for r in data["runs"]] == [r["log_sha256"] for r in manifest["runs"]]
+    # a value in the results is the analysis' value: the EBS stop at 40 km/h on a dry track
+    ebs = next(r for r in data["runs"] if r["case"] == "ebs_dry")
+    assert 3.0 < ebs["metrics"]["stopping_distance_m"] < 10.0
+    assert ebs["metrics"]["initial_speed_kmh"] == pytest.approx(40.0, abs=0.5)
+    csv_lines = files["results.csv"].decode().splitlines()
+    assert csv_lines[0].startswith("run_id,case,")
+    assert len(csv_lines) == 1 + sum(max(len(r["events"]), 1) for r in data["runs"])
+
+
+def test_same_inputs_give_the_same_bytes_in_process_or_on_two_workers(quick, tmp_path):
+    out, _ = quick
+    first = _files(out)
+    copy = tmp_path / "again"
+    shutil.copytree(out, copy, ignore=shutil.ignore_patterns("report"))
+    with make_backend(2) as backend:
+        write_report(copy, executor=backend.executor)
+    assert _files(copy) == first
+
+
+def test_junit_validates_and_failures_carry_value_limit_and_source(quick):
+    out, outcome = quick
+    path = out / "report" / "junit.xml"
+    xmlschema.XMLSchema(str(XSD)).validate(str(path))
+    root = ET.parse(path).getroot()
+    cases = root.findall(".//testcase")
+    n_verdicts = sum(len(r.verdicts) for r in outcome.results.runs)
+    assert len(cases) == n_verdicts
+    assert int(root.get("tests")) == n_verdicts
+    failures = root.findall(".//failure")
+    assert int(root.get("failures")) == len(failures) == outcome.failed_criteria
+    for run in outcome.results.runs:
+        for v in run.failed_criteria:
+            case = next(
+                c for c in cases if c.get("classname").endswith(run.id) and c.get("name") == f"{v.name} {v.limit}"
+            )
+            text = case.find("failure").text
+            assert f"limit: {v.limit}" in text and "measured:" in text and "source:" in text
+
+
+def test_markdown_renders_tables(quick):
+    out, outcome = quick
+    text = (out / "report" / "summary.md").read_text()
+    tokens = MarkdownIt("commonmark").enable("table").parse(text)
+    tables = sum(t.type == "table_open" for t in tokens)
+    assert tables >= 3  # cases, failed criteria or 'None.', key metrics
+    # strict: every row of a table has as many cells as its header
+    rows, width = [], None
+    for t in tokens:
+        if t.type == "table_open":
+            width = None
+        elif t.type == "tr_open":
+            rows.append(0)
+        elif t.type in ("th_open", "td_open"):
+            rows[-1] += 1
+        elif t.type == "tr_close":
+            width = rows[-1] if width is None else width
+            assert rows[-1] == width
+    assert len(text) < 65536  # fits a GitHub PR comment
+    verdict = "FAIL" if outcome.exit_code else "PASS"
+    assert text.splitlines()[0].endswith(verdict)
+
+
+def test_html_is_self_contained(quick):
+    out, _ = quick
+    html = (out / "report" / "report.html").read_text()
+    assert "<script" not in html
+    for needle in ('src="http', "src='http", 'href="http', "url(http", "@import"):
+        assert needle not in html
+    n_img = html.count('<img src="data:image/png;base64,')
+    assert n_img == html.count("<figure ") >= 1
+    # figures are numbered 1..n in order
+    numbers = [int(x.split(".")[0]) for x in html.split("<b>Figure ")[1:]]
+    assert numbers == list(range(1, n_img + 1))
+
+
+# --- headless Chromium over the DevTools pipe -------------------------------------------------
+
+
+def _load_in_chromium(url: str, timeout_s: float = 60.0) -> tuple[list[dict], dict]:
+    """Open ``url`` in headless Chromium, controlled through --remote-debugging-pipe (fds 3, 4);
+    return the console calls, exceptions and log entries, and facts about the page."""
+    exe = shutil.which("chromium")
+    cmd_r, cmd_w = os.pipe()
+    ev_r, ev_w = os.pipe()
+    profile = tempfile.mkdtemp(prefix="brakelab-chromium-")
+
+    def child_fds() -> None:
+        a, b = os.dup(cmd_r), os.dup(ev_w)
+        os.dup2(a, 3)
+        os.dup2(b, 4)
+
+    proc = subprocess.Popen(
+        [
+            exe,
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--disable-quic",
+            "--no-first-run",
+            "--disable-background-networking",
+            "--disable-component-update",
+            "--disable-sync",
+            f"--user-data-dir={profile}",
+            "--remote-debugging-pipe",
+            "about:blank",
+        ],
+        preexec_fn=child_fds,
+        close_fds=False,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    os.close(cmd_r)
+    os.close(ev_w)
+    buf = b""
+    events: list[dict] = []
+    counter = iter(range(1, 1 << 30))
+
+    def send(method: str, params: dict | None = None, session: str | None = None) -> int:
+        i = next(counter)
+        msg = {"id": i, "method": method, "params": params or {}, **({"sessionId": session} if session else {})}
+        os.write(cmd_w, json.dumps(msg).encode() + b"\0")
+        return i
+
+    def wait_for(pred) -> dict:
+        nonlocal buf
+        end = time.monotonic() + timeout_s
+        while True:
+            while b"\0" in buf:
+                raw, buf = buf.split(b"\0", 1)
+                msg = json.loads(raw)
+                if "method" in msg:
+                    events.append(msg)
+                if pred(msg):
+                    return msg
+            ready, _, _ = select.select([ev_r], [], [], max(0.0, end - time.monotonic()))
+            if not ready:
+                raise TimeoutError("chromium did not answer in time")
+            chunk = os.read(ev_r, 1 << 20)
+            if not chunk:
+                raise RuntimeError("chromium closed the DevTools pipe")
+            buf += chunk
+
+    def call(method: str, params: dict | None = None, session: str | None = None) -> dict:
+        i = send(method, params, session)
+        return wait_for(lambda m: m.get("id") == i).get("result", {})
+
+    try:
+        target = call("Target.createTarget", {"url": "about:blank"})["targetId"]
+        session = call("Target.attachToTarget", {"targetId": target, "flatten": True})["sessionId"]
+        for method in ("Runtime.enable", "Log.enable", "Page.enable"):
+            call(method, session=session)
+        send("Page.navigate", {"url": url}, session)
+        wait_for(lambda m: m.get("method") == "Page.loadEventFired")
+        expr = (
+            "JSON.stringify({images: Array.from(document.images).map(i => [i.complete, i.naturalWidth]),"
+            " figures: document.querySelectorAll('figure img').length, title: document.title,"
+            " tables: document.querySelectorAll('table').length})"
+        )
+        facts = json.loads(
+            call("Runtime.evaluate", {"expression": expr, "returnByValue": True}, session)["result"]["value"]
+        )
+        problems = [
+            e
+            for e in events
+            if e["method"] in ("Runtime.consoleAPICalled", "Runtime.exceptionThrown", "Log.entryAdded")
+        ]
+        return problems, facts
+    finally:
+        proc.kill()
+        proc.wait()
+        os.close(cmd_w)
+        os.close(ev_r)
+        shutil.rmtree(profile, ignore_errors=True)
+
+
+@pytest.mark.browser
+@pytest.mark.skipif(shutil.which("chromium") is None, reason="needs Debian's chromium (CI installs it)")
+def test_html_report_loads_in_chromium_without_console_errors(quick, tmp_path):
+    out, outcome = quick
+    problems, facts = _load_in_chromium((out / "report" / "report.html").resolve().as_uri())
+    assert problems == []
+    assert facts["title"] == f"brakelab report: {outcome.results.name}"
+    assert facts["figures"] == len(facts["images"]) >= 1
+    assert all(complete and width > 0 for complete, width in facts["images"])  # every PNG decoded
+    assert facts["tables"] >= len({r.case for r in outcome.results.runs})
+    # the check can fail: a page with a broken image and a script error is caught
+    bad = tmp_path / "bad.html"
+    bad.write_text('<!DOCTYPE html><img src="data:image/png;base64,AAAA"><script>nope()</script>')
+    problems, facts = _load_in_chromium(bad.as_uri())
+    assert any(p["method"] == "Runtime.exceptionThrown" for p in problems)
+    assert facts["images"][0][1] == 0
+
+
+# --- CLI ---------------------------------------------------------------------------------------
+
+
+def test_cli_report_exit_codes_and_github_summary(quick, tmp_path):
+    out, outcome = quick
+    runner = CliRunner()
+    summary = tmp_path / "step_summary.md"
+    summary.write_text("earlier step\n")
+    res = runner.invoke(
+        app,
+        ["report", str(out), "--format", "md,json", "--jobs", "1"],
+        env={"CI": "true", "GITHUB_STEP_SUMMARY": str(summary)},
+    )
+    assert res.exit_code == outcome.exit_code, res.output
+    assert "\x1b[" not in res.output  # plain in CI
+    text = summary.read_text()
+    assert text.startswith("earlier step\n")  # appended, not overwritten
+    assert "# brakelab report: quick" in text
+    bad = runner.invoke(app, ["report", str(out), "--format", "htlm"])
+    assert bad.exit_code == 2 and "did you mean 'html'?" in bad.output
+    bad = runner.invoke(app, ["report", str(out), "--runs", outcome.results.runs[0].id[:-1] + "x"])
+    assert bad.exit_code == 2 and "no such run" in bad.output
+    bad = runner.invoke(app, ["report", str(tmp_path)])
+    assert bad.exit_code == 2 and "manifest.json" in bad.output
+
+
+def test_runs_all_draws_every_run_and_a_missing_log_is_an_error(quick, tmp_path):
+    out, _ = quick
+    copy = tmp_path / "copy"
+    shutil.copytree(out, copy, ignore=shutil.ignore_patterns("report"))
+    manifest = json.loads((copy / "manifest.json").read_text())
+    gone = manifest["runs"][1]
+    (copy / gone["log"]).unlink()
+    outcome = write_report(copy, runs="all", formats="html,json")
+    html = (copy / "report" / "report.html").read_text()
+    for run in manifest["runs"]:
+        assert f'id="run-{run["id"]}"' in html
+    victim = next(r for r in outcome.results.runs if r.id == gone["id"])
+    assert victim.in_error and "log missing" in victim.error
+    assert outcome.exit_code == 1
+    with pytest.raises(BrakelabInputError, match="unknown report format"):
+        write_report(copy, formats="pdf")
