@@ -37,5 +37,6 @@ cases:
     surface: wet
     demand_profile: [{t_s: 0, value: 0}, {t_s: 0.2, value: 15}]
     criteria:
-      front_locked: false
+      abs_cycles_front: {min: 3, source: "ABS modulates the front axle"}
+      lockup_duration_s_fl: {max: 0.3, source: "locked only below the ABS hand-over at 10 km/h"}
       rear_locked: false

@@ -32,10 +32,18 @@ XSD = Path(__file__).parent / "data" / "junit.xsd"
 
 @pytest.fixture(scope="module")
 def quick(tmp_path_factory):
-    """The quick campaign simulated once, and its report."""
+    """The quick campaign simulated once, and its report. One criterion is made impossible (a
+    1 m EBS stop) so that the failure paths of every format are exercised."""
+    import yaml
+
+    spec = yaml.safe_load((REPO / "campaigns" / "quick.yaml").read_text())
+    spec["cases"][0]["criteria"]["time_to_stop_s"] = {"max": 0.01, "source": "test: impossible on purpose"}
+    src = tmp_path_factory.mktemp("campaign") / "quick.yaml"
+    src.write_text(yaml.safe_dump(spec, sort_keys=False))
     out = tmp_path_factory.mktemp("quick")
-    run_campaign(plan_campaign(REPO / "campaigns" / "quick.yaml"), out, force=True)
+    run_campaign(plan_campaign(src), out, force=True, report=False)
     outcome = write_report(out)
+    assert outcome.failed_criteria >= 1
     return out, outcome
 
 

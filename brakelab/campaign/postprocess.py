@@ -3,8 +3,8 @@
 :func:`post_process` is called once all runs are done (not after an interruption), with the
 final manifest and the output directory. It returns the files it wrote (relative to the
 output directory: the manifest records them as its own, so ``--force`` clears them) and how
-many criteria failed (exit code 1 when any did). Until analysis and report exist it does
-nothing.
+many criteria failed (exit code 1 when any did): it analyses every log and writes the report
+(:func:`brakelab.report.build.write_report`).
 """
 
 from __future__ import annotations
@@ -20,6 +20,20 @@ class PostProcessResult:
     failed_criteria: int = 0
 
 
-def post_process(manifest: dict[str, Any], out_dir: Path) -> PostProcessResult:
-    """Analyse the campaign's logs and write its report (not implemented yet: does nothing)."""
-    return PostProcessResult()
+def post_process(manifest: dict[str, Any], out_dir: Path, *, report: bool = True, ci: bool = False,
+                 executor: Any = None) -> PostProcessResult:
+    """Analyse the campaign's logs and write ``out_dir/report/`` (skipped when ``report`` is false).
+
+    ``executor``: a ``concurrent.futures`` executor to analyse logs in parallel (None: in process);
+    ``ci``: also write the Markdown summary to ``$GITHUB_STEP_SUMMARY`` when set.
+    """
+    if not report:
+        return PostProcessResult()
+    import concurrent.futures as cf
+
+    from brakelab.report.build import github_summary_path, write_report
+
+    outcome = write_report(out_dir, executor=executor if isinstance(executor, cf.Executor) else None,
+                           summary_path=github_summary_path(ci))
+    return PostProcessResult(outputs=tuple(outcome.outputs),
+                             failed_criteria=outcome.failed_criteria + outcome.runs_in_error)

@@ -121,6 +121,8 @@ def run_campaign(
     resume: bool = False,
     force: bool = False,
     progress: Callable[[RunProgress], None] | None = None,
+    report: bool = True,
+    ci: bool = False,
 ) -> CampaignOutcome:
     """Run every run of ``campaign`` (a file or a plan) into ``out_dir``; see the module doc.
 
@@ -207,7 +209,7 @@ def run_campaign(
         raise
 
     manifest = save()
-    post = post_process(manifest, out)
+    post = post_process(manifest, out, report=report, ci=ci, executor=executor)
     if set(post.outputs) - set(outputs):
         outputs = tuple(sorted(set(outputs) | set(post.outputs)))
         manifest = save()

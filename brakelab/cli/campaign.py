@@ -24,8 +24,14 @@ def run_command(
     resume: bool = typer.Option(False, "--resume", help="Keep the runs already done in OUT; run the rest."),
     force: bool = typer.Option(False, "--force", help="Replace the campaign outputs in OUT (only files its manifest owns)."),
     quiet: bool = typer.Option(False, "--quiet", help="No progress bar (CI)."),
+    report: bool = typer.Option(True, "--report/--no-report", help="Analyse the logs and write OUT/report/ at the end."),
+    ci: bool = typer.Option(False, "--ci", help="CI mode (also when $CI is set): plain output, summary to $GITHUB_STEP_SUMMARY."),
 ) -> None:
-    """Expand CAMPAIGN, simulate every run and record its log; exit 1 if a run failed."""
+    """Expand CAMPAIGN, simulate every run, record its log, analyse and report; exit 1 if a run or a criterion failed."""
+    from brakelab.cli.common import is_ci
+
+    ci = ci or is_ci()
+    quiet = quiet or ci
     from brakelab.campaign.executors import make_backend
     from brakelab.campaign.expand import plan_campaign
     from brakelab.campaign.runner import run_campaign
@@ -48,7 +54,7 @@ def run_command(
                 bar.update(task, completed=p.done + p.failed, done=p.done, failed=p.failed, remaining=p.remaining)
 
         outcome = run_campaign(plan, out, executor=backend.executor, max_in_flight=backend.max_in_flight,
-                               resume=resume, force=force, progress=show)
+                               resume=resume, force=force, progress=show, report=report, ci=ci)
     counts = outcome.manifest["counts"]
     console.print(
         f"{plan.campaign.name}: {counts['done']} done, {counts['failed']} failed "
@@ -58,6 +64,9 @@ def run_command(
     for run in outcome.manifest["runs"]:
         if run["status"] == "failed":
             err_console.print(f"failed {run['id']} ({run['case']}): {run['error']}", highlight=False, soft_wrap=True)
+    if report:
+        console.print(f"report {out / 'report' / 'report.html'}: "
+                      f"{outcome.post.failed_criteria} criteria failed or unavailable", highlight=False, soft_wrap=True)
     if not outcome.ok:
         raise typer.Exit(EXIT_FAILED)
 

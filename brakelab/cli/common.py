@@ -57,6 +57,7 @@ def fail(message: str, code: int = EXIT_BAD_INPUT) -> None:
 
 
 def is_ci() -> bool:
+    """True when the CI environment variable is set to a true value."""
     import os
 
-    return bool(os.environ.get("CI")) or not sys.stdout.isatty()
+    return os.environ.get("CI", "").lower() not in ("", "0", "false", "no")
