@@ -47,6 +47,7 @@ class EventResult:
     t_end_s: float  # standstill or release
     notes: list[str] = field(default_factory=list)
     verdicts: list[Verdict] = field(default_factory=list)
+    friction: FrictionEstimate | None = None  # the peak-friction estimate, with its fitted curve
 
     @property
     def passed(self) -> bool:
@@ -206,7 +207,7 @@ def analyse_event(signals: dict[str, Signal], ev: BrakingEvent, vehicle: Vehicle
     if not stopped:
         notes.append(f"released at {ms.values['final_speed_kmh']:.1f} km/h before standstill")
     values = {name: ms.values.get(name) for name in METRIC_NAMES}
-    return EventResult(ev, values, ms.unavailable, _series(grid, est, wh), t_end, notes)
+    return EventResult(ev, values, ms.unavailable, _series(grid, est, wh), t_end, notes, friction=fr)
 
 
 def analyse_log(log: LogData, vehicle: Vehicle | None = None, criteria: Mapping[str, Criterion] | None = None,

@@ -68,6 +68,10 @@ class Curve:
     c2: float
     c3: float
 
+    def mu(self, slip: np.ndarray) -> np.ndarray:
+        """Friction at ``slip`` [-] (arrays welcome)."""
+        return self.c1 * (1.0 - np.exp(-self.c2 * slip)) - self.c3 * slip
+
 
 @dataclass
 class WheelEstimate:

@@ -246,6 +246,8 @@ class SlipPoints:
     peak_std: float | None = None
     peak_observable: bool | None = None
     truth_peak: float | None = None
+    curve_slip: np.ndarray | None = None  # the fitted friction curve (nominal load), if any
+    curve_mu: np.ndarray | None = None
 
 
 def slip_points_figure(p: SlipPoints, title: str) -> Figure:
@@ -263,6 +265,8 @@ def slip_points_figure(p: SlipPoints, title: str) -> Figure:
                     color=WHEEL_COLOURS[wheel],
                     label=f"{wheel.upper()} samples",
                 )
+        if p.curve_slip is not None and p.curve_mu is not None:
+            ax.plot(p.curve_slip, p.curve_mu, "-", color=COLOURS[0], lw=1.6, label="fitted curve (Burckhardt)")
         if p.peak_mu is not None:
             std = f" +/- {p.peak_std:.2f}" if p.peak_std is not None else ""
             note = "" if p.peak_observable in (None, True) else " (not reached: lower bound)"

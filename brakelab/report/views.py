@@ -421,7 +421,14 @@ def slip_points(d: RunData) -> plots.SlipPoints:
             mu.setdefault(w, []).append(y[keep])
     m = d.result.metrics
     truth = _truth(d, "/truth/vehicle.mu_surface_peak")
+    curve_slip = curve_mu = None
+    first = d.analysis.events[0] if d.analysis is not None and d.analysis.events else None
+    if first is not None and first.friction is not None and first.friction.curve is not None:
+        curve_slip = np.linspace(0.0, 1.0, 201)
+        curve_mu = first.friction.curve.mu(curve_slip)
     return plots.SlipPoints(
+        curve_slip=curve_slip,
+        curve_mu=curve_mu,
         slip={w: np.concatenate(v) for w, v in slip.items()},
         mu={w: np.concatenate(v) for w, v in mu.items()},
         peak_mu=m.get("mu_peak_est") if _is_number(m.get("mu_peak_est")) else None,
