@@ -65,7 +65,8 @@ def timed_run(plan, out: Path, jobs: int) -> float:
     """Wall time of one campaign run [s], worker start-up included."""
     start = time.perf_counter()
     with make_backend(jobs) as backend:
-        outcome = run_campaign(plan, out, executor=backend.executor, max_in_flight=backend.max_in_flight)
+        outcome = run_campaign(plan, out, executor=backend.executor, max_in_flight=backend.max_in_flight,
+                               report=False)
     elapsed = time.perf_counter() - start
     assert outcome.ok and outcome.simulated == len(plan.runs), outcome.manifest["counts"]
     return elapsed
@@ -81,7 +82,7 @@ def main() -> None:
         path.write_text(textwrap.dedent(CAMPAIGN))
         plan = plan_campaign(path)
         # warm-up: numba compiles (or loads its cache) once, outside the timings
-        run_campaign(dataclasses.replace(plan, runs=plan.runs[:1]), Path(tmp) / "warm")
+        run_campaign(dataclasses.replace(plan, runs=plan.runs[:1]), Path(tmp) / "warm", report=False)
 
         runs = len(plan.runs)
         load = ", ".join(f"{x:.2f}" for x in os.getloadavg())

@@ -56,27 +56,29 @@ def test_show_lists_every_run_id(tmp_path):
 
 def test_run_then_refuse_then_resume(tmp_path):
     path, out = tiny(tmp_path), tmp_path / "out"
-    result = runner.invoke(app, ["run", str(path), "--out", str(out), "--jobs", "1", "--quiet"])
+    result = runner.invoke(app, ["run", str(path), "--out", str(out), "--jobs", "1", "--quiet", "--no-report"])
     assert result.exit_code == 0, result.output
     assert "tiny: 4 done, 0 failed (4 simulated, 0 kept from before)" in result.output
     assert json.loads((out / "manifest.json").read_text())["counts"]["done"] == 4
 
-    again = runner.invoke(app, ["run", str(path), "--out", str(out), "--jobs", "1", "--quiet"])
+    again = runner.invoke(app, ["run", str(path), "--out", str(out), "--jobs", "1", "--quiet", "--no-report"])
     assert again.exit_code == 2
     assert "the output directory is not empty; nothing was written" in again.output
 
-    resumed = runner.invoke(app, ["run", str(path), "--out", str(out), "--resume", "--jobs", "1"])
+    resumed = runner.invoke(app, ["run", str(path), "--out", str(out), "--resume", "--jobs", "1", "--no-report"])
     assert resumed.exit_code == 0, resumed.output
     assert "(0 simulated, 4 kept from before)" in resumed.output
 
 
 def test_a_failed_run_exits_1_and_names_the_run(tmp_path):
     path, out = tiny(tmp_path), tmp_path / "out"
-    assert runner.invoke(app, ["run", str(path), "--out", str(out), "--jobs", "1", "--quiet"]).exit_code == 0
+    first = runner.invoke(app, ["run", str(path), "--out", str(out), "--jobs", "1", "--quiet", "--no-report"])
+    assert first.exit_code == 0
     victim = plan_campaign(path).runs[1].id
     (out / "runs" / f"{victim}.mcap").unlink()
     (out / "runs" / f"{victim}.mcap").mkdir()  # the log cannot be written
-    result = runner.invoke(app, ["run", str(path), "--out", str(out), "--resume", "--jobs", "1", "--quiet"])
+    result = runner.invoke(app, ["run", str(path), "--out", str(out), "--resume", "--jobs", "1", "--quiet",
+                                 "--no-report"])
     assert result.exit_code == 1
     assert "3 done, 1 failed" in result.output
     assert f"failed {victim} (stop): IsADirectoryError" in result.output

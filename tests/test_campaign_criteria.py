@@ -29,7 +29,7 @@ def test_max_min_and_band_limits_are_inclusive():
 
 def test_missing_none_and_nan_are_unavailable_and_do_not_pass():
     criteria = {"reaction_time_s": crit(max=0.2)}
-    for metrics in ({}, {"reaction_time_s": None}, {"reaction_time_s": math.nan}, {"reaction_time_s": np.float64("nan")}):
+    for metrics in [{}] + [{"reaction_time_s": v} for v in (None, math.nan, np.float64("nan"))]:
         (verdict,) = evaluate_criteria(criteria, metrics)
         assert verdict.status == "unavailable"
         assert not verdict.passed
@@ -59,7 +59,8 @@ def test_verdicts_keep_the_order_of_the_criteria_and_the_source():
     assert [v.criterion.source for v in verdicts] == ["rule B", "rule A"]
 
 
-@pytest.mark.parametrize("bad", [{}, {"equals": 1, "max": 2}, {"min": 3, "max": 2}, {"max": 1, "maximum": 2}, {"max": "ten"}])
+@pytest.mark.parametrize("bad", [{}, {"equals": 1, "max": 2}, {"min": 3, "max": 2}, {"max": 1, "maximum": 2},
+                                 {"max": "ten"}])
 def test_malformed_criteria_are_rejected(bad):
     with pytest.raises(ValidationError):
         Criterion.model_validate(bad)

@@ -99,7 +99,8 @@ def test_precedence_defaults_case_sweep(tmp_path):
 
 def test_vehicle_file_is_relative_to_the_campaign_file(tmp_path):
     (tmp_path / "cars").mkdir()
-    (tmp_path / "cars" / "mine.yaml").write_text(VEHICLE_DATA.read_text().replace("mass_kg: {value: 277.0", "mass_kg: {value: 290.0"))
+    heavier = VEHICLE_DATA.read_text().replace("mass_kg: {value: 277.0", "mass_kg: {value: 290.0")
+    (tmp_path / "cars" / "mine.yaml").write_text(heavier)
     (tmp_path / "plans").mkdir()
     plan = plan_campaign(write(tmp_path / "plans", """\
         name: t

@@ -1,4 +1,7 @@
-"""The campaign runner on the real simulator: manifest, failures, resume after a kill, executors."""
+"""The campaign runner on the real simulator: manifest, failures, resume after a kill, executors.
+
+The report at the end of a campaign is tested with the report; here it is switched off.
+"""
 
 from __future__ import annotations
 
@@ -75,7 +78,7 @@ def small(tmp_path_factory):
     """SMALL run once in process: (campaign file, output directory)."""
     base = tmp_path_factory.mktemp("small")
     path = write(base, SMALL, "small.yaml")
-    outcome = run_campaign(path, base / "out")
+    outcome = run_campaign(path, base / "out", report=False)
     assert outcome.ok and outcome.simulated == 6
     return path, base / "out"
 
@@ -106,7 +109,7 @@ def test_unchanged_rerun_with_resume_does_no_work(small, tmp_path):
     path, out = small
     before = {p.name: p.stat().st_mtime_ns for p in (out / "runs").iterdir()}
     text = manifest_text(out)
-    outcome = run_campaign(path, out, resume=True)
+    outcome = run_campaign(path, out, resume=True, report=False)
     assert (outcome.simulated, outcome.skipped) == (0, 6)
     assert manifest_text(out) == text
     assert {p.name: p.stat().st_mtime_ns for p in (out / "runs").iterdir()} == before
@@ -116,7 +119,7 @@ def test_existing_output_is_not_overwritten_without_a_flag(small):
     path, out = small
     text = manifest_text(out)
     with pytest.raises(BrakelabInputError, match="the output directory is not empty; nothing was written"):
-        run_campaign(path, out)
+        run_campaign(path, out, report=False)
     assert manifest_text(out) == text
 
 
@@ -124,18 +127,18 @@ def test_resume_into_another_campaign_is_refused(small, tmp_path):
     _, out = small
     other = write(tmp_path, SMALL.replace("name: small", "name: other"), "other.yaml")
     with pytest.raises(BrakelabInputError, match="holds campaign 'small', not 'other'; nothing was changed"):
-        run_campaign(other, out, resume=True)
+        run_campaign(other, out, resume=True, report=False)
 
 
 def test_a_failed_run_is_recorded_the_others_go_on_and_resume_retries_it(small, tmp_path):
     path, clean = small
     out = tmp_path / "out"
-    run_campaign(path, out)
+    run_campaign(path, out, report=False)
     victim = json.loads(manifest_text(out))["runs"][2]["id"]
     # the disk goes wrong for one run: its log cannot be renamed into place
     (out / "runs" / f"{victim}.mcap").unlink()
     (out / "runs" / f"{victim}.mcap").mkdir()
-    outcome = run_campaign(path, out, resume=True)
+    outcome = run_campaign(path, out, resume=True, report=False)
     assert not outcome.ok and (outcome.simulated, outcome.skipped, outcome.failed) == (1, 5, 1)
     entry = next(r for r in outcome.manifest["runs"] if r["id"] == victim)
     assert entry["status"] == "failed" and entry["log"] is None
@@ -143,7 +146,7 @@ def test_a_failed_run_is_recorded_the_others_go_on_and_resume_retries_it(small, 
     assert outcome.manifest["counts"] == {"runs": 6, "done": 5, "failed": 1, "pending": 0}
     assert not [p for p in (out / "runs").iterdir() if p.name.startswith(".")], "no temporary file left"
     (out / "runs" / f"{victim}.mcap").rmdir()
-    outcome = run_campaign(path, out, resume=True)
+    outcome = run_campaign(path, out, resume=True, report=False)
     assert outcome.ok and (outcome.simulated, outcome.skipped) == (1, 5)
     assert logs(out) == logs(clean) and manifest_text(out) == manifest_text(clean)
 
@@ -152,12 +155,12 @@ def test_resume_reruns_a_damaged_log_and_drops_runs_no_longer_planned(small, tmp
     path, clean = small
     out = tmp_path / "out"
     bigger = write(tmp_path, SMALL.replace("[0.5, 0.97]", "[0.5, 0.97, 0.2]"), "small.yaml")
-    run_campaign(bigger, out)
+    run_campaign(bigger, out, report=False)
     extra = json.loads(manifest_text(out))["runs"][-1]["id"]
     damaged = json.loads(manifest_text(out))["runs"][0]["id"]
     log = out / "runs" / f"{damaged}.mcap"
     log.write_bytes(log.read_bytes()[:-100])  # a log cut short
-    outcome = run_campaign(path, out, resume=True)
+    outcome = run_campaign(path, out, resume=True, report=False)
     assert (outcome.simulated, outcome.skipped) == (1, 5)
     assert not (out / "runs" / f"{extra}.mcap").exists()
     assert logs(out) == logs(clean) and manifest_text(out) == manifest_text(clean)
@@ -166,10 +169,10 @@ def test_resume_reruns_a_damaged_log_and_drops_runs_no_longer_planned(small, tmp
 def test_force_replaces_only_the_campaign_outputs(small, tmp_path):
     path, clean = small
     out = tmp_path / "out"
-    run_campaign(path, out)
+    run_campaign(path, out, report=False)
     (out / "notes.txt").write_text("mine")
     (out / "runs" / "mine.mcap").write_text("mine")
-    outcome = run_campaign(path, out, force=True)
+    outcome = run_campaign(path, out, force=True, report=False)
     assert outcome.simulated == 6
     assert (out / "notes.txt").read_text() == "mine" and (out / "runs" / "mine.mcap").read_text() == "mine"
     assert manifest_text(out) == manifest_text(clean)
@@ -181,18 +184,20 @@ def test_jobs_1_jobs_2_and_dask_give_identical_manifests_and_logs(small, tmp_pat
     path, clean = small  # --jobs 1: in process
     with make_backend(jobs=2) as backend:
         assert isinstance(backend.executor, ProcessPoolExecutor)
-        run_campaign(path, tmp_path / "pool", executor=backend.executor, max_in_flight=backend.max_in_flight)
+        run_campaign(path, tmp_path / "pool", executor=backend.executor, max_in_flight=backend.max_in_flight,
+                     report=False)
     with LocalCluster(n_workers=2, processes=True, threads_per_worker=1, dashboard_address=None) as cluster, \
             make_backend(scheduler=cluster.scheduler_address) as backend:
         assert backend.max_in_flight == 4
-        run_campaign(path, tmp_path / "dask", executor=backend.executor, max_in_flight=backend.max_in_flight)
+        run_campaign(path, tmp_path / "dask", executor=backend.executor, max_in_flight=backend.max_in_flight,
+                     report=False)
     for out in (tmp_path / "pool", tmp_path / "dask"):
         assert manifest_text(out) == manifest_text(clean)
         assert logs(out) == logs(clean)
 
 
 def _start(campaign: Path, out: Path, *extra: str) -> subprocess.Popen:
-    return subprocess.Popen([*CLI, "run", str(campaign), "--out", str(out), "--quiet", *extra], cwd=REPO,
+    return subprocess.Popen([*CLI, "run", str(campaign), "--out", str(out), "--quiet", "--no-report", *extra], cwd=REPO,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
@@ -215,7 +220,7 @@ def _wait_for_done_runs(proc: subprocess.Popen, out: Path, timeout_s: float = 60
 def test_resume_after_a_killed_campaign_completes_it_byte_identical(tmp_path):
     campaign = write(tmp_path, SLOW, "slow.yaml")
     clean = tmp_path / "clean"
-    assert run_campaign(campaign, clean).ok
+    assert run_campaign(campaign, clean, report=False).ok
 
     out = tmp_path / "killed"
     proc = _start(campaign, out, "--jobs", "1")
@@ -227,7 +232,8 @@ def test_resume_after_a_killed_campaign_completes_it_byte_identical(tmp_path):
     assert 1 <= len(done) < 8, "the kill must land partway"
     kept = {r["id"]: (out / r["log"]).stat().st_mtime_ns for r in done}
 
-    resumed = subprocess.run([*CLI, "run", str(campaign), "--out", str(out), "--resume", "--quiet", "--jobs", "2"],
+    resumed = subprocess.run([*CLI, "run", str(campaign), "--out", str(out), "--resume", "--quiet", "--no-report",
+                              "--jobs", "2"],
                              cwd=REPO, capture_output=True, text=True, timeout=120)
     assert resumed.returncode == 0, resumed.stderr
     assert f"{8 - len(done)} simulated, {len(done)} kept from before" in resumed.stdout

@@ -124,8 +124,8 @@ def test_unknown_surface_in_a_surface_change(tmp_path):
             surface_changes:
               - {from_x_m: 20, surface: wett}
         """)
-    with pytest.raises(BrakelabInputError, match=re.escape(f"{path}:5: cases.0.surface_changes.0.surface: unknown surface")
-                       + r".*did you mean 'wet'\?"):
+    where = f"{path}:5: cases.0.surface_changes.0.surface: unknown surface"
+    with pytest.raises(BrakelabInputError, match=re.escape(where) + r".*did you mean 'wet'\?"):
         plan_campaign(path)
 
 
@@ -258,8 +258,8 @@ def test_missing_vehicle_file(tmp_path):
         vehicle: fenise
         cases: [{name: a}]
         """)
-    with pytest.raises(BrakelabInputError, match=re.escape(f"{path}:2: vehicle: no such vehicle file or built-in vehicle")
-                       + r".*did you mean 'fenice'\?"):
+    where = f"{path}:2: vehicle: no such vehicle file or built-in vehicle"
+    with pytest.raises(BrakelabInputError, match=re.escape(where) + r".*did you mean 'fenice'\?"):
         plan_campaign(path)
 
 

@@ -95,8 +95,9 @@ def read_manifest(out_dir: str | Path) -> dict[str, Any] | None:
     except (ValueError, UnicodeDecodeError) as exc:
         raise BrakelabInputError(f"not a readable manifest ({exc})", file=str(path)) from None
     if not isinstance(manifest, dict) or manifest.get("format") != MANIFEST_FORMAT:
+        found = manifest.get("format") if isinstance(manifest, dict) else type(manifest).__name__
         raise BrakelabInputError("not a brakelab campaign manifest", file=str(path), field="format",
-                                 expected=MANIFEST_FORMAT, found=manifest.get("format") if isinstance(manifest, dict) else None)
+                                 expected=MANIFEST_FORMAT, found=found)
     return manifest
 
 
