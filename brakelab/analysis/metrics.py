@@ -16,6 +16,7 @@ import numpy as np
 from brakelab.analysis.estimation import WHEELS, Grid, SpeedEstimate
 from brakelab.analysis.friction import FrictionEstimate
 from brakelab.analysis.wheels import WheelEstimate
+from brakelab.campaign.criteria import KNOWN_METRICS
 from brakelab.physics.closed_form import (braking_energy, ideal_front_share, mean_braking_power, mfdd,
                                           stopping_distance_with_drag)
 from brakelab.simulation.params import rear_wheel_inertia
@@ -28,15 +29,8 @@ ADHESION_SMOOTHING = 5  # samples of the moving mean before the maximum (25 ms a
 ABS_DROP_PA = 2.0e5  # an ABS release: line pressure falls by at least this ...
 ABS_DROP_FRACTION = 0.05  # ... and this share of the pressure it fell from, then rises again
 
-METRIC_NAMES: tuple[str, ...] = (
-    "initial_speed_kmh", "final_speed_kmh", "stopped", "stopping_distance_m", "time_to_stop_s", "reaction_time_s",
-    "mean_decel_mps2", "peak_decel_mps2", "mfdd_mps2", "mu_peak_est", "mu_peak_std", "mu_observable", "mu_used_max",
-    "braking_efficiency", "brake_balance_front", "ideal_brake_balance_front", "adhesion_utilisation_front",
-    "adhesion_utilisation_rear", *(f"locked_{w}" for w in WHEELS), *(f"lockup_duration_s_{w}" for w in WHEELS),
-    "all_wheels_locked", "front_locked", "rear_locked", "first_axle_locked", "lockup_order", "abs_cycles",
-    "abs_cycles_front", "abs_cycles_rear", "energy_kinetic_j", "energy_absorbed_j", "mean_brake_power_w",
-    "energy_friction_j", "energy_regen_j", "regen_share", "stopping_distance_eq22_m", "stopping_distance_eq23_m",
-)
+# The metric names are an interface (criteria, reports): one list, kept with the criteria.
+METRIC_NAMES: tuple[str, ...] = KNOWN_METRICS
 
 
 @dataclass

@@ -16,8 +16,8 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, StrictBool, StrictFloat, model_validator
 
-# Metric names of the analysis, per braking event (``brakelab.analysis.metrics.METRIC_NAMES``,
-# defined in docs/metrics.md; a test keeps the two equal). Criteria may only name these.
+# Metric names of the analysis, per braking event (defined in docs/metrics.md); the analysis
+# (``brakelab.analysis.metrics.METRIC_NAMES``) produces exactly these. Criteria may only name them.
 _WHEELS = ("fl", "fr", "rl", "rr")
 KNOWN_METRICS: tuple[str, ...] = (
     "initial_speed_kmh", "final_speed_kmh", "stopped", "stopping_distance_m", "time_to_stop_s", "reaction_time_s",
