@@ -6,7 +6,6 @@ Exit codes: 0 success, 1 criteria or regressions failed, 2 bad input or usage.
 from __future__ import annotations
 
 import functools
-import sys
 
 import typer
 from rich.console import Console

@@ -16,7 +16,7 @@ from rich.table import Table
 from brakelab.cli.common import console, handle_errors, parse_overrides
 from brakelab.design import diagrams, plots
 from brakelab.io.vehicle_file import load_vehicle
-from brakelab.report.files import check_writable, write_files
+from brakelab.io.files import check_writable, write_files
 from brakelab.report.figures import render
 from brakelab.units import kmh_to_mps
 

@@ -20,8 +20,7 @@ from typing import Any
 
 from brakelab.analysis.metrics import METRIC_NAMES
 from brakelab.analysis.pipeline import AnalysisResult, EventResult
-from brakelab.report.files import write_files
-from brakelab.report.results import plain  # JSON-ready values, floats at 12 significant digits
+from brakelab.io.files import plain, write_files
 
 CSV_FLOAT_FORMAT = "%.9g"
 EVENT_COLUMNS = ("event", "t_start_s", "t_end_s", "trigger")

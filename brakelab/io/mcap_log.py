@@ -22,6 +22,7 @@ from mcap.writer import CompressionType, Writer
 
 from brakelab import __version__
 from brakelab.errors import BrakelabDataError, BrakelabInputError
+from brakelab.io.files import plain
 from brakelab.io.log_schema import ALL_TOPICS, FORMAT_VERSION, LOG_EPOCH_NS, METADATA_NAME, PROFILE, Topic, json_schema
 from brakelab.simulation.result import SimResult
 from brakelab.simulation.sensors import sample_sensors, sample_truth
@@ -92,21 +93,6 @@ def encode_topic(topic: Topic, data: dict[str, np.ndarray]) -> list[bytes]:
     return text.encode().split(b"\n") if rows else []
 
 
-def _stable(obj: Any) -> Any:
-    """Plain JSON data with floats at METRIC_DIGITS significant digits, NaN/inf as None."""
-    if isinstance(obj, dict):
-        return {str(k): _stable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple, np.ndarray)):
-        return [_stable(v) for v in obj]
-    if isinstance(obj, (bool, np.bool_)):
-        return bool(obj)
-    if isinstance(obj, (int, np.integer)):
-        return int(obj)
-    if isinstance(obj, (float, np.floating)):
-        return float(f"{float(obj):.{METRIC_DIGITS}g}") if np.isfinite(obj) else None
-    return obj
-
-
 def log_metadata(result: SimResult, seed: int) -> dict[str, str]:
     """The metadata record of a log (all values strings, JSON documents where structured)."""
     return {
@@ -117,8 +103,8 @@ def log_metadata(result: SimResult, seed: int) -> dict[str, str]:
         "seed": str(seed),
         "simulation_seed": str(result.seed),
         "record_dt_s": repr(float(result.record_dt_s)),
-        "events": _dumps(_stable(result.events)),
-        "truth_metrics": _dumps(_stable(result.metrics)),
+        "events": _dumps(plain(result.events, METRIC_DIGITS)),
+        "truth_metrics": _dumps(plain(result.metrics, METRIC_DIGITS)),
     }
 
 

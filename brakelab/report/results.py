@@ -11,11 +11,11 @@ from __future__ import annotations
 import csv
 import io
 import json
-import math
 from dataclasses import dataclass, field
 from typing import Any
 
-import numpy as np
+
+from brakelab.io import files
 
 RESULTS_FORMAT = "brakelab-report-results"
 RESULTS_FORMAT_VERSION = 1
@@ -23,19 +23,8 @@ DIGITS = 10
 
 
 def plain(obj: Any) -> Any:
-    """JSON-ready copy: numpy scalars to Python, floats rounded, NaN/inf to None."""
-    if isinstance(obj, dict):
-        return {str(k): plain(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple, np.ndarray)):
-        return [plain(v) for v in obj]
-    if isinstance(obj, (bool, np.bool_)):
-        return bool(obj)
-    if isinstance(obj, (int, np.integer)):
-        return int(obj)
-    if isinstance(obj, (float, np.floating)):
-        x = float(obj)
-        return float(f"{x:.{DIGITS}g}") if math.isfinite(x) else None
-    return obj
+    """JSON-ready copy of report data (floats at DIGITS significant digits)."""
+    return files.plain(obj, DIGITS)
 
 
 @dataclass(frozen=True)

@@ -106,6 +106,13 @@ def _interp(t, table):
 
 
 @njit(cache=True)
+def _cruise_resistance(p, speed_mps):
+    """What the motors must give to hold a speed: drag, rolling, grade and driveline drag [N]."""
+    return (drag_force(speed_mps, p[P_RHO], p[P_CX], p[P_AREA]) + p[P_F_R] * p[P_MASS] * p[P_G]
+            + grade_force(p[P_MASS], p[P_G], p[P_GRADE]) + 2.0 * p[P_DL_DRAG] / p[P_R_R])
+
+
+@njit(cache=True)
 def _balance_bar(p_master, balance):
     """Balance bar: the circuit of the larger share gets the master pressure, the other its ratio (equal calipers)."""
     if balance >= 0.5:
@@ -149,8 +156,7 @@ def initial_state(p, bat):
     s[S_E + E_ROT] = rot
     # motors start at the torque that holds the cruise speed (drag, rolling, grade, driveline)
     if p[P_TRACTIVE_ON] > 0.5:
-        resist = (drag_force(v0, p[P_RHO], p[P_CX], p[P_AREA]) + p[P_F_R] * p[P_MASS] * p[P_G]
-                  + grade_force(p[P_MASS], p[P_G], p[P_GRADE]) + 2.0 * p[P_DL_DRAG] / p[P_R_R])
+        resist = _cruise_resistance(p, v0)
         tau = resist * p[P_R_R] / (2.0 * p[P_RATIO] * p[P_ETA_G])
         s[S_TAU_M] = tau
         s[S_TAU_M + 1] = tau
@@ -293,8 +299,7 @@ def _run(s, p, bat, surf, prof, rec):
         bywire = False
         f_fric_f = 0.0
         f_fric_r = 0.0
-        resist = (drag_force(vref, p[P_RHO], p[P_CX], p[P_AREA]) + p[P_F_R] * mass * g
-                  + grade_force(mass, g, grade) + 2.0 * p[P_DL_DRAG] / p[P_R_R])
+        resist = _cruise_resistance(p, vref)
         if phase == PH_CRUISE or phase == PH_DRIVE:
             acc_target = p[P_DRIVE_ACCEL] if phase == PH_DRIVE else 0.0
             f_drive = resist + mass * acc_target

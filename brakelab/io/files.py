@@ -1,11 +1,15 @@
 """Writing output files: atomically (temporary name, then rename), never over a user's file
-unless told to."""
+unless told to; and the JSON-ready form of result data written to them."""
 
 from __future__ import annotations
 
+import math
 import os
 from collections.abc import Iterable, Mapping
 from pathlib import Path
+from typing import Any
+
+import numpy as np
 
 from brakelab.errors import BrakelabInputError
 
@@ -43,3 +47,19 @@ def write_files(out_dir: str | Path, files: Mapping[str, bytes], *, overwrite: b
             tmp.unlink(missing_ok=True)
             raise
     return targets
+
+
+def plain(obj: Any, digits: int = 10) -> Any:
+    """JSON-ready copy: numpy scalars to Python, floats at ``digits`` significant digits, NaN/inf to None."""
+    if isinstance(obj, dict):
+        return {str(k): plain(v, digits) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple, np.ndarray)):
+        return [plain(v, digits) for v in obj]
+    if isinstance(obj, (bool, np.bool_)):
+        return bool(obj)
+    if isinstance(obj, (int, np.integer)):
+        return int(obj)
+    if isinstance(obj, (float, np.floating)):
+        x = float(obj)
+        return float(f"{x:.{digits}g}") if math.isfinite(x) else None
+    return obj
