@@ -89,7 +89,7 @@ TRUTH_TOPICS: tuple[Topic, ...] = (
         _f("mu_surface_peak", "1", "peak friction of the surface under the car at nominal load"),
     ), truth=True),
     Topic("/truth/wheels", "ground truth per wheel, arrays in the order FL, FR, RL, RR", (
-        _f("slip", "1", "braking slip", "array4"),
+        _f("slip", "1", "tyre slip state (transient, relaxation length), at the instant of omega_radps", "array4"),
         _f("omega_radps", "rad/s", "spin speed", "array4"),
         _f("fz_n", "N", "normal load", "array4"),
         _f("fx_n", "N", "braking force, positive retarding", "array4"),

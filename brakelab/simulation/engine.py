@@ -496,9 +496,7 @@ def _run(s, p, bat, surf, prof, rec):
             lf = load_factor(fz[i], p[P_FZ_NOM], p[P_LOAD_SENS])
             mu_pk[i] = surf[row, 5] * lf
             w = s[S_OMEGA + i]
-            sig = relaxation_length(s[S_KAPPA + i], p[P_SIGMA0], c1, c2, c3)
-            kap = slip_state_step(s[S_KAPPA + i], v, w, r, sig, dt)
-            s[S_KAPPA + i] = kap
+            kap = s[S_KAPPA + i]  # the slip state at this step's start (advanced at its end, below)
             f_slip = tyre_force(kap, fz[i], lf, c1, c2, c3, c4, v)
             k_x = initial_slope(c1, c2, c3) * lf * fz[i] / p[P_SIGMA0]
             c_d = 2.0 * p[P_TYRE_ZETA] * math.sqrt(k_x * mass / 4.0)
@@ -551,6 +549,15 @@ def _run(s, p, bat, surf, prof, rec):
             s[S_OMEGA + i] = omega_new[i]
         s[S_X] += v_mid * dt
         s[S_V] = v_new
+        # slip states to the end of the step, with the new speeds: the state recorded at t is the
+        # one of the wheel and vehicle speeds recorded at t (the force of the next step uses it)
+        row_f = _surface_row(s[S_X] + p[P_LF], surf)
+        row_r = _surface_row(s[S_X] - (p[P_WHEELBASE] - p[P_LF]), surf)
+        for i in range(4):
+            row = row_f if i < 2 else row_r
+            sig = relaxation_length(s[S_KAPPA + i], p[P_SIGMA0], surf[row, 1], surf[row, 2], surf[row, 3])
+            s[S_KAPPA + i] = slip_state_step(s[S_KAPPA + i], v_new, s[S_OMEGA + i], p[P_R_F] if i < 2 else p[P_R_R],
+                                             sig, dt)
         s[S_A] = a
         s[S_FGROUND] = f_sum + f_roll
         s[S_PITCH], s[S_PITCH_RATE] = pitch_step(s[S_PITCH], s[S_PITCH_RATE], -a, g, p[P_PITCH_GRAD],
