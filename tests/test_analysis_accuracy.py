@@ -7,7 +7,9 @@ truth topics and the simulator's truth metrics of the log judge the result (issu
 * speed RMSE <= 0.1 m/s over the event, lock-ups included, no GNSS;
 * deceleration RMSE <= 0.15 m/s^2 while the car moves (v > 0.1 m/s: the standstill step
   itself falls between two IMU samples);
-* slip error (99th percentile) <= 0.02 while faster than 3 m/s;
+* slip (eq. 2.12) error <= 0.02 at every grid sample while faster than 3 m/s, lock-ups and ABS
+  cycles included; the tyre's transient slip state within 0.02 at the 99th percentile (its
+  relaxation follows the tyre's curve, which the analysis knows only as a prior);
 * stopping distance within 1 %, MFDD within 2 %;
 * peak mu within 5 % when the tyre reaches the peak (lock-up or ABS), on dry and wet; flagged
   unobservable on gentle stops, where the reported lower bound stays below the truth.
@@ -40,7 +42,10 @@ CASES: dict[str, tuple[dict, str]] = {  # name -> (scenario, what the tyre does)
 
 @pytest.fixture(scope="module")
 def analysed(tmp_path_factory):
-    vehicle = load_vehicle("fenice")
+    fenice = load_vehicle("fenice")
+    # validation logs: the truth at the simulator's 1 ms step, so that judging the estimates at the
+    # analysis grid's times (on the wheel-speed samples, 4 ms latency) interpolates no truth
+    vehicle = fenice.model_copy(update={"sensors": fenice.sensors.model_copy(update={"truth_rate_hz": 1000.0})})
     out = {}
     folder = tmp_path_factory.mktemp("accuracy")
     for k, (name, (scenario, _)) in enumerate(CASES.items()):
@@ -58,7 +63,8 @@ def test_estimates_against_truth(analysed, name):
     m, c = analysis.events[0].metrics, comparison[0]
     assert c["v_rmse_mps"] <= 0.1
     assert c["a_rmse_moving_mps2"] <= 0.15
-    assert c["slip_p99"] <= 0.02
+    assert c["slip_max"] <= 0.02
+    assert c["slip_state_p99"] <= 0.02
     assert abs(c["stopping_distance_m_rel_err"]) <= 0.01
     assert abs(c["mfdd_mps2_rel_err"]) <= 0.02
     if CASES[name][1] == "peak":

@@ -31,7 +31,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from filterpy.common import Q_discrete_white_noise
 from filterpy.kalman import KalmanFilter, rts_smoother
-from scipy.interpolate import CubicSpline
+from scipy.interpolate import CubicSpline, PchipInterpolator
 from scipy.linalg import block_diag
 from scipy.signal import filtfilt
 
@@ -67,6 +67,11 @@ LATENCY_SPEC: dict[str, str] = {
 # quantities resampled with a cubic spline: the acceleration has content up to the IMU's Nyquist
 # (lock-up and ABS transients), which linear interpolation between samples flattens
 CUBIC = ("accel_x_mps2",)
+# quantities resampled with a monotone cubic (PCHIP): a wheel that locks decelerates at thousands
+# of rad/s^2 and stops dead within one sample period; linear interpolation cuts that corner (a
+# wheel still turning at 5 rad/s when it has stopped), PCHIP follows it without overshoot. (The
+# pipeline puts its grid on the wheel-speed samples; this matters for wheels logged at another rate.)
+MONOTONE = tuple(f"wheel_speed_{w}_radps" for w in WHEELS)
 
 
 PITCH_BLEND_S = 1.0  # crossover of the gyro / static-pitch complementary filter [s]
@@ -124,13 +129,24 @@ def resample(signals: dict[str, Signal], t0_s: float, t1_s: float, rate_hz: floa
         ts, ys = ts[good], ys[good]
         if len(ts) < 2:
             continue
-        period = float(np.median(np.diff(ts)))
-        y = CubicSpline(ts, ys)(t) if name in CUBIC and len(ts) >= 4 else np.interp(t, ts, ys)
-        pos = np.clip(np.searchsorted(ts, t), 1, len(ts) - 1)
-        gap = np.minimum(np.abs(t - ts[pos - 1]), np.abs(ts[pos] - t))
-        y[gap > 2.5 * max(period, dt)] = np.nan
-        grid.channels[name] = y
+        grid.channels[name] = _interpolate(name, ts, ys, t, dt)
     return grid
+
+
+def _interpolate(name: str, ts: np.ndarray, ys: np.ndarray, t: np.ndarray, dt: float) -> np.ndarray:
+    """Samples (finite, at least 2) at the times ``t``: cubic for CUBIC, PCHIP for MONOTONE,
+    else linear; NaN farther than 2.5 sample periods from a sample."""
+    if name in CUBIC and len(ts) >= 4:
+        y = CubicSpline(ts, ys)(t)
+    elif name in MONOTONE and len(ts) >= 4:
+        y = PchipInterpolator(ts, ys, extrapolate=True)(t)
+    else:
+        y = np.interp(t, ts, ys)
+    period = float(np.median(np.diff(ts)))
+    pos = np.clip(np.searchsorted(ts, t), 1, len(ts) - 1)
+    gap = np.minimum(np.abs(t - ts[pos - 1]), np.abs(ts[pos] - t))
+    y[gap > 2.5 * max(period, dt)] = np.nan
+    return y
 
 
 def wheel_linear_speeds(grid: Grid, vehicle: Vehicle) -> np.ndarray:

@@ -140,6 +140,28 @@ def _series(grid: Grid, est: SpeedEstimate, wh: WheelEstimate | None) -> pd.Data
     return pd.DataFrame(cols)
 
 
+def grid_phase(signals: dict[str, Signal], t_s: float, rate_hz: float) -> float:
+    """Offset in [0, 1/rate) of the wheel-speed samples (latency-aligned times) near ``t_s`` from
+    the multiples of the grid step [s]; 0 without wheel speeds.
+
+    The median offset of up to 50 samples, taken circularly (a sample jitter around a multiple
+    of the step does not average to half a step)."""
+    dt = 1.0 / rate_hz
+    for w in WHEELS:
+        sig = signals.get(f"wheel_speed_{w}_radps")
+        if sig is None or len(sig) < 2:
+            continue
+        k = int(np.searchsorted(sig.t_s, t_s))
+        ts = np.asarray(sig.t_s[k:k + 50], dtype=float)
+        if ts.size == 0:
+            continue
+        frac = np.mod(ts * rate_hz, 1.0)
+        ref = frac[0]
+        rel = np.mod(frac - ref + 0.5, 1.0) - 0.5  # offsets from the first, in (-0.5, 0.5]
+        return float(np.mod(ref + np.median(rel), 1.0)) * dt
+    return 0.0
+
+
 def _end_of_event(ev: BrakingEvent, est: SpeedEstimate, k_start: int) -> tuple[int, float, bool]:
     """(grid index, time, stopped) of standstill, or of the release when the car did not stop."""
     t, v = est.t_s, est.v_mps
@@ -159,8 +181,10 @@ def analyse_event(signals: dict[str, Signal], ev: BrakingEvent, vehicle: Vehicle
                   settings: EventSettings, speed: SpeedSettings) -> EventResult:
     """Estimate and measure one accepted event."""
     t1 = min(ev.t_release_s, ev.t_start_s + MAX_EVENT_S) + settings.post_window_s
-    # grid points on multiples of the grid step from the log epoch, like the logger's own samples
-    t0 = np.ceil(ev.t_calib_start_s * GRID_HZ - 1e-9) / GRID_HZ
+    # grid points in phase with the wheel-speed samples (after their latency): the wheel speeds,
+    # and so the slip, enter without interpolation (a locking wheel stops within one sample)
+    phase = grid_phase(signals, ev.t_calib_start_s, GRID_HZ)
+    t0 = np.ceil((ev.t_calib_start_s - phase) * GRID_HZ - 1e-9) / GRID_HZ + phase
     grid = resample(signals, t0, min(t1, t_data_end), GRID_HZ)
     k_start = int(np.searchsorted(grid.t_s, ev.t_start_s))
     calib = slice(0, max(k_start, 1))
@@ -259,9 +283,15 @@ def truth_comparison(result: AnalysisResult, log: LogData) -> list[dict[str, flo
 
     ``v_rmse_mps`` and ``a_rmse_mps2`` over [start, end] (the deceleration also while the true
     speed is above 0.1 m/s, ``a_rmse_moving_mps2``: the standstill step falls between two IMU
-    samples), slip errors while the true speed is above 3 m/s (``slip_p99``, ``slip_max``,
-    ``slip_rms``) and, for a log whose metadata holds the simulator's truth metrics (its first
-    braking), the relative errors of stopping distance, MFDD and (when observable) peak mu.
+    samples); slip errors while the true speed is above 3 m/s: of the slip of eq. 2.12 against
+    (V - omega r)/max(V, Vlow) of the true speeds (``slip_max``, ``slip_p99``, ``slip_rms``) and
+    of the tyre's transient slip state against the truth's (``slip_state_max``,
+    ``slip_state_p99``); and, for a log whose metadata holds the simulator's truth metrics (its
+    first braking), the relative errors of stopping distance, MFDD and (when observable) peak mu.
+
+    The truth is interpolated at the analysis grid's times: log it at the simulator's step
+    (``sensors.truth_rate_hz`` 1000) for a comparison that interpolates nothing (the grid sits on
+    the wheel-speed samples, which lie between the 200 Hz truth samples by their latency).
     """
     out = []
     truth_metrics = log.metadata.get("truth_metrics") if isinstance(log.metadata, dict) else None
@@ -280,13 +310,22 @@ def truth_comparison(result: AnalysisResult, log: LogData) -> list[dict[str, flo
             moving = inside & (vt > 0.1)
             row["a_rmse_moving_mps2"] = float(np.sqrt(np.nanmean(ea[moving] ** 2))) if moving.any() else None
             fast = inside & (vt > 3.0)
-            errs = [np.abs(df[f"slip_{w}"].to_numpy() - df[f"truth:/truth/wheels.slip[{i}]"].to_numpy())[fast]
-                    for i, w in enumerate(WHEELS) if f"slip_{w}" in df and f"truth:/truth/wheels.slip[{i}]" in df]
-            e = np.concatenate(errs) if errs else np.array([])
-            e = e[np.isfinite(e)]
-            row.update(slip_p99=float(np.percentile(e, 99)) if e.size else None,
-                       slip_max=float(np.max(e)) if e.size else None,
-                       slip_rms=float(np.sqrt(np.mean(e**2))) if e.size else None)
+            veh = result.vehicle
+            radii = [veh.wheels.rolling_radius_front_m] * 2 + [veh.wheels.rolling_radius_rear_m] * 2
+            kin, state = [], []
+            for i, w in enumerate(WHEELS):
+                omega_t = f"truth:/truth/wheels.omega_radps[{i}]"
+                if f"slip_kinematic_{w}" in df and omega_t in df:
+                    s_true = (vt - df[omega_t].to_numpy() * radii[i]) / np.maximum(vt, veh.tyre.low_speed_threshold_mps)
+                    kin.append(np.abs(df[f"slip_kinematic_{w}"].to_numpy() - s_true)[fast])
+                if f"slip_{w}" in df and f"truth:/truth/wheels.slip[{i}]" in df:
+                    state.append(np.abs(df[f"slip_{w}"].to_numpy() - df[f"truth:/truth/wheels.slip[{i}]"].to_numpy())[fast])
+            for prefix, errs in (("slip", kin), ("slip_state", state)):
+                e = np.concatenate(errs) if errs else np.array([])
+                e = e[np.isfinite(e)]
+                row.update({f"{prefix}_p99": float(np.percentile(e, 99)) if e.size else None,
+                            f"{prefix}_max": float(np.max(e)) if e.size else None,
+                            f"{prefix}_rms": float(np.sqrt(np.mean(e**2))) if e.size else None})
         if k == 0 and isinstance(truth_metrics, dict):
             for name in ("stopping_distance_m", "mfdd_mps2", "time_to_stop_s", "initial_speed_kmh"):
                 a, b = ev.metrics.get(name), truth_metrics.get(name)

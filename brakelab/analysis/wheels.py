@@ -105,7 +105,7 @@ def _slip_states(v, omega, radii, sigma0, c1, c2, c3, dt, substeps):
         for k in range(1, n):
             h = dt / substeps
             for j in range(substeps):
-                f = j / substeps  # values at the start of the sub-step, as an explicit step takes them
+                f = (j + 1) / substeps  # speeds at the end of the sub-step, as the simulator's step takes them
                 vv = v[k - 1] + (v[k] - v[k - 1]) * f
                 ww = omega[k - 1, i] + (omega[k, i] - omega[k - 1, i]) * f
                 sig = relaxation_length(kap, sigma0, c1, c2, c3)
