@@ -76,6 +76,9 @@ def test_own_vehicle_file_loads(tmp_path):
     (lambda v: v["brakes"].update(balanse_front=0.7), r"brakes\.balanse_front: unknown key; did you mean 'balance_front'"),
     (lambda v: v["chassis"].update(cg_to_front_axle_m=2.0), r"chassis: cg_to_front_axle_m .* must be less than wheelbase_m"),
     (lambda v: v.pop("tyre"), r"tyre: required key is missing"),
+    # a misspelt required key: the unknown key (with its suggestion) is reported, not the missing one
+    (lambda v: v["chassis"].update(mas_kg=v["chassis"].pop("mass_kg")),
+     r"chassis\.mas_kg: unknown key; did you mean 'mass_kg'"),
 ])
 def test_invalid_vehicle_values_are_rejected_with_the_field(tmp_path, edit, pattern):
     path = _own_vehicle(tmp_path, edit)

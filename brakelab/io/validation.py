@@ -30,11 +30,14 @@ def _model_at(model: type[BaseModel], loc: tuple) -> type[BaseModel] | None:
 def raise_for_validation(
     err: ValidationError, model: type[BaseModel], *, file: str | None, line_of=None
 ) -> None:
-    """Raise a BrakelabInputError for the first error of ``err``.
+    """Raise a BrakelabInputError for the most telling error of ``err``.
 
-    ``line_of`` is an optional callable mapping a location tuple to a line number.
+    An unknown key comes first: a misspelt key is also reported by pydantic as its correct
+    name missing, and the unknown key is the one that can say "did you mean". Then wrong values,
+    then missing keys. ``line_of`` is an optional callable mapping a location tuple to a line number.
     """
-    first = err.errors()[0]
+    rank = {"extra_forbidden": 0, "missing": 2}
+    first = min(err.errors(), key=lambda e: rank.get(e.get("type", ""), 1))
     loc = tuple(first.get("loc", ()))
     field = ".".join(str(p) for p in loc) or "(top level)"
     kind = first.get("type", "")
