@@ -303,6 +303,17 @@ def _calibration(v_wheel: np.ndarray, f_corr: np.ndarray, calib: slice, dt: floa
     return float(np.mean(f[ok]) - slope), sf, sw
 
 
+def _small_inverse(s: np.ndarray) -> np.ndarray:
+    """Inverse of the (1x1 to 3x3) innovation covariance: closed form for 1x1 and 2x2 (one or two
+    measurements a step, nearly always), numpy for larger; the filter's cost is mostly this call."""
+    if s.shape == (1, 1):
+        return np.array([[1.0 / s[0, 0]]])
+    if s.shape == (2, 2):
+        a, b, c, d = s[0, 0], s[0, 1], s[1, 0], s[1, 1]
+        return np.array([[d, -b], [-c, a]]) / (a * d - b * c)
+    return np.linalg.inv(s)
+
+
 def estimate_speed(grid: Grid, vehicle: Vehicle, calib: slice, settings: SpeedSettings = SpeedSettings()) -> SpeedEstimate:
     """Kalman filter (filterpy) forward over the grid, RTS smoother back.
 
@@ -330,6 +341,7 @@ def estimate_speed(grid: Grid, vehicle: Vehicle, calib: slice, settings: SpeedSe
     Q = block_diag(Q_discrete_white_noise(dim=2, dt=dt, var=settings.jerk_std_mps3**2),
                    [[settings.bias_walk_mps2_per_sqrt_s**2 * dt]])
     kf = KalmanFilter(dim_x=3, dim_z=1)
+    kf.inv = _small_inverse  # filterpy's hook for the innovation covariance inverse
     kf.F = F
     kf.Q = Q
     first_v = np.flatnonzero(np.isfinite(v_wheel))

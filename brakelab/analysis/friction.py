@@ -20,8 +20,14 @@ friction, torque unknown) are left out; a locked wheel's force comes from the ve
 
 The peak is *observable* only when the tyre was driven up to it: some wheel reached at least
 ``OBSERVE_SLIP_FRACTION`` of the estimated peak slip while using at least
-``OBSERVE_MU_FRACTION`` of the estimated peak, and the relative standard deviation is below
-``OBSERVE_MAX_REL_STD``. Otherwise the answer is the largest friction used, a lower bound.
+``OBSERVE_MU_FRACTION`` of the estimated peak, and the fit is informative: its relative
+standard deviation below ``OBSERVE_MAX_REL_STD`` (10 %). Otherwise the answer is the largest
+friction used, a lower bound. A peak reached with a std above ``PRECISE_REL_STD`` (5 %) is
+reported with a note that it is a rough figure (the std says how rough): on the simulated logs
+the error of the fitted peak over its std has an RMS of 0.62 and stays within 2
+(``docs/metrics.md``), so a 5-10 % std still holds the peak within a few percent, far closer
+than the lower bound would (a wet lock-up from 40 km/h: 1.061 +/- 0.053 against the true
+1.087, where the largest friction used is 0.836).
 """
 
 from __future__ import annotations
@@ -54,7 +60,8 @@ CORRELATED_SAMPLES = 2 * HELD_MARGIN + 1  # samples sharing one derivative windo
 MIN_PEAK_SLIP = 0.02  # a fitted peak at a smaller slip is not a tyre's
 OBSERVE_SLIP_FRACTION = 0.8
 OBSERVE_MU_FRACTION = 0.9
-OBSERVE_MAX_REL_STD = 0.05
+OBSERVE_MAX_REL_STD = 0.10  # a fit vaguer than this is no observation of the peak
+PRECISE_REL_STD = 0.05  # above this a reached peak is noted as a rough figure
 
 
 @dataclass
@@ -183,10 +190,12 @@ def estimate_friction(wheels: WheelEstimate, v_mps: np.ndarray, vehicle: Vehicle
     elif used_near < OBSERVE_MU_FRACTION * mu_pk:
         reason = f"friction used reached {used_near:.3f}, below {OBSERVE_MU_FRACTION} x the fitted peak {mu_pk:.3f}"
     elif mu_std > OBSERVE_MAX_REL_STD * mu_pk:
-        reason = f"peak uncertain: std {mu_std:.3f} above {OBSERVE_MAX_REL_STD:.0%} of {mu_pk:.3f}"
+        reason = f"peak uncertain: std {mu_std:.3f} above {OBSERVE_MAX_REL_STD:.0%} of the fitted {mu_pk:.3f}"
     else:
-        return FrictionEstimate(mu_pk, mu_std, True, f"tyre driven to slip {reached:.3f} past the peak slip {s_pk:.3f}",
-                                s_pk, curve, used_max, len(k_idx))
+        reason = f"tyre driven to slip {reached:.3f} past the peak slip {s_pk:.3f}"
+        if mu_std > PRECISE_REL_STD * mu_pk:
+            reason += f"; a rough figure: std {mu_std:.3f}, {mu_std / mu_pk:.1%} of the peak"
+        return FrictionEstimate(mu_pk, mu_std, True, reason, s_pk, curve, used_max, len(k_idx))
     return FrictionEstimate(used_max, used_std, False, reason, s_pk, curve, used_max, len(k_idx))
 
 
