@@ -136,15 +136,16 @@ def resample(signals: dict[str, Signal], t0_s: float, t1_s: float, rate_hz: floa
 def _interpolate(name: str, ts: np.ndarray, ys: np.ndarray, t: np.ndarray, dt: float) -> np.ndarray:
     """Samples (finite, at least 2) at the times ``t``: cubic for CUBIC, PCHIP for MONOTONE,
     else linear; NaN farther than 2.5 sample periods from a sample."""
-    if name in CUBIC and len(ts) >= 4:
+    pos = np.clip(np.searchsorted(ts, t), 1, len(ts) - 1)
+    gap = np.minimum(np.abs(t - ts[pos - 1]), np.abs(ts[pos] - t))
+    on_samples = bool(np.all(gap < 1e-7))  # every grid point is a sample: nothing to interpolate
+    if name in CUBIC and len(ts) >= 4 and not on_samples:
         y = CubicSpline(ts, ys)(t)
-    elif name in MONOTONE and len(ts) >= 4:
+    elif name in MONOTONE and len(ts) >= 4 and not on_samples:
         y = PchipInterpolator(ts, ys, extrapolate=True)(t)
     else:
         y = np.interp(t, ts, ys)
     period = float(np.median(np.diff(ts)))
-    pos = np.clip(np.searchsorted(ts, t), 1, len(ts) - 1)
-    gap = np.minimum(np.abs(t - ts[pos - 1]), np.abs(ts[pos] - t))
     y[gap > 2.5 * max(period, dt)] = np.nan
     return y
 
@@ -352,34 +353,53 @@ def estimate_speed(grid: Grid, vehicle: Vehicle, calib: slice, settings: SpeedSe
     H_v, H_a, H_imu = [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, h_a, 1.0]
     r_zupt = settings.zupt_noise_mps**2
     gate2 = settings.gate_sigma**2
+    margin, inflation = settings.wheel_accel_margin_mps2, settings.inflation
     xs = np.empty((n, 3))
     Ps = np.empty((n, 3, 3))
     used = np.zeros(n, dtype=bool)
+    imu_ok = np.isfinite(f_corr)
+    wheel_ok = np.isfinite(v_wheel)
+    gnss_ok = np.isfinite(gnss_at)
+    # the two usual measurement sets (IMU alone; IMU and a nominal wheel) built once
+    H_1, R_1 = np.array([H_imu]), np.array([[r_imu]])
+    H_2, R_2 = np.array([H_imu, H_v]), np.diag([r_imu, r_wheel])
+    z_1, z_2 = np.zeros((1, 1)), np.zeros((2, 1))
     for k in range(n):
         if k:
             kf.predict()
         # this step's measurements, judged on the prediction, then one (stacked) update
-        rows, zs, rs = [], [], []
-        if np.isfinite(f_corr[k]):
-            rows.append(H_imu), zs.append(f_corr[k]), rs.append(r_imu)
-        if still[k]:
-            rows += [H_v, H_a]
-            zs += [0.0, 0.0]
-            rs += [r_zupt, r_zupt]
-        else:
+        v_pred, p_vv = kf.x[0, 0], kf.P[0, 0]
+        wheel_r = None
+        if not still[k] and wheel_ok[k]:
             zw = v_wheel[k]
-            if np.isfinite(zw):
-                r = r_wheel
-                if abs(a_wheel[k] - kf.x[1, 0]) > settings.wheel_accel_margin_mps2:
-                    r *= settings.inflation
-                if (zw - kf.x[0, 0]) ** 2 <= gate2 * (kf.P[0, 0] + r):
-                    rows.append(H_v), zs.append(zw), rs.append(r)
-                    used[k] = r == r_wheel
-            zg = gnss_at[k]
-            if np.isfinite(zg) and (zg - kf.x[0, 0]) ** 2 <= gate2 * (kf.P[0, 0] + r_gnss):
-                rows.append(H_v), zs.append(zg), rs.append(r_gnss)
-        if rows:
-            kf.update(np.array(zs)[:, None], np.diag(rs), np.array(rows))
+            r = r_wheel * inflation if abs(a_wheel[k] - kf.x[1, 0]) > margin else r_wheel
+            if (zw - v_pred) ** 2 <= gate2 * (p_vv + r):
+                wheel_r = r
+                used[k] = r == r_wheel
+        gnss_in = (not still[k] and gnss_ok[k]
+                   and (gnss_at[k] - v_pred) ** 2 <= gate2 * (p_vv + r_gnss))
+        if imu_ok[k] and not still[k] and not gnss_in and wheel_r in (None, r_wheel):
+            if wheel_r is None:
+                z_1[0, 0] = f_corr[k]
+                kf.update(z_1, R_1, H_1)
+            else:
+                z_2[0, 0], z_2[1, 0] = f_corr[k], v_wheel[k]
+                kf.update(z_2, R_2, H_2)
+        else:
+            rows, zs, rs = [], [], []
+            if imu_ok[k]:
+                rows.append(H_imu), zs.append(f_corr[k]), rs.append(r_imu)
+            if still[k]:
+                rows += [H_v, H_a]
+                zs += [0.0, 0.0]
+                rs += [r_zupt, r_zupt]
+            else:
+                if wheel_r is not None:
+                    rows.append(H_v), zs.append(v_wheel[k]), rs.append(wheel_r)
+                if gnss_in:
+                    rows.append(H_v), zs.append(gnss_at[k]), rs.append(r_gnss)
+            if rows:
+                kf.update(np.array(zs)[:, None], np.diag(rs), np.array(rows))
         xs[k] = kf.x[:, 0]
         Ps[k] = kf.P
     Fs = np.broadcast_to(F, (n, 3, 3))
