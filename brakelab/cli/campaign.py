@@ -41,7 +41,7 @@ def run_command(
     plan = plan_campaign(campaign)
     bar = None if quiet else Progress(
         TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
-        TextColumn("done {task.fields[done]} failed {task.fields[failed]} remaining {task.fields[remaining]}"),
+        TextColumn("{task.fields[done]} done, {task.fields[failed]} failed, {task.fields[remaining]} to go"),
         TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn(), console=err_console,
     )
     with make_backend(jobs, scheduler) as backend, bar or contextlib.nullcontext():
