@@ -1,4 +1,4 @@
-"""The simulation engine: FENICE straight-line braking, stepped at ``dt_s`` (default 0.5 ms).
+"""The simulation engine: FENICE straight-line braking, stepped at ``dt_s`` (default 1 ms).
 
 One compiled loop (:func:`_run`) advances the state and records ground truth every
 ``record_every`` steps. Each step, in order:
@@ -7,8 +7,11 @@ One compiled loop (:func:`_run`) advances the state and records ground truth eve
    demand -> blending -> pressure and motor torque commands; ABS);
 2. actuators (hydraulic lag and proportioning valve; motor torque lag and envelope);
 3. accumulator (pack current from the motors' electrical power);
-4. tyres and wheels (load transfer, transient slip, eq. 2.10 with a holding brake);
-5. vehicle (eq. 2.1), pitch, IMU, brake disc temperatures, energy accounts.
+4. tyres and wheels (load transfer, tyre forces from the slip state, eq. 2.10 with a holding
+   brake);
+5. vehicle (eq. 2.1), then the transient slip states advanced with the new wheel and vehicle
+   speeds (so the state recorded at t belongs to the speeds recorded at t), pitch, IMU, brake
+   disc temperatures, energy accounts.
 
 Energy accounts use mid-step speeds, so the discrete balance closes to round-off.
 """
@@ -139,6 +142,9 @@ def initial_state(p, bat):
         r = p[P_R_F] if i < 2 else p[P_R_R]
         s[S_OMEGA + i] = v0 / r
         s[S_TDISC + i] = p[P_DISC_T0]
+        # the slip state of rolling at omega = v0 / r, as one step of its equation gives it (zero,
+        # or a rounding error of v0 - (v0 / r) r: the same as the first step always had)
+        s[S_KAPPA + i] = slip_state_step(0.0, v0, s[S_OMEGA + i], r, p[P_SIGMA0], p[P_DT])
     s[S_SOC] = p[P_SOC0]
     s[S_ABS_LIMIT] = p[P_P_MAX]
     s[S_ABS_LIMIT + 1] = p[P_P_MAX]
