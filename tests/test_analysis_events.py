@@ -45,6 +45,17 @@ def test_boolean_trigger_onset_is_the_midpoint_between_samples():
     assert onset == pytest.approx(1.235)
 
 
+def test_a_change_message_gives_the_trigger_exactly():
+    """brakelab's logs publish the EBS state on change too: the start is the trigger itself."""
+    for trigger in (1.234, 1.2301, 1.2399, 1.24):  # between samples, just after, just before, on one
+        t = np.arange(0.0, 3.0, 0.01)
+        ebs = (t >= trigger + 1e-9).astype(float)  # a periodic sample at the trigger instant still says "not yet"
+        k = int(np.searchsorted(t, trigger, side="right"))
+        t, ebs = np.insert(t, k, trigger), np.insert(ebs, k, 1.0)
+        (onset, _, _), = actuation_intervals({"ebs_triggered": Signal(t, ebs)}, EventSettings())
+        assert onset == pytest.approx(trigger, abs=1e-12)
+
+
 def test_regen_torque_counts_only_when_negative_beyond_threshold():
     t = np.arange(0.0, 3.0, 0.01)
     tq = np.where((t > 1.0) & (t < 2.0), -12.0, 4.0)  # drive torque +4 N m outside

@@ -382,3 +382,20 @@ def test_real_run_truth_follows_the_record(real_run):
     np.testing.assert_allclose(v["v_mps"], np.interp(v["t_s"], real_run.t_s, real_run["v_mps"]), atol=1e-12)
     assert v["v_mps"][0] == pytest.approx(80 / 3.6, rel=1e-2) and v["v_mps"][-1] < 0.1
     np.testing.assert_allclose(truth["/truth/wheels"]["disc_temp_c"][0], real_run["disc_temp_k"][0] - KELVIN_OFFSET)
+
+
+def test_ebs_state_is_also_published_at_the_trigger_instant():
+    """An event topic: the periodic samples (100 Hz) and one message when the state changes."""
+    from brakelab.simulation.engine import simulate
+
+    for trigger_s in (0.5, 0.5037):  # on a periodic sample instant, and between two
+        result = simulate(load_vehicle("fenice"), Scenario(initial_speed_kmh=40.0, trigger_time_s=trigger_s), seed=1)
+        assert result.events["ebs_trigger_s"] == pytest.approx(trigger_s, abs=1e-3)
+        ebs = sample_sensors(result, 0)["/control/ebs"]
+        t, on = ebs["t_s"], ebs["triggered"]
+        k = int(np.flatnonzero(on)[0])
+        assert t[k] == result.events["ebs_trigger_s"]  # the change message holds the trigger time
+        assert not on[:k].any() and on[k:].all()
+        assert np.all(np.diff(t) >= 0.0)
+        periodic = np.delete(t, k)
+        np.testing.assert_allclose(periodic, sample_times(float(result.t_s[-1]), 100.0))

@@ -13,8 +13,10 @@ analysed, with a note. A rejected event keeps the reason it was rejected.
 
 The start of an actuation is where its signal left zero: a continuous signal's first rising
 segment above its noise level is extrapolated back to zero; for the boolean EBS state it is the
-midpoint between the last sample at rest and the first triggered one (the EBS state is logged
-at 100 Hz by default: the trigger is known to +/- 5 ms).
+midpoint between the last sample at rest and the first triggered one. brakelab's logs publish
+the EBS state on change as well, so the two share the trigger instant and the start is exact;
+a log that samples the state only periodically (at 100 Hz) gives the trigger to +/- 5 ms, which
+is +/- 0.9 % of the stopping distance of a 40 km/h EBS test.
 """
 
 from __future__ import annotations
@@ -78,18 +80,38 @@ class BrakingEvent:
         self.reason = reason
 
 
+def _boolean_switch(t: np.ndarray, j: int) -> float:
+    """When a boolean switched between its samples ``j - 1`` (before) and ``j`` (after): at
+    sample ``j`` itself when that one is off the periodic schedule (a message published because
+    the state changed), else the midpoint (periodic samples only bound the switch)."""
+    lo, hi = max(j - 20, 0), min(j + 21, len(t))
+    steps = np.diff(t[lo:hi])
+    steps = steps[steps > 0]
+    if steps.size:
+        period = float(np.median(steps))
+        # the schedule's phase from the neighbouring samples, circularly; sample j's offset from it
+        frac = np.mod(t[lo:hi] / period, 1.0)
+        rel = np.mod(frac - frac[0] + 0.5, 1.0) - 0.5
+        phase = frac[0] + float(np.median(rel))
+        off = abs(np.mod(t[j] / period - phase + 0.5, 1.0) - 0.5)
+        crowded = t[j] - t[j - 1] < 0.5 * period or (j + 1 < len(t) and t[j + 1] - t[j] < 0.5 * period)
+        if off > 0.1 or crowded:  # off the schedule, or sharing a slot with a periodic sample
+            return float(t[j])
+    return 0.5 * float(t[j - 1] + t[j])
+
+
 def _onset(t: np.ndarray, y: np.ndarray, i: int, rest: float, boolean: bool) -> float:
     """Time the signal left zero before its first sample ``i`` above the threshold: walk back
     while above ``rest`` (the noise level), then extrapolate the first rising segment to zero
-    (not before the last sample at or below zero); a boolean switched at the midpoint of its
-    samples."""
+    (not before the last sample at or below zero); a boolean switched where its change message
+    says, else at the midpoint of its samples."""
     j = i
     while j > 0 and y[j - 1] > rest:
         j -= 1
     if j == 0:
         return float(t[0])
     if boolean:
-        return 0.5 * float(t[j - 1] + t[j])
+        return _boolean_switch(t, j)
     if j + 1 < len(y) and y[j + 1] > y[j]:
         slope = (y[j + 1] - y[j]) / (t[j + 1] - t[j])
         t_ext = t[j] - y[j] / slope

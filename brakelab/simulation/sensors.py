@@ -20,7 +20,9 @@ A topic is one message with all its fields, so it is sampled at the rate of its 
 (IMU: ``imu_accel``, motor: ``motor_torque``, accumulator: ``accumulator_voltage``); each
 field uses the latency, bias, noise and quantum of its own spec. Fields without a spec of
 their own (BMS SOC, control demand and EBS state) take the topic's latency and are exact:
-no bias, noise or quantisation. ``/sensors/gnss`` exists only when ``scenario.gnss``.
+no bias, noise or quantisation. ``/control/ebs`` is an event topic: besides its periodic
+samples it has one message at the trigger instant (the state published on change).
+``/sensors/gnss`` exists only when ``scenario.gnss``.
 """
 
 from __future__ import annotations
@@ -181,6 +183,14 @@ def sample_sensors(result: SimResult, seed: int) -> Samples:
             data["strategy"] = np.full(t.shape, scenario.strategy)
         elif topic.name == "/control/ebs":
             data["triggered"] = _at(result, "ebs_triggered", None, _interpolant(result.t_s, t - timing.latency_s)) > 0.5
+            t_trigger = result.events.get("ebs_trigger_s")
+            if t_trigger is not None and t_trigger + timing.latency_s <= t_end:
+                # an event topic: the state is also published when it changes, at the trigger
+                # instant (after a periodic sample of the same time, which still says "not yet")
+                t_on = t_trigger + timing.latency_s
+                i = int(np.searchsorted(t, t_on, side="right"))
+                data["t_s"] = np.insert(t, i, t_on)
+                data["triggered"] = np.insert(data["triggered"], i, True)
         out[topic.name] = data
     return out
 
