@@ -12,7 +12,7 @@ Target (issue 4): read + analyse <= 1.5 x the bare iteration.
 Accuracy (``--accuracy``): the analysis of simulated logs against their truth topics and the
 simulator's truth metrics, one row per run, for the built-in set of manoeuvres or for the runs
 of campaign files (``--campaign campaigns/quick.yaml ...``). Columns: speed and deceleration
-RMSE over the event (deceleration while moving, and over all of it: "a all"); above 3 m/s, the
+RMSE over the event (the deceleration also while moving, "a moving"); above 3 m/s, the
 largest error of the slip of eq. 2.12 and the 99th percentile and largest error of the tyre's
 transient slip state; relative errors of stopping distance and MFDD, estimated peak mu against
 the surface's and whether it was observable. The runs log their truth at 1 kHz for this.
@@ -112,7 +112,7 @@ def accuracy(campaigns: list[str], folder: Path) -> None:
     else:
         veh = load_vehicle("fenice")
         runs = [(name, veh, Scenario(**values), 100 + k) for k, (name, values) in enumerate(BUILT_IN.items())]
-    head = (f"{'run':34s} {'v RMSE':>7s} {'a RMSE':>7s} {'a all':>6s} {'slip max':>8s} {'state p99':>9s} {'state max':>9s} {'SD err %':>8s} "
+    head = (f"{'run':34s} {'v RMSE':>7s} {'a RMSE':>7s} {'a moving':>8s} {'slip max':>8s} {'state p99':>9s} {'state max':>9s} {'SD err %':>8s} "
             f"{'MFDD err %':>10s} {'mu est':>7s} {'mu true':>7s} {'mu err %':>8s} observable")
     print(head)
     print("-" * len(head))
@@ -126,7 +126,7 @@ def accuracy(campaigns: list[str], folder: Path) -> None:
         m, c = result.events[0].metrics, truth_comparison(result, log)[0]
         mu = m.get("mu_peak_est")
         mu_err = _pct(c.get("mu_peak_rel_err")) if m.get("mu_observable") else "(bound)"
-        print(f"{name:34s} {c['v_rmse_mps']:7.3f} {c['a_rmse_moving_mps2']:7.3f} {c['a_rmse_mps2']:6.3f} "
+        print(f"{name:34s} {c['v_rmse_mps']:7.3f} {c['a_rmse_mps2']:7.3f} {c['a_rmse_moving_mps2']:8.3f} "
               f"{c['slip_max']:8.4f} {c['slip_state_p99']:9.4f} {c['slip_state_max']:9.3f} {_pct(c.get('stopping_distance_m_rel_err')):>8s} "
               f"{_pct(c.get('mfdd_mps2_rel_err')):>10s} {'-' if mu is None else f'{mu:.3f}':>7s} "
               f"{c.get('mu_truth', float('nan')):7.3f} {mu_err:>8s} {m.get('mu_observable')}")

@@ -5,8 +5,8 @@ log, read back (``read_log``) and analysed (``analyse_log``) from the sensor top
 truth topics and the simulator's truth metrics of the log judge the result (issue 4):
 
 * speed RMSE <= 0.1 m/s over the event, lock-ups included, no GNSS;
-* deceleration RMSE <= 0.15 m/s^2 while the car moves (v > 0.1 m/s: the standstill step
-  itself falls between two IMU samples);
+* deceleration RMSE <= 0.15 m/s^2 over the event, the standstill instant included (judged on
+  the speed filter's grid, the IMU samples);
 * slip (eq. 2.12) error <= 0.02 at every grid sample while faster than 3 m/s, lock-ups and ABS
   cycles included; the tyre's transient slip state within 0.02 at the 99th percentile (its
   relaxation follows the tyre's curve, which the analysis knows only as a prior);
@@ -62,7 +62,7 @@ def test_estimates_against_truth(analysed, name):
     assert len(analysis.events) == 1, [e.reason for e in analysis.rejected]
     m, c = analysis.events[0].metrics, comparison[0]
     assert c["v_rmse_mps"] <= 0.1
-    assert c["a_rmse_moving_mps2"] <= 0.15
+    assert c["a_rmse_mps2"] <= 0.15
     assert c["slip_max"] <= 0.02
     assert c["slip_state_p99"] <= 0.02
     assert abs(c["stopping_distance_m_rel_err"]) <= 0.01

@@ -64,7 +64,7 @@ def test_out_writes_files_once_and_never_over_them(logs, tmp_path):
     first = runner.invoke(app, ["analyse", str(logs[0]), "--out", str(out), "--format", "json"])
     assert first.exit_code == 0, first.output
     names = sorted(p.name for p in out.iterdir())
-    assert names == ["ebs.analysis.json", "ebs.event0.csv", "ebs.metrics.csv"]
+    assert names == ["ebs.analysis.json", "ebs.event0.csv", "ebs.event0.speed.csv", "ebs.metrics.csv"]
     before = {p.name: p.read_bytes() for p in out.iterdir()}
     doc = json.loads(before["ebs.analysis.json"])
     assert doc["events"][0]["unavailable"] == {} or isinstance(doc["events"][0]["unavailable"], dict)

@@ -124,3 +124,42 @@ def test_latency_alignment_and_dropouts():
     assert np.isnan(y[(g.t_s > 0.43) & (g.t_s < 0.57)]).all()
     assert np.allclose(y[g.t_s < 0.39], g.t_s[g.t_s < 0.39])
     assert isinstance(g, Grid) and len(g) == 199
+
+
+def test_small_inverse_matches_numpy():
+    from brakelab.analysis.estimation import _small_inverse
+
+    rng = np.random.default_rng(3)
+    for dim in (1, 2, 3):
+        a = rng.normal(size=(dim, dim))
+        s = a @ a.T + np.eye(dim)  # an innovation covariance: symmetric positive definite
+        np.testing.assert_allclose(_small_inverse(s), np.linalg.inv(s), rtol=1e-12, atol=1e-14)
+
+
+def test_grid_phase_follows_the_samples():
+    from brakelab.analysis.pipeline import grid_phase, phased_start
+
+    t = np.arange(400) / 200.0 - 0.004  # 200 Hz samples moved back by a 4 ms latency
+    sig = Signal(t, np.zeros_like(t))
+    assert grid_phase({"wheel_speed_fl_radps": sig}, ("wheel_speed_fl_radps",), 0.3, 200.0) == pytest.approx(0.001)
+    jitter = np.random.default_rng(1).normal(0.0, 2e-4, t.size)  # +/- 0.2 ms around a multiple: not half a step
+    sig = Signal(np.arange(400) / 200.0 + jitter, np.zeros_like(t))
+    assert min(grid_phase({"x": sig}, ("x",), 0.3, 200.0), 0.005 - grid_phase({"x": sig}, ("x",), 0.3, 200.0)) < 2e-4
+    assert grid_phase({}, ("x",), 0.3, 200.0) == 0.0
+    assert phased_start(0.3004, 0.001, 200.0) == pytest.approx(0.301)
+    assert phased_start(0.301, 0.001, 200.0) == pytest.approx(0.301)
+
+
+def test_a_wheel_logged_at_100_hz_stops_dead_on_the_grid():
+    """Monotone cubic between samples: a wheel that stops between two samples comes out neither
+    turning backwards nor speeding up (a plain cubic spline does both), and stays stopped."""
+    from scipy.interpolate import CubicSpline
+
+    ts = np.arange(0.0, 0.2, 0.01)
+    omega = np.where(ts < 0.1, 60.0 - 400.0 * ts, 0.0)  # decelerating, stopped from 0.1 s on
+    grid = resample({"wheel_speed_fl_radps": Signal(ts, omega)}, 0.002, 0.21, 200.0)
+    y = grid.get("wheel_speed_fl_radps")
+    assert np.all(np.diff(y) <= 1e-12) and np.all(y >= 0.0)  # monotone, never backwards
+    np.testing.assert_allclose(y[grid.t_s >= 0.1], 0.0, atol=1e-12)  # stopped, also past the last sample
+    plain = CubicSpline(ts, omega)(grid.t_s[grid.t_s <= ts[-1]])
+    assert plain.min() < -0.1 and np.any(np.diff(plain) > 0.1)  # what the monotone cubic avoids

@@ -142,7 +142,9 @@ def _interpolate(name: str, ts: np.ndarray, ys: np.ndarray, t: np.ndarray, dt: f
     if name in CUBIC and len(ts) >= 4 and not on_samples:
         y = CubicSpline(ts, ys)(t)
     elif name in MONOTONE and len(ts) >= 4 and not on_samples:
-        y = PchipInterpolator(ts, ys, extrapolate=True)(t)
+        y = PchipInterpolator(ts, ys, extrapolate=False)(t)
+        outside = np.isnan(y)
+        y[outside] = np.interp(t[outside], ts, ys)  # beyond the samples: the end value held
     else:
         y = np.interp(t, ts, ys)
     period = float(np.median(np.diff(ts)))
@@ -259,13 +261,22 @@ def pitch_corrected_specific_force(grid: Grid, calib: slice, vehicle: Vehicle,
 
 
 def wheel_reference_speed(grid: Grid, vehicle: Vehicle, settings: SpeedSettings) -> np.ndarray:
-    """Fastest wheel speed of the free-rolling axles, NaN where no axle is free [m/s]."""
+    """Speed the wheels give where one axle rolls freely, NaN where none does [m/s].
+
+    The front (undriven) axle first, the mean of its wheels: on a rear-driven car the rear wheels
+    read high by their driving slip whenever the motors push, even below the torque threshold
+    (at 110 km/h, 1 N m of motor torque is 0.2 % of slip, 0.07 m/s). The rear only where the
+    front is braked and the rear is not (its fastest wheel)."""
     vw = wheel_linear_speeds(grid, vehicle)
     front, rear = free_rolling_axles(grid, settings.pressure_free_pa, settings.torque_free_nm)
-    usable = np.column_stack([front, front, rear, rear]) & np.isfinite(vw)
-    cand = np.where(usable, vw, -np.inf)
-    best = cand.max(axis=1)
-    return np.where(np.isfinite(best), best, np.nan)
+    fronts = vw[:, :2]
+    n_front = np.isfinite(fronts).sum(axis=1)
+    with np.errstate(invalid="ignore"):
+        v_front = np.where(n_front > 0, np.nansum(fronts, axis=1) / np.maximum(n_front, 1), np.nan)
+    rears = np.where(np.isfinite(vw[:, 2:]), vw[:, 2:], -np.inf).max(axis=1)
+    v_rear = np.where(np.isfinite(rears), rears, np.nan)
+    use_front = front & np.isfinite(v_front)
+    return np.where(use_front, v_front, np.where(rear & np.isfinite(v_rear), v_rear, np.nan))
 
 
 def standstill_mask(grid: Grid, f_corr: np.ndarray, bias: float, vehicle: Vehicle, settings: SpeedSettings) -> np.ndarray:

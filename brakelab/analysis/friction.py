@@ -23,11 +23,12 @@ The peak is *observable* only when the tyre was driven up to it: some wheel reac
 ``OBSERVE_MU_FRACTION`` of the estimated peak, and the fit is informative: its relative
 standard deviation below ``OBSERVE_MAX_REL_STD`` (10 %). Otherwise the answer is the largest
 friction used, a lower bound. A peak reached with a std above ``PRECISE_REL_STD`` (5 %) is
-reported with a note that it is a rough figure (the std says how rough): on the simulated logs
-the error of the fitted peak over its std has an RMS of 0.62 and stays within 2
-(``docs/metrics.md``), so a 5-10 % std still holds the peak within a few percent, far closer
-than the lower bound would (a wet lock-up from 40 km/h: 1.061 +/- 0.053 against the true
-1.087, where the largest friction used is 0.836).
+reported with a note that it is a rough figure; its std (``mu_peak_std``) says how rough. The
+flag is about the excitation, which the issue asks it to say; the std about the precision. On
+the simulated logs the error of the fitted peak over its std has an RMS of 0.62 and stays within
+2 (``docs/metrics.md``), so the std can be read at face value; only one of those 61 fits fell
+between 5 and 10 % (a wet lock-up from 40 km/h: 1.061 +/- 0.053 against the true 1.087, where
+the largest friction used, the bound, is 0.836).
 """
 
 from __future__ import annotations
@@ -194,7 +195,7 @@ def estimate_friction(wheels: WheelEstimate, v_mps: np.ndarray, vehicle: Vehicle
     else:
         reason = f"tyre driven to slip {reached:.3f} past the peak slip {s_pk:.3f}"
         if mu_std > PRECISE_REL_STD * mu_pk:
-            reason += f"; a rough figure: std {mu_std:.3f}, {mu_std / mu_pk:.1%} of the peak"
+            reason += f"; a rough figure: std {mu_std:.3f}, {100 * mu_std / mu_pk:.2f} % of the peak"
         return FrictionEstimate(mu_pk, mu_std, True, reason, s_pk, curve, used_max, len(k_idx))
     return FrictionEstimate(used_max, used_std, False, reason, s_pk, curve, used_max, len(k_idx))
 

@@ -43,11 +43,14 @@ class EventResult:
     event: BrakingEvent
     metrics: dict[str, Any]
     unavailable: dict[str, str]  # metric -> why it could not be computed
-    series: pd.DataFrame  # estimates next to measurements on the analysis grid
+    series: pd.DataFrame  # estimates next to measurements on the analysis (wheel-speed) grid
     t_end_s: float  # standstill or release
     notes: list[str] = field(default_factory=list)
     verdicts: list[Verdict] = field(default_factory=list)
     friction: FrictionEstimate | None = None  # the peak-friction estimate, with its fitted curve
+    # the speed filter's series on its own grid (the IMU samples); ``series`` is on the wheel
+    # speeds' samples, with the speed estimate interpolated there
+    speed_series: pd.DataFrame | None = None
 
     @property
     def passed(self) -> bool:
@@ -140,15 +143,18 @@ def _series(grid: Grid, est: SpeedEstimate, wh: WheelEstimate | None) -> pd.Data
     return pd.DataFrame(cols)
 
 
-def grid_phase(signals: dict[str, Signal], t_s: float, rate_hz: float) -> float:
-    """Offset in [0, 1/rate) of the wheel-speed samples (latency-aligned times) near ``t_s`` from
-    the multiples of the grid step [s]; 0 without wheel speeds.
+WHEEL_SPEEDS = tuple(f"wheel_speed_{w}_radps" for w in WHEELS)
+
+
+def grid_phase(signals: dict[str, Signal], names: tuple[str, ...], t_s: float, rate_hz: float) -> float:
+    """Offset in [0, 1/rate) of the samples (latency-aligned times) of the first of ``names``
+    found, near ``t_s``, from the multiples of the grid step [s]; 0 if none is logged.
 
     The median offset of up to 50 samples, taken circularly (a sample jitter around a multiple
     of the step does not average to half a step)."""
     dt = 1.0 / rate_hz
-    for w in WHEELS:
-        sig = signals.get(f"wheel_speed_{w}_radps")
+    for name in names:
+        sig = signals.get(name)
         if sig is None or len(sig) < 2:
             continue
         k = int(np.searchsorted(sig.t_s, t_s))
@@ -158,8 +164,44 @@ def grid_phase(signals: dict[str, Signal], t_s: float, rate_hz: float) -> float:
         frac = np.mod(ts * rate_hz, 1.0)
         ref = frac[0]
         rel = np.mod(frac - ref + 0.5, 1.0) - 0.5  # offsets from the first, in (-0.5, 0.5]
-        return float(np.mod(ref + np.median(rel), 1.0)) * dt
+        return float(np.mod(ref + np.median(rel), 1.0)) % 1.0 * dt
     return 0.0
+
+
+def phased_start(t_s: float, phase_s: float, rate_hz: float) -> float:
+    """First time at or after ``t_s`` on the grid ``phase + k / rate`` [s]."""
+    return float(np.ceil((t_s - phase_s) * rate_hz - 1e-9) / rate_hz + phase_s)
+
+
+def estimate_on(est: SpeedEstimate, t_s: np.ndarray) -> SpeedEstimate:
+    """The speed estimate carried to other times: continuous quantities linearly, flags from the
+    nearest sample (the wheel grid lies a fraction of a step from the filter's)."""
+    def lin(y: np.ndarray) -> np.ndarray:
+        return np.interp(t_s, est.t_s, y)
+
+    nearest = np.clip(np.rint(np.interp(t_s, est.t_s, np.arange(len(est.t_s)))).astype(int), 0, len(est.t_s) - 1)
+    return SpeedEstimate(
+        t_s=t_s, v_mps=lin(est.v_mps), a_mps2=lin(est.a_mps2), bias_mps2=lin(est.bias_mps2),
+        v_std_mps=lin(est.v_std_mps), a_std_mps2=lin(est.a_std_mps2), f_corr_mps2=lin(est.f_corr_mps2),
+        v_wheel_mps=lin(est.v_wheel_mps), wheel_used=est.wheel_used[nearest], standstill=est.standstill[nearest],
+        imu_gain=est.imu_gain)
+
+
+def _speed_series(grid: Grid, est: SpeedEstimate) -> pd.DataFrame:
+    """The speed filter's own series, on its grid (the IMU samples)."""
+    cols: dict[str, np.ndarray] = {
+        "t_s": grid.t_s, "v_est_mps": est.v_mps, "v_std_mps": est.v_std_mps, "a_est_mps2": est.a_mps2,
+        "a_std_mps2": est.a_std_mps2, "imu_offset_mps2": est.bias_mps2, "f_corr_mps2": est.f_corr_mps2,
+        "v_wheel_ref_mps": est.v_wheel_mps, "wheel_used": est.wheel_used, "standstill": est.standstill,
+    }
+    for name in ("accel_x_mps2", "pitch_rate_radps"):
+        if grid.get(name) is not None:
+            cols[name] = grid.channels[name]
+    if grid.gnss is not None:
+        g = np.full(len(grid), np.nan)
+        g[grid.gnss[0]] = grid.gnss[1]
+        cols["gnss_speed_mps"] = g
+    return pd.DataFrame(cols)
 
 
 def _end_of_event(ev: BrakingEvent, est: SpeedEstimate, k_start: int) -> tuple[int, float, bool]:
@@ -181,10 +223,12 @@ def analyse_event(signals: dict[str, Signal], ev: BrakingEvent, vehicle: Vehicle
                   settings: EventSettings, speed: SpeedSettings) -> EventResult:
     """Estimate and measure one accepted event."""
     t1 = min(ev.t_release_s, ev.t_start_s + MAX_EVENT_S) + settings.post_window_s
-    # grid points in phase with the wheel-speed samples (after their latency): the wheel speeds,
-    # and so the slip, enter without interpolation (a locking wheel stops within one sample)
-    phase = grid_phase(signals, ev.t_calib_start_s, GRID_HZ)
-    t0 = np.ceil((ev.t_calib_start_s - phase) * GRID_HZ - 1e-9) / GRID_HZ + phase
+    # two grids at GRID_HZ, each on the samples (after their latency) of what it estimates from:
+    # the speed filter's on the IMU's, so the acceleration enters as measured (a stopping car's
+    # deceleration steps between two samples); the wheels' on the wheel speeds', so the slip
+    # does (a locking wheel stops within one sample). The wheel grid gets the speed estimate
+    # interpolated (it is smooth), and the series of both are reported.
+    t0 = phased_start(ev.t_calib_start_s, grid_phase(signals, ("accel_x_mps2",), ev.t_calib_start_s, GRID_HZ), GRID_HZ)
     grid = resample(signals, t0, min(t1, t_data_end), GRID_HZ)
     k_start = int(np.searchsorted(grid.t_s, ev.t_start_s))
     calib = slice(0, max(k_start, 1))
@@ -207,21 +251,29 @@ def analyse_event(signals: dict[str, Signal], ev: BrakingEvent, vehicle: Vehicle
     k_end, t_end, stopped = _end_of_event(ev, est, k_start)
     window = EventWindow(k_start=k_start, k_end=k_end, t_start_s=ev.t_start_s, t_end_s=t_end,
                          t_control_s=ev.t_control_s, stopped=stopped)
-    has_wheels = any(grid.get(f"wheel_speed_{w}_radps") is not None for w in WHEELS)
-    has_pressure = grid.get("brake_pressure_front_pa") is not None and grid.get("brake_pressure_rear_pa") is not None
+    # the wheel grid over the same span, and the event's indices on it
+    tw0 = phased_start(float(grid.t_s[0]), grid_phase(signals, WHEEL_SPEEDS, ev.t_calib_start_s, GRID_HZ), GRID_HZ)
+    wgrid = resample(signals, tw0, float(grid.t_s[-1]), GRID_HZ)
+    west = estimate_on(est, wgrid.t_s)
+    kw_start = min(int(np.searchsorted(wgrid.t_s, ev.t_start_s)), len(wgrid) - 1)
+    kw_end = max(min(int(np.searchsorted(wgrid.t_s, t_end)), len(wgrid) - 1), kw_start)
+    wwindow = EventWindow(k_start=kw_start, k_end=kw_end, t_start_s=ev.t_start_s, t_end_s=t_end,
+                          t_control_s=ev.t_control_s, stopped=stopped)
+    has_wheels = any(wgrid.get(name) is not None for name in WHEEL_SPEEDS)
+    has_pressure = wgrid.get("brake_pressure_front_pa") is not None and wgrid.get("brake_pressure_rear_pa") is not None
     wh: WheelEstimate | None = None
     fr: FrictionEstimate | None = None
     if has_wheels:
-        wh = wheel_estimate(grid, est, vehicle, PRIOR)
+        wh = wheel_estimate(wgrid, west, vehicle, PRIOR)
         if has_pressure:
-            fr = estimate_friction(wh, est.v_mps, vehicle)
+            fr = estimate_friction(wh, west.v_mps, vehicle)
     ms = MetricSet()
     mot = motion_metrics(window, est, vehicle, ms)
     friction_metrics(window, fr, mot["mfdd"], has_pressure, vehicle, ms)
-    force_metrics(window, est, wh, mot, has_pressure, ms)
-    lockup_metrics(window, wh, grid.dt_s, ms)
-    abs_metrics(window, grid, ms)
-    energy_metrics(window, grid, est, wh, vehicle, has_pressure, ms)
+    force_metrics(wwindow, west, wh, mot, has_pressure, ms)
+    lockup_metrics(wwindow, wh, wgrid.dt_s, ms)
+    abs_metrics(wwindow, wgrid, ms)
+    energy_metrics(wwindow, wgrid, west, wh, vehicle, has_pressure, ms)
     notes = list(ev.notes)
     if ev.t_start_s - ev.t_calib_start_s < SHORT_CALIBRATION_S:
         notes.append(f"only {ev.t_start_s - ev.t_calib_start_s:.2f} s of free rolling before braking to calibrate "
@@ -231,7 +283,8 @@ def analyse_event(signals: dict[str, Signal], ev: BrakingEvent, vehicle: Vehicle
     if not stopped:
         notes.append(f"released at {ms.values['final_speed_kmh']:.1f} km/h before standstill")
     values = {name: ms.values.get(name) for name in METRIC_NAMES}
-    return EventResult(ev, values, ms.unavailable, _series(grid, est, wh), t_end, notes, friction=fr)
+    return EventResult(ev, values, ms.unavailable, _series(wgrid, west, wh), t_end, notes, friction=fr,
+                       speed_series=_speed_series(grid, est))
 
 
 def analyse_log(log: LogData, vehicle: Vehicle | None = None, criteria: Mapping[str, Criterion] | None = None,
@@ -296,19 +349,24 @@ def truth_comparison(result: AnalysisResult, log: LogData) -> list[dict[str, flo
     out = []
     truth_metrics = log.metadata.get("truth_metrics") if isinstance(log.metadata, dict) else None
     for k, ev in enumerate(result.events):
-        df = truth_columns(ev.series, log)
-        t = df["t_s"].to_numpy()
-        inside = (t >= ev.event.t_start_s) & (t <= ev.t_end_s)
         row: dict[str, float | None] = {}
-        if "truth:/truth/vehicle.v_mps" in df:
-            vt = df["truth:/truth/vehicle.v_mps"].to_numpy()
-            at = df["truth:/truth/vehicle.a_mps2"].to_numpy()
-            ev_ = df["v_est_mps"].to_numpy() - vt
-            ea = df["a_est_mps2"].to_numpy() - at
+        # speed and acceleration on the filter's own grid, slip on the wheel grid
+        ds = truth_columns(ev.speed_series if ev.speed_series is not None else ev.series, log)
+        if "truth:/truth/vehicle.v_mps" in ds:
+            t = ds["t_s"].to_numpy()
+            inside = (t >= ev.event.t_start_s) & (t <= ev.t_end_s)
+            vt = ds["truth:/truth/vehicle.v_mps"].to_numpy()
+            ev_ = ds["v_est_mps"].to_numpy() - vt
+            ea = ds["a_est_mps2"].to_numpy() - ds["truth:/truth/vehicle.a_mps2"].to_numpy()
             row["v_rmse_mps"] = float(np.sqrt(np.nanmean(ev_[inside] ** 2)))
             row["a_rmse_mps2"] = float(np.sqrt(np.nanmean(ea[inside] ** 2)))
             moving = inside & (vt > 0.1)
             row["a_rmse_moving_mps2"] = float(np.sqrt(np.nanmean(ea[moving] ** 2))) if moving.any() else None
+        df = truth_columns(ev.series, log)
+        if "truth:/truth/vehicle.v_mps" in df:
+            t = df["t_s"].to_numpy()
+            inside = (t >= ev.event.t_start_s) & (t <= ev.t_end_s)
+            vt = df["truth:/truth/vehicle.v_mps"].to_numpy()
             fast = inside & (vt > 3.0)
             veh = result.vehicle
             radii = [veh.wheels.rolling_radius_front_m] * 2 + [veh.wheels.rolling_radius_rear_m] * 2

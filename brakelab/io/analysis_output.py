@@ -78,9 +78,10 @@ def metrics_csv(results: Iterable[AnalysisResult]) -> str:
     return buf.getvalue()
 
 
-def series_csv(ev: EventResult) -> str:
-    """The event's time series as CSV (booleans as 0/1, NaN empty)."""
-    df = ev.series.copy()
+def series_csv(ev: EventResult, which: str = "series") -> str:
+    """The event's time series (``series``, on the wheel-speed samples, or ``speed_series``, the
+    speed filter's on the IMU samples) as CSV (booleans as 0/1, NaN empty)."""
+    df = getattr(ev, which).copy()
     for col in df.columns:
         if df[col].dtype == bool:
             df[col] = df[col].astype(int)
@@ -101,6 +102,8 @@ def analysis_files(result: AnalysisResult, stem: str) -> dict[str, bytes]:
     }
     for k, ev in enumerate(result.events):
         files[f"{stem}.event{k}.csv"] = series_csv(ev).encode()
+        if ev.speed_series is not None:
+            files[f"{stem}.event{k}.speed.csv"] = series_csv(ev, "speed_series").encode()
     return files
 
 

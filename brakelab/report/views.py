@@ -367,8 +367,10 @@ def estimate_series(d: RunData) -> list[tuple[str, str, np.ndarray, np.ndarray, 
             continue
         t = df["t_s"].to_numpy()
         hide = "_" if k else ""  # one legend entry for all events
-        out.append(("speed", f"{hide}estimate", t, df["v_est_mps"].to_numpy(), "estimate"))
-        out.append(("decel", f"{hide}estimate", t, -df["a_est_mps2"].to_numpy(), "estimate"))
+        sp = e.speed_series if e.speed_series is not None else df  # the filter's own grid
+        ts = sp["t_s"].to_numpy()
+        out.append(("speed", f"{hide}estimate", ts, sp["v_est_mps"].to_numpy(), "estimate"))
+        out.append(("decel", f"{hide}estimate", ts, -sp["a_est_mps2"].to_numpy(), "estimate"))
         for w in plots.WHEELS:
             if f"slip_{w}" in df:
                 out.append(("slip", f"{hide}estimate {w}", t, df[f"slip_{w}"].to_numpy(), "estimate"))
