@@ -25,10 +25,8 @@ standard deviation below ``OBSERVE_MAX_REL_STD`` (10 %). Otherwise the answer is
 friction used, a lower bound. A peak reached with a std above ``PRECISE_REL_STD`` (5 %) is
 reported with a note that it is a rough figure; its std (``mu_peak_std``) says how rough. The
 flag is about the excitation, which the issue asks it to say; the std about the precision. On
-the simulated logs the error of the fitted peak over its std has an RMS of 0.62 and stays within
-2 (``docs/metrics.md``), so the std can be read at face value; only one of those 61 fits fell
-between 5 and 10 % (a wet lock-up from 40 km/h: 1.061 +/- 0.053 against the true 1.087, where
-the largest friction used, the bound, is 0.836).
+the simulated logs the error of the fitted peak over its std stays within about 2 (calibration
+in ``docs/metrics.md``), so the std can be read at face value.
 """
 
 from __future__ import annotations
