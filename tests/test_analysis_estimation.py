@@ -163,3 +163,21 @@ def test_a_wheel_logged_at_100_hz_stops_dead_on_the_grid():
     np.testing.assert_allclose(y[grid.t_s >= 0.1], 0.0, atol=1e-12)  # stopped, also past the last sample
     plain = CubicSpline(ts, omega)(grid.t_s[grid.t_s <= ts[-1]])
     assert plain.min() < -0.1 and np.any(np.diff(plain) > 0.1)  # what the monotone cubic avoids
+
+
+def test_wheel_reference_prefers_the_undriven_axle_when_its_pressure_is_logged():
+    """Cruise: the driven rears read high by their driving slip; the free fronts give the speed.
+    Without a front pressure channel "free" is a guess: the fastest wheel (a braked one reads low)."""
+    from brakelab.analysis.estimation import wheel_reference_speed
+
+    n = 50
+    r = VEH.wheels.rolling_radius_front_m
+    chans = {f"wheel_speed_{w}_radps": np.full(n, v / r) for w, v in (("fl", 20.0), ("fr", 20.02), ("rl", 20.1), ("rr", 20.1))}
+    grid = Grid(t_s=np.arange(n) * 0.005, dt_s=0.005, channels=dict(chans))
+    np.testing.assert_allclose(wheel_reference_speed(grid, VEH, SpeedSettings()), 20.1, rtol=1e-9)  # no pressures: fastest
+    grid.channels.update(brake_pressure_front_pa=np.zeros(n), brake_pressure_rear_pa=np.zeros(n),
+                         motor_torque_rl_nm=np.full(n, 1.0), motor_torque_rr_nm=np.full(n, 1.0))
+    np.testing.assert_allclose(wheel_reference_speed(grid, VEH, SpeedSettings()), 20.01, rtol=1e-9)  # front mean
+    grid.channels["brake_pressure_front_pa"] = np.full(n, 20e5)  # fronts braked: the free rear, fastest
+    grid.channels["brake_pressure_rear_pa"] = np.zeros(n)
+    np.testing.assert_allclose(wheel_reference_speed(grid, VEH, SpeedSettings()), 20.1, rtol=1e-9)

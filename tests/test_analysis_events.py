@@ -142,3 +142,19 @@ def test_deceleration_triggers_only_without_actuation_channels():
 def test_no_actuation_no_event():
     t, v = _cruise_then_brake(decel=0.0)
     assert find_events(_wheels(t, v), VEH) == []
+
+
+def test_jittery_periodic_booleans_keep_the_unbiased_midpoint():
+    """A periodic-only state with receive-time jitter (a ROS 2 bag of std_msgs/Bool) is not
+    mistaken for change messages: the onset stays the midpoint, unbiased, within the period."""
+    rng = np.random.default_rng(11)
+    errors = []
+    for _ in range(200):
+        trigger = rng.uniform(1.0, 2.0)
+        t = np.arange(0.0, 3.0, 0.01) + rng.normal(0.0, 0.001, 300)
+        t.sort()
+        ebs = (t >= trigger).astype(float)
+        (onset, _, _), = actuation_intervals({"ebs_triggered": Signal(t, ebs)}, EventSettings())
+        errors.append(onset - trigger)
+    errors = np.array(errors)
+    assert abs(errors.mean()) < 0.0006 and np.abs(errors).max() < 0.008

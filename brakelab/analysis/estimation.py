@@ -11,8 +11,9 @@ braking on the IMU and uses the wheels only when they are trustworthy:
   from the pitch-rate gyro and its gravity component removed, so that ``f_corr = a + b`` where
   ``b`` (sensor bias plus grade plus the cruise pitch) is a slowly drifting random-walk state.
   Without a gyro, the static pitch gradient of the vehicle is used: ``f = (1 + K) a + b``;
-* wheels: the fastest wheel of the axles that are free rolling (no line pressure, no motor
-  torque on that axle), ``v = omega r``; refused when the innovation is beyond a gate, and its
+* wheels: where an axle is free rolling (no line pressure, no motor torque on that axle),
+  ``v = omega r`` of the front axle's mean (the undriven one, when its pressure is logged) or of
+  the fastest free wheel (:func:`wheel_reference_speed`); refused when the innovation is beyond a gate, and its
   variance inflated when the wheel decelerates or spins up faster than the vehicle can. Before
   braking (cruise) the wheels are trustworthy: this is what calibrates the IMU offset;
 * GNSS Doppler speed when the log has it;
@@ -217,7 +218,7 @@ class SpeedEstimate:
     v_std_mps: np.ndarray
     a_std_mps2: np.ndarray
     f_corr_mps2: np.ndarray  # IMU specific force with the pitch change removed [m/s^2]
-    v_wheel_mps: np.ndarray  # speed offered by the wheels (fastest free-rolling wheel), NaN if none
+    v_wheel_mps: np.ndarray  # speed offered by the free-rolling wheels (wheel_reference_speed), NaN if none
     wheel_used: np.ndarray  # bool: wheel speed update applied with its nominal variance
     standstill: np.ndarray  # bool: zero-velocity update applied
     imu_gain: float  # H of a in the IMU model: 1 with the gyro, 1 + K without [-]
@@ -261,22 +262,25 @@ def pitch_corrected_specific_force(grid: Grid, calib: slice, vehicle: Vehicle,
 
 
 def wheel_reference_speed(grid: Grid, vehicle: Vehicle, settings: SpeedSettings) -> np.ndarray:
-    """Speed the wheels give where one axle rolls freely, NaN where none does [m/s].
+    """Speed the wheels give where an axle rolls freely, NaN where none does [m/s].
 
-    The front (undriven) axle first, the mean of its wheels: on a rear-driven car the rear wheels
-    read high by their driving slip whenever the motors push, even below the torque threshold
-    (at 110 km/h, 1 N m of motor torque is 0.2 % of slip, 0.07 m/s). The rear only where the
-    front is braked and the rear is not (its fastest wheel)."""
+    With a front pressure channel, the front (undriven) axle first where it is free, the mean of
+    its wheels: on a rear-driven car the rear wheels read high by their driving slip whenever the
+    motors push, even below the torque threshold (at 110 km/h, 1 N m of motor torque is 0.2 % of
+    slip, 0.07 m/s). Elsewhere (front braked or its wheels not logged, or no front pressure
+    channel, when "free" is only a guess the innovation gate has to check) the fastest wheel of
+    the free axles, as a braked wheel reads low."""
     vw = wheel_linear_speeds(grid, vehicle)
     front, rear = free_rolling_axles(grid, settings.pressure_free_pa, settings.torque_free_nm)
+    usable = np.column_stack([front, front, rear, rear]) & np.isfinite(vw)
+    fastest = np.where(usable, vw, -np.inf).max(axis=1)
+    fastest = np.where(np.isfinite(fastest), fastest, np.nan)
+    if grid.get("brake_pressure_front_pa") is None:
+        return fastest
     fronts = vw[:, :2]
     n_front = np.isfinite(fronts).sum(axis=1)
-    with np.errstate(invalid="ignore"):
-        v_front = np.where(n_front > 0, np.nansum(fronts, axis=1) / np.maximum(n_front, 1), np.nan)
-    rears = np.where(np.isfinite(vw[:, 2:]), vw[:, 2:], -np.inf).max(axis=1)
-    v_rear = np.where(np.isfinite(rears), rears, np.nan)
-    use_front = front & np.isfinite(v_front)
-    return np.where(use_front, v_front, np.where(rear & np.isfinite(v_rear), v_rear, np.nan))
+    v_front = np.where(n_front > 0, np.nansum(np.nan_to_num(fronts, nan=0.0), axis=1) / np.maximum(n_front, 1), np.nan)
+    return np.where(front & (n_front > 0), v_front, fastest)
 
 
 def standstill_mask(grid: Grid, f_corr: np.ndarray, bias: float, vehicle: Vehicle, settings: SpeedSettings) -> np.ndarray:

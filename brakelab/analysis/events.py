@@ -82,20 +82,17 @@ class BrakingEvent:
 
 def _boolean_switch(t: np.ndarray, j: int) -> float:
     """When a boolean switched between its samples ``j - 1`` (before) and ``j`` (after): at
-    sample ``j`` itself when that one is off the periodic schedule (a message published because
-    the state changed), else the midpoint (periodic samples only bound the switch)."""
-    lo, hi = max(j - 20, 0), min(j + 21, len(t))
-    steps = np.diff(t[lo:hi])
-    steps = steps[steps > 0]
-    if steps.size:
-        period = float(np.median(steps))
-        # the schedule's phase from the neighbouring samples, circularly; sample j's offset from it
-        frac = np.mod(t[lo:hi] / period, 1.0)
-        rel = np.mod(frac - frac[0] + 0.5, 1.0) - 0.5
-        phase = frac[0] + float(np.median(rel))
-        off = abs(np.mod(t[j] / period - phase + 0.5, 1.0) - 0.5)
-        crowded = t[j] - t[j - 1] < 0.5 * period or (j + 1 < len(t) and t[j + 1] - t[j] < 0.5 * period)
-        if off > 0.1 or crowded:  # off the schedule, or sharing a slot with a periodic sample
+    sample ``j`` itself when that one is an extra message (published because the state changed:
+    it and its two neighbours fit within 1.5 periods, where periodic samples need two), else at
+    the midpoint (periodic samples only bound the switch). The period is half the median span of
+    two steps, which jitter, bursts and duplicated messages do not shift much."""
+    if j < 1 or j + 1 >= len(t):
+        return 0.5 * float(t[j - 1] + t[j]) if j >= 1 else float(t[j])
+    lo, hi = max(j - 20, 0), min(j + 22, len(t))
+    spans = t[lo + 2:hi] - t[lo:hi - 2]
+    if spans.size:
+        period = 0.5 * float(np.median(spans))
+        if period > 0 and t[j + 1] - t[j - 1] < 1.5 * period:
             return float(t[j])
     return 0.5 * float(t[j - 1] + t[j])
 

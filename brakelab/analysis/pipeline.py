@@ -342,9 +342,10 @@ def truth_comparison(result: AnalysisResult, log: LogData) -> list[dict[str, flo
     ``slip_state_p99``); and, for a log whose metadata holds the simulator's truth metrics (its
     first braking), the relative errors of stopping distance, MFDD and (when observable) peak mu.
 
-    The truth is interpolated at the analysis grid's times: log it at the simulator's step
-    (``sensors.truth_rate_hz`` 1000) for a comparison that interpolates nothing (the grid sits on
-    the wheel-speed samples, which lie between the 200 Hz truth samples by their latency).
+    The truth is interpolated at the grids' times: log it at the simulator's step
+    (``sensors.truth_rate_hz`` 1000) for a comparison that interpolates nothing (the speed grid
+    sits on the IMU samples, the wheel grid on the wheel speeds', both between the 200 Hz truth
+    samples by their latency).
     """
     out = []
     truth_metrics = log.metadata.get("truth_metrics") if isinstance(log.metadata, dict) else None

@@ -2,8 +2,10 @@
 CSV, into an output directory.
 
 One log gives ``<name>.analysis.json`` (the document of :func:`analysis_document`),
-``<name>.metrics.csv`` (one row per event) and ``<name>.event<k>.csv`` (estimates next to the
-measurements on the analysis grid, one row per grid point). Numbers are written with 10
+``<name>.metrics.csv`` (one row per event), ``<name>.event<k>.csv`` (estimates next to the
+measurements on the wheel-speed grid, one row per grid point) and, for an event with an IMU
+channel, ``<name>.event<k>.speed.csv`` (the speed filter's series on its own grid, the IMU
+samples). Numbers are written with 10
 significant digits (JSON) or ``%.9g`` (CSV), NaN as null / empty: the same inputs give the
 same bytes. Files are written atomically and never over an existing file unless asked.
 """
