@@ -92,3 +92,20 @@ def test_lockup_flags_follow_the_truth(analysed):
     assert analysis.events[0].metrics["lockup_order"] == []
     analysis, _ = analysed["ebs_dry_abs"]
     assert analysis.events[0].metrics["abs_cycles"] > 0
+
+
+def test_imu_and_gnss_without_wheel_speeds(tmp_path):
+    """A logger without wheel speeds (IMU and GNSS Doppler only): the speed still follows the truth."""
+    import dataclasses
+
+    fenice = load_vehicle("fenice")
+    vehicle = fenice.model_copy(update={"sensors": fenice.sensors.model_copy(update={"truth_rate_hz": 1000.0})})
+    log = read_log(write_log(simulate(vehicle, Scenario(gnss=True), seed=7), tmp_path / "gnss.mcap"))
+    log = dataclasses.replace(log, signals={k: s for k, s in log.signals.items() if not k.startswith("wheel_speed")})
+    analysis = analyse_log(log)
+    assert len(analysis.events) == 1
+    c = truth_comparison(analysis, log)[0]
+    assert c["v_rmse_mps"] <= 0.1
+    assert c["a_rmse_mps2"] <= 0.15
+    assert abs(c["stopping_distance_m_rel_err"]) <= 0.01
+    assert analysis.events[0].metrics["mu_peak_est"] is None  # no wheels: no slip, no friction

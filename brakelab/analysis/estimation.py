@@ -360,11 +360,20 @@ def estimate_speed(grid: Grid, vehicle: Vehicle, calib: slice, settings: SpeedSe
     kf.inv = _small_inverse  # filterpy's hook for the innovation covariance inverse
     kf.F = F
     kf.Q = Q
+    # the initial speed: the first wheel reference, else the first GNSS fix (not their mean over
+    # the window: a stop's mean is half its entry speed, and the innovation gate would then
+    # refuse every fix), with an uncertainty that lets the first measurements in
     first_v = np.flatnonzero(np.isfinite(v_wheel))
-    v0 = float(v_wheel[first_v[0]]) if first_v.size else (float(np.nanmean(gnss_at)) if np.isfinite(gnss_at).any() else 0.0)
+    first_g = np.flatnonzero(np.isfinite(gnss_at))
+    if first_v.size:
+        v0, v0_std = float(v_wheel[first_v[0]]), 0.5
+    elif first_g.size:
+        v0, v0_std = float(gnss_at[first_g[0]]), 2.0
+    else:
+        v0, v0_std = 0.0, 0.5
     f0 = float(f_corr[0]) if np.isfinite(f_corr[0]) else b0
     kf.x = np.array([[v0], [(f0 - b0) / h_a], [b0]])
-    kf.P = np.diag([0.5**2, 2.0**2, 0.3**2])
+    kf.P = np.diag([v0_std**2, 2.0**2, 0.3**2])
     H_v, H_a, H_imu = [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, h_a, 1.0]
     r_zupt = settings.zupt_noise_mps**2
     gate2 = settings.gate_sigma**2
