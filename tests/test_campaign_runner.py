@@ -160,6 +160,7 @@ def test_resume_reruns_a_damaged_log_and_drops_runs_no_longer_planned(small, tmp
     damaged = json.loads(manifest_text(out))["runs"][0]["id"]
     log = out / "runs" / f"{damaged}.mcap"
     log.write_bytes(log.read_bytes()[:-100])  # a log cut short
+    (out / "runs" / f".{damaged}.mcap.tmp-99999").write_bytes(b"")  # a killed writer's half-written file
     outcome = run_campaign(path, out, resume=True, report=False)
     assert (outcome.simulated, outcome.skipped) == (1, 5)
     assert not (out / "runs" / f"{extra}.mcap").exists()

@@ -20,7 +20,7 @@ from brakelab.campaign.expand import CampaignPlan, RunSpec, plan_campaign
 from brakelab.campaign.postprocess import PostProcessResult, post_process
 from brakelab.errors import BrakelabInputError
 from brakelab.io.manifest import (MANIFEST_FORMAT, MANIFEST_FORMAT_VERSION, file_sha256, log_is_complete, log_relpath,
-                                  open_out_dir, remove_run_logs, write_manifest)
+                                  open_out_dir, remove_run_logs, remove_temporaries, write_manifest)
 
 
 @dataclass(frozen=True)
@@ -156,6 +156,7 @@ def run_campaign(
                 )
                 skipped += 1
         remove_run_logs(out, [r for r in old.get("runs", []) if r.get("id") not in entries])
+        remove_temporaries(out, list(entries))  # half-written logs of the killed campaign
         outputs = tuple(old.get("outputs", ()))
 
     def save() -> dict[str, Any]:

@@ -118,6 +118,15 @@ def remove_run_logs(out_dir: str | Path, runs: list[dict[str, Any]]) -> None:
         path.unlink(missing_ok=True)
 
 
+def remove_temporaries(out_dir: str | Path, run_ids: list[str]) -> None:
+    """Remove the temporary files a killed campaign left of these runs' logs (a log becomes a
+    file of its own name only once complete, so a ``.<name>.tmp-<pid>`` is never a result)."""
+    for run_id in run_ids:
+        log = Path(out_dir) / log_relpath(run_id)
+        for path in log.parent.glob(f".{log.name}.tmp-*"):
+            path.unlink(missing_ok=True)
+
+
 def open_out_dir(out_dir: str | Path, *, resume: bool, force: bool) -> dict[str, Any] | None:
     """Make ``DIR`` ready for a campaign; return the manifest to resume from, or None.
 
