@@ -40,6 +40,7 @@ REPEAT_METRICS = (
 )
 MIN_FADE_STOPS = 3
 SLIP_MIN_SPEED_MPS = 3.0  # slip points are drawn only faster than this (slip is ill-defined near standstill)
+SLIP_LINE_MIN_SPEED_MPS = 0.5  # the estimated slip's line stops below this (the car has stopped)
 
 
 def _is_number(v: Any) -> bool:
@@ -373,7 +374,9 @@ def estimate_series(d: RunData) -> list[tuple[str, str, np.ndarray, np.ndarray, 
         out.append(("decel", f"{hide}estimate", ts, -sp["a_est_mps2"].to_numpy(), "estimate"))
         for w in plots.WHEELS:
             if f"slip_{w}" in df:
-                out.append(("slip", f"{hide}estimate {w}", t, df[f"slip_{w}"].to_numpy(), "estimate"))
+                # drawn while the car moves: at standstill no patch slides and the state says nothing
+                slip = np.where(df["v_est_mps"].to_numpy() > SLIP_LINE_MIN_SPEED_MPS, df[f"slip_{w}"].to_numpy(), np.nan)
+                out.append(("slip", f"{hide}estimate {w}", t, slip, "estimate"))
             if f"brake_torque_{w}_nm" in df:
                 out.append(
                     (
