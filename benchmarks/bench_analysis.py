@@ -30,7 +30,7 @@ from pathlib import Path
 
 from mcap.reader import make_reader
 
-from brakelab.analysis.pipeline import analyse_log, truth_comparison
+from brakelab.analysis.pipeline import analyse_log, truth_comparison, validation_vehicle
 from brakelab.io.log_reader import read_log
 from brakelab.io.mcap_log import write_log
 from brakelab.io.vehicle_file import load_vehicle
@@ -93,12 +93,6 @@ def speed(minutes: float, repeat: int, folder: Path) -> None:
 
 def _pct(x) -> str:
     return "-" if x is None else f"{100 * x:+.2f}"
-
-
-def validation_vehicle(vehicle):
-    """The vehicle with its truth logged at the simulator's 1 ms step (the estimates are judged at
-    the analysis grid's times, on the wheel-speed samples: no truth is interpolated)."""
-    return vehicle.model_copy(update={"sensors": vehicle.sensors.model_copy(update={"truth_rate_hz": 1000.0})})
 
 
 def accuracy(campaigns: list[str], folder: Path) -> None:

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import pytest
 
-from brakelab.analysis.pipeline import analyse_log, truth_comparison
+from brakelab.analysis.pipeline import analyse_log, truth_comparison, validation_vehicle
 from brakelab.io.log_reader import read_log
 from brakelab.io.mcap_log import write_log
 from brakelab.io.vehicle_file import load_vehicle
@@ -42,10 +42,9 @@ CASES: dict[str, tuple[dict, str]] = {  # name -> (scenario, what the tyre does)
 
 @pytest.fixture(scope="module")
 def analysed(tmp_path_factory):
-    fenice = load_vehicle("fenice")
-    # validation logs: the truth at the simulator's 1 ms step, so that judging the estimates at the
-    # analysis grid's times (on the wheel-speed samples, 4 ms latency) interpolates no truth
-    vehicle = fenice.model_copy(update={"sensors": fenice.sensors.model_copy(update={"truth_rate_hz": 1000.0})})
+    # validation logs: the truth at the simulator's 1 ms step, so that judging the estimates at
+    # their grids' times (the IMU and wheel-speed samples) interpolates no truth
+    vehicle = validation_vehicle(load_vehicle("fenice"))
     out = {}
     folder = tmp_path_factory.mktemp("accuracy")
     for k, (name, (scenario, _)) in enumerate(CASES.items()):
@@ -98,8 +97,7 @@ def test_imu_and_gnss_without_wheel_speeds(tmp_path):
     """A logger without wheel speeds (IMU and GNSS Doppler only): the speed still follows the truth."""
     import dataclasses
 
-    fenice = load_vehicle("fenice")
-    vehicle = fenice.model_copy(update={"sensors": fenice.sensors.model_copy(update={"truth_rate_hz": 1000.0})})
+    vehicle = validation_vehicle(load_vehicle("fenice"))
     log = read_log(write_log(simulate(vehicle, Scenario(gnss=True), seed=7), tmp_path / "gnss.mcap"))
     log = dataclasses.replace(log, signals={k: s for k, s in log.signals.items() if not k.startswith("wheel_speed")})
     analysis = analyse_log(log)

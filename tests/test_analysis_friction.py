@@ -77,23 +77,18 @@ def test_slow_samples_are_not_used():
     assert not fr.observable and fr.samples == 0
 
 
-@pytest.mark.parametrize("noise, observable, note", [
-    (0.1, True, None),  # a precise peak
-    (0.3, True, "a rough figure"),  # reached, std 5-10 %: reported, with the note
-    (0.8, False, "peak uncertain"),  # reached, but the fit says little: the lower bound
+@pytest.mark.parametrize("noise, observable", [
+    (0.1, True),  # a precise peak (std about 2 %)
+    (0.3, False),  # reached, but the fit's std is about 7 %: not an observation, the lower bound
 ])
-def test_a_reached_peak_is_reported_with_its_precision(noise, observable, note):
+def test_a_reached_peak_is_reported_only_when_the_fit_is_precise(noise, observable):
     """A lock-up on a wet track (a few samples up to the peak, then the slide) with growing noise."""
     s = SURFACES["fs_wet"]
     slip = np.concatenate([np.linspace(0.0, 0.3, 30), np.full(20, 1.0)])
     fr = estimate_friction(wheels_from(slip, "fs_wet", noise, seed=8), np.full(slip.size, 15.0), VEH)
     true_peak = burckhardt_peak(s.c1, s.c2, s.c3)[1]
     assert fr.observable is observable, fr.reason
-    if note:
-        assert note in fr.reason
-    else:
-        assert ";" not in fr.reason
     if observable:
         assert abs(fr.mu_peak - true_peak) < 2 * fr.mu_peak_std
     else:
-        assert fr.mu_peak == fr.mu_used_max
+        assert "peak uncertain" in fr.reason and fr.mu_peak == fr.mu_used_max

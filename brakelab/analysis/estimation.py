@@ -72,7 +72,8 @@ CUBIC = ("accel_x_mps2",)
 # of rad/s^2 and stops dead within one sample period; linear interpolation cuts that corner (a
 # wheel still turning at 5 rad/s when it has stopped), PCHIP follows it without overshoot. (The
 # pipeline puts its grid on the wheel-speed samples; this matters for wheels logged at another rate.)
-MONOTONE = tuple(f"wheel_speed_{w}_radps" for w in WHEELS)
+WHEEL_SPEEDS = tuple(f"wheel_speed_{w}_radps" for w in WHEELS)
+MONOTONE = WHEEL_SPEEDS
 
 
 PITCH_BLEND_S = 1.0  # crossover of the gyro / static-pitch complementary filter [s]

@@ -86,8 +86,8 @@ def _boolean_switch(t: np.ndarray, j: int) -> float:
     it and its two neighbours fit within 1.5 periods, where periodic samples need two), else at
     the midpoint (periodic samples only bound the switch). The period is half the median span of
     two steps, which jitter, bursts and duplicated messages do not shift much."""
-    if j < 1 or j + 1 >= len(t):
-        return 0.5 * float(t[j - 1] + t[j]) if j >= 1 else float(t[j])
+    if j + 1 >= len(t):  # (the caller has j >= 1)
+        return 0.5 * float(t[j - 1] + t[j])
     lo, hi = max(j - 20, 0), min(j + 22, len(t))
     spans = t[lo + 2:hi] - t[lo:hi - 2]
     if spans.size:

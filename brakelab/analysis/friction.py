@@ -20,13 +20,8 @@ friction, torque unknown) are left out; a locked wheel's force comes from the ve
 
 The peak is *observable* only when the tyre was driven up to it: some wheel reached at least
 ``OBSERVE_SLIP_FRACTION`` of the estimated peak slip while using at least
-``OBSERVE_MU_FRACTION`` of the estimated peak, and the fit is informative: its relative
-standard deviation below ``OBSERVE_MAX_REL_STD`` (10 %). Otherwise the answer is the largest
-friction used, a lower bound. A peak reached with a std above ``PRECISE_REL_STD`` (5 %) is
-reported with a note that it is a rough figure; its std (``mu_peak_std``) says how rough. The
-flag is about the excitation, which the issue asks it to say; the std about the precision. On
-the simulated logs the error of the fitted peak over its std stays within about 2 (calibration
-in ``docs/metrics.md``), so the std can be read at face value.
+``OBSERVE_MU_FRACTION`` of the estimated peak, and the relative standard deviation is below
+``OBSERVE_MAX_REL_STD``. Otherwise the answer is the largest friction used, a lower bound.
 """
 
 from __future__ import annotations
@@ -59,8 +54,7 @@ CORRELATED_SAMPLES = 2 * HELD_MARGIN + 1  # samples sharing one derivative windo
 MIN_PEAK_SLIP = 0.02  # a fitted peak at a smaller slip is not a tyre's
 OBSERVE_SLIP_FRACTION = 0.8
 OBSERVE_MU_FRACTION = 0.9
-OBSERVE_MAX_REL_STD = 0.10  # a fit vaguer than this is no observation of the peak
-PRECISE_REL_STD = 0.05  # above this a reached peak is noted as a rough figure
+OBSERVE_MAX_REL_STD = 0.05
 
 
 @dataclass
@@ -191,10 +185,8 @@ def estimate_friction(wheels: WheelEstimate, v_mps: np.ndarray, vehicle: Vehicle
     elif mu_std > OBSERVE_MAX_REL_STD * mu_pk:
         reason = f"peak uncertain: std {mu_std:.3f} above {OBSERVE_MAX_REL_STD:.0%} of the fitted {mu_pk:.3f}"
     else:
-        reason = f"tyre driven to slip {reached:.3f} past the peak slip {s_pk:.3f}"
-        if mu_std > PRECISE_REL_STD * mu_pk:
-            reason += f"; a rough figure: std {mu_std:.3f}, {100 * mu_std / mu_pk:.2f} % of the peak"
-        return FrictionEstimate(mu_pk, mu_std, True, reason, s_pk, curve, used_max, len(k_idx))
+        return FrictionEstimate(mu_pk, mu_std, True, f"tyre driven to slip {reached:.3f} past the peak slip {s_pk:.3f}",
+                                s_pk, curve, used_max, len(k_idx))
     return FrictionEstimate(used_max, used_std, False, reason, s_pk, curve, used_max, len(k_idx))
 
 

@@ -16,8 +16,8 @@ import pandas as pd
 from pydantic import ValidationError
 
 from brakelab import __version__
-from brakelab.analysis.estimation import (WHEELS, Grid, SpeedEstimate, SpeedSettings, align_latency, estimate_speed,
-                                          pitch_corrected_specific_force, resample, standstill_mask,
+from brakelab.analysis.estimation import (WHEEL_SPEEDS, WHEELS, Grid, SpeedEstimate, SpeedSettings, align_latency,
+                                          estimate_speed, pitch_corrected_specific_force, resample, standstill_mask,
                                           wheel_reference_speed)
 from brakelab.analysis.events import BrakingEvent, EventSettings, find_events
 from brakelab.analysis.friction import PRIOR, FrictionEstimate, estimate_friction
@@ -115,18 +115,26 @@ def _window(grid: Grid, k0: int, k1: int) -> Grid:
     return Grid(t_s=grid.t_s[k0:k1], dt_s=grid.dt_s, channels={k: v[k0:k1] for k, v in grid.channels.items()}, gnss=gn)
 
 
-def _series(grid: Grid, est: SpeedEstimate, wh: WheelEstimate | None) -> pd.DataFrame:
+def _estimate_columns(grid: Grid, est: SpeedEstimate, channels: tuple[str, ...] | None = None) -> dict[str, np.ndarray]:
+    """The speed estimate's columns on ``grid``, with its measurements (``channels``, or all)
+    and the GNSS fixes."""
     cols: dict[str, np.ndarray] = {
         "t_s": grid.t_s, "v_est_mps": est.v_mps, "v_std_mps": est.v_std_mps, "a_est_mps2": est.a_mps2,
         "a_std_mps2": est.a_std_mps2, "imu_offset_mps2": est.bias_mps2, "f_corr_mps2": est.f_corr_mps2,
         "v_wheel_ref_mps": est.v_wheel_mps, "wheel_used": est.wheel_used, "standstill": est.standstill,
     }
     for name, values in grid.channels.items():
-        cols[name] = values
+        if channels is None or name in channels:
+            cols[name] = values
     if grid.gnss is not None:
         g = np.full(len(grid), np.nan)
         g[grid.gnss[0]] = grid.gnss[1]
         cols["gnss_speed_mps"] = g
+    return cols
+
+
+def _series(grid: Grid, est: SpeedEstimate, wh: WheelEstimate | None) -> pd.DataFrame:
+    cols = _estimate_columns(grid, est)
     if wh is not None:
         for i, w in enumerate(WHEELS):
             cols[f"slip_{w}"] = wh.slip[:, i]
@@ -141,9 +149,6 @@ def _series(grid: Grid, est: SpeedEstimate, wh: WheelEstimate | None) -> pd.Data
             cols[f"fx_{ax}_n"] = wh.axle_force_n[:, j]
             cols[f"fz_{ax}_n"] = wh.axle_load_n[:, j]
     return pd.DataFrame(cols)
-
-
-WHEEL_SPEEDS = tuple(f"wheel_speed_{w}_radps" for w in WHEELS)
 
 
 def grid_phase(signals: dict[str, Signal], names: tuple[str, ...], t_s: float, rate_hz: float) -> float:
@@ -189,19 +194,7 @@ def estimate_on(est: SpeedEstimate, t_s: np.ndarray) -> SpeedEstimate:
 
 def _speed_series(grid: Grid, est: SpeedEstimate) -> pd.DataFrame:
     """The speed filter's own series, on its grid (the IMU samples)."""
-    cols: dict[str, np.ndarray] = {
-        "t_s": grid.t_s, "v_est_mps": est.v_mps, "v_std_mps": est.v_std_mps, "a_est_mps2": est.a_mps2,
-        "a_std_mps2": est.a_std_mps2, "imu_offset_mps2": est.bias_mps2, "f_corr_mps2": est.f_corr_mps2,
-        "v_wheel_ref_mps": est.v_wheel_mps, "wheel_used": est.wheel_used, "standstill": est.standstill,
-    }
-    for name in ("accel_x_mps2", "pitch_rate_radps"):
-        if grid.get(name) is not None:
-            cols[name] = grid.channels[name]
-    if grid.gnss is not None:
-        g = np.full(len(grid), np.nan)
-        g[grid.gnss[0]] = grid.gnss[1]
-        cols["gnss_speed_mps"] = g
-    return pd.DataFrame(cols)
+    return pd.DataFrame(_estimate_columns(grid, est, ("accel_x_mps2", "pitch_rate_radps")))
 
 
 def _end_of_event(ev: BrakingEvent, est: SpeedEstimate, k_start: int) -> tuple[int, float, bool]:
@@ -314,6 +307,12 @@ def analyse_log(log: LogData, vehicle: Vehicle | None = None, criteria: Mapping[
         warnings.append("nothing to analyse: every braking event was rejected (see the reasons)")
     return AnalysisResult(path=log.path, sha256=log.sha256, vehicle=veh, vehicle_source=source, events=results,
                           rejected=rejected, warnings=warnings)
+
+
+def validation_vehicle(vehicle: Vehicle) -> Vehicle:
+    """Validation helper: ``vehicle`` with its truth logged at the simulator's 1 ms step, so that
+    :func:`truth_comparison` interpolates no truth at the grids' times."""
+    return vehicle.model_copy(update={"sensors": vehicle.sensors.model_copy(update={"truth_rate_hz": 1000.0})})
 
 
 def truth_columns(series: pd.DataFrame, log: LogData) -> pd.DataFrame:

@@ -101,13 +101,18 @@ def read_manifest(out_dir: str | Path) -> dict[str, Any] | None:
     return manifest
 
 
+def _temporaries(log: Path) -> list[Path]:
+    """The temporary files of writers of ``log`` (``.<name>.tmp-<pid>``, see :func:`write_log`)."""
+    return sorted(log.parent.glob(f".{log.name}.tmp-*"))
+
+
 def _owned_files(out_dir: Path, manifest: dict[str, Any]) -> list[Path]:
     """Files of ``DIR`` the manifest owns: run logs and their temporary files, and outputs."""
     files = []
     for run in manifest.get("runs", []):
         log = out_dir / log_relpath(run["id"])
         files.append(log)
-        files.extend(log.parent.glob(f".{log.name}.tmp-*"))
+        files.extend(_temporaries(log))
     files.extend(out_dir / rel for rel in manifest.get("outputs", []))
     return files
 
@@ -122,8 +127,7 @@ def remove_temporaries(out_dir: str | Path, run_ids: list[str]) -> None:
     """Remove the temporary files a killed campaign left of these runs' logs (a log becomes a
     file of its own name only once complete, so a ``.<name>.tmp-<pid>`` is never a result)."""
     for run_id in run_ids:
-        log = Path(out_dir) / log_relpath(run_id)
-        for path in log.parent.glob(f".{log.name}.tmp-*"):
+        for path in _temporaries(Path(out_dir) / log_relpath(run_id)):
             path.unlink(missing_ok=True)
 
 
