@@ -12,7 +12,7 @@ import pytest
 
 from brakelab.analysis.metrics import METRIC_NAMES
 from brakelab.analysis.pipeline import analyse_log
-from brakelab.campaign.criteria import Criterion
+from brakelab.criteria import Criterion
 from brakelab.errors import BrakelabInputError
 from brakelab.io.analysis_output import analysis_document
 from brakelab.io.log_data import Signal

@@ -12,7 +12,7 @@ from brakelab.design import diagrams, plots
 from brakelab.io.vehicle_file import load_vehicle
 from brakelab.physics import closed_form as cf
 from brakelab.physics.accumulator import PackParams, initial_soc_from_voltage
-from brakelab.report.figures import render
+from brakelab.plotting import render
 from brakelab.units import G_MPS2, kmh_to_mps
 
 

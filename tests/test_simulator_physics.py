@@ -11,7 +11,7 @@ from brakelab.io.vehicle_file import load_vehicle
 from brakelab.physics.closed_form import (lockup_decel, stopping_distance_constant_decel, stopping_distance_with_drag,
                                           time_to_stop_constant_decel)
 from brakelab.simulation.engine import simulate
-from brakelab.simulation.params import rear_wheel_inertia
+from brakelab.vehicle.derived import rear_wheel_inertia
 from brakelab.simulation.scenario import Scenario
 from brakelab.units import G_MPS2, kmh_to_mps
 

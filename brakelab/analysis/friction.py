@@ -34,7 +34,7 @@ from filterpy.kalman import KalmanFilter
 
 from brakelab.analysis.wheels import Curve, WheelEstimate, nominal_friction
 from brakelab.physics.tyre import burckhardt_peak
-from brakelab.simulation.params import rear_wheel_inertia
+from brakelab.vehicle.derived import rear_wheel_inertia
 from brakelab.vehicle.model import Vehicle
 
 MIN_SPEED_MPS = 3.0  # slip is ill-defined slower than this

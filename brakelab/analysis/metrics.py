@@ -16,10 +16,10 @@ import numpy as np
 from brakelab.analysis.estimation import WHEELS, Grid, SpeedEstimate
 from brakelab.analysis.friction import FrictionEstimate
 from brakelab.analysis.wheels import WheelEstimate
-from brakelab.campaign.criteria import KNOWN_METRICS
+from brakelab.criteria import KNOWN_METRICS
 from brakelab.physics.closed_form import (braking_energy, ideal_front_share, mean_braking_power, mfdd,
                                           stopping_distance_with_drag)
-from brakelab.simulation.params import rear_wheel_inertia
+from brakelab.vehicle.derived import rear_wheel_inertia
 from brakelab.units import G_MPS2, KMH_PER_MPS
 from brakelab.vehicle.model import Vehicle
 

@@ -24,7 +24,7 @@ from brakelab.analysis.friction import PRIOR, FrictionEstimate, estimate_frictio
 from brakelab.analysis.metrics import (METRIC_NAMES, EventWindow, MetricSet, abs_metrics, energy_metrics,
                                        force_metrics, friction_metrics, lockup_metrics, motion_metrics)
 from brakelab.analysis.wheels import WheelEstimate, wheel_estimate
-from brakelab.campaign.criteria import Criterion, Verdict, evaluate_criteria
+from brakelab.criteria import Criterion, Verdict, evaluate_criteria
 from brakelab.errors import BrakelabDataError, BrakelabInputError
 from brakelab.io.log_data import LogData, Signal
 from brakelab.vehicle.model import Vehicle
@@ -301,7 +301,7 @@ def analyse_log(log: LogData, vehicle: Vehicle | None = None, criteria: Mapping[
     for ev in (e for e in found if e.accepted):
         res = analyse_event(signals, ev, veh, t_end, events, speed)
         if criteria:
-            res.verdicts = evaluate_criteria(criteria, res.metrics)
+            res.verdicts = evaluate_criteria(criteria, res.metrics, res.unavailable)
         results.append(res)
     if found and not results:
         warnings.append("nothing to analyse: every braking event was rejected (see the reasons)")

@@ -31,7 +31,7 @@ from brakelab.physics.brakes import brake_capacity, caliper_gain_nm_per_pa, pad_
 from brakelab.physics.load_transfer import axle_normal_loads
 from brakelab.physics.motion import downforce, drag_force, regularised_sign
 from brakelab.physics.tyre import load_factor, relaxation_length, slip_state_step, steady_slip
-from brakelab.simulation.params import rear_wheel_inertia
+from brakelab.vehicle.derived import rear_wheel_inertia
 from brakelab.units import G_MPS2, celsius_to_kelvin
 from brakelab.vehicle.model import Vehicle
 

@@ -21,7 +21,7 @@ import numpy as np
 from pydantic import BaseModel, ValidationError
 
 from brakelab import __version__
-from brakelab.campaign.criteria import KNOWN_METRICS, Criterion
+from brakelab.criteria import KNOWN_METRICS, Criterion
 from brakelab.campaign.schema import SCENARIO_FIELDS, Campaign, Case, scenario_values
 from brakelab.errors import BrakelabInputError, did_you_mean
 from brakelab.io.campaign_file import CampaignSource, read_campaign_file

@@ -13,7 +13,7 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, StrictFloat, create_model, model_validator
 
-from brakelab.campaign.criteria import Criterion
+from brakelab.criteria import Criterion
 from brakelab.simulation.scenario import Scenario
 
 SCENARIO_FIELDS: tuple[str, ...] = tuple(Scenario.model_fields)

@@ -16,7 +16,7 @@ from rich.table import Table
 
 from brakelab.analysis.metrics import METRIC_NAMES
 from brakelab.analysis.pipeline import AnalysisResult, analyse_log
-from brakelab.campaign.criteria import Criterion
+from brakelab.criteria import Criterion
 from brakelab.cli.common import EXIT_BAD_INPUT, EXIT_FAILED, console, err_console, handle_errors
 from brakelab.cli.inspect import _progress
 from brakelab.errors import BrakelabDataError, BrakelabInputError, did_you_mean

@@ -17,7 +17,7 @@ from brakelab.cli.common import console, handle_errors, parse_overrides
 from brakelab.design import diagrams, plots
 from brakelab.io.vehicle_file import load_vehicle
 from brakelab.io.files import check_writable, write_files
-from brakelab.report.figures import render
+from brakelab.plotting import render
 from brakelab.units import kmh_to_mps
 
 design_app = typer.Typer(help="Brake design diagrams (seed chapter 2).", no_args_is_help=True)

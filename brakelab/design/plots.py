@@ -10,7 +10,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from brakelab.design.diagrams import AxleForceLimits, BalanceDiagram, ForceDiagram, SlipCurves
-from brakelab.report.figures import COLOURS, DASHES, new_figure, style
+from brakelab.plotting import COLOURS, DASHES, new_figure, style
 from brakelab.units import G_MPS2
 
 KN = 1.0e-3

@@ -28,7 +28,7 @@ from typing import Any, Literal
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
-from brakelab.campaign.criteria import KNOWN_METRICS
+from brakelab.criteria import KNOWN_METRICS
 from brakelab.errors import BrakelabInputError, did_you_mean
 from brakelab.io.validation import raise_for_validation
 from brakelab.report.results import RESULTS_FORMAT, CampaignResults, RunResult, plain
@@ -119,7 +119,7 @@ def read_tolerances(path: str | Path) -> Tolerances:
                 "unknown metric",
                 file=str(path),
                 field=f"metrics.{name}",
-                suggestion=did_you_mean(name, KNOWN_METRICS) or "see brakelab.campaign.criteria.KNOWN_METRICS",
+                suggestion=did_you_mean(name, KNOWN_METRICS) or "see brakelab.criteria.KNOWN_METRICS",
             )
     return Tolerances(
         per_metric={**DEFAULT_TOLERANCES, **parsed.metrics},

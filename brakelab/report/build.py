@@ -22,7 +22,7 @@ from brakelab.report import runs as run_data
 from brakelab.report import views
 from brakelab.report.baseline import REPORT_DIR, RESULTS_NAME, Comparison, Tolerances, compare, read_baseline
 from brakelab.io.files import write_files
-from brakelab.report.figures import render
+from brakelab.plotting import render
 from brakelab.report.html import FigureEntry, ReportPage, RunView, report_html
 from brakelab.report.junit import junit_xml
 from brakelab.report.markdown import KEY_METRICS, summary_markdown

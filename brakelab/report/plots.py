@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from matplotlib.figure import Figure
 
-from brakelab.report.figures import COLOURS, DASHES, WHEEL_COLOURS, new_figure, style
+from brakelab.plotting import COLOURS, DASHES, WHEEL_COLOURS, new_figure, style
 from brakelab.report.stats import GroupStats
 
 WHEELS = ("fl", "fr", "rl", "rr")

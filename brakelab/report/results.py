@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 
+from brakelab.criteria import STATUSES
 from brakelab.io import files
 
 RESULTS_FORMAT = "brakelab-report-results"
@@ -29,19 +30,22 @@ def plain(obj: Any) -> Any:
 
 @dataclass(frozen=True)
 class CriterionResult:
-    """One criterion judged on one run (``brakelab.campaign.criteria.Verdict``, flattened)."""
+    """One criterion judged on one run (``brakelab.criteria.Verdict``, flattened)."""
 
     metric: str
     limit: str  # '<= 10', '>= 5', 'in [5, 8]', '== True'
     source: str  # the rule it comes from, e.g. 'FSAE DT.3.2.5'
     value: Any
-    status: str  # pass | fail | unavailable
+    status: str  # pass | fail | marginal | unavailable (brakelab.criteria.STATUSES)
     message: str
     event: int | None = None  # braking event index when the run has several
+    std: float | None = None  # standard uncertainty of the value, in the metric's unit
+    reason: str = ""  # why the verdict is unavailable or marginal
+    marginal_counts_as: str = "fail"  # the criterion's ``marginal: pass|fail``
 
     @property
     def passed(self) -> bool:
-        return self.status == "pass"
+        return self.status == "pass" or (self.status == "marginal" and self.marginal_counts_as == "pass")
 
     @property
     def name(self) -> str:
@@ -58,6 +62,9 @@ class CriterionResult:
                 "value": self.value,
                 "status": self.status,
                 "message": self.message,
+                "std": self.std,
+                "reason": self.reason,
+                "marginal_counts_as": self.marginal_counts_as,
             }
         )
 
@@ -159,7 +166,7 @@ class CampaignResults:
 
     @property
     def verdict_counts(self) -> dict[str, int]:
-        counts = {"pass": 0, "fail": 0, "unavailable": 0}
+        counts = dict.fromkeys(STATUSES, 0)
         for run in self.runs:
             for v in run.verdicts:
                 counts[v.status] += 1

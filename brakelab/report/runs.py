@@ -1,7 +1,7 @@
 """Load a campaign's runs for the report: read each log, analyse it, judge its criteria.
 
 The analysis is :func:`brakelab.analysis.pipeline.analyse_log` with the run's criteria from
-the manifest (judged per braking event by :func:`brakelab.campaign.criteria.evaluate_criteria`;
+the manifest (judged per braking event by :func:`brakelab.criteria.evaluate_criteria`;
 with no event every criterion is unavailable). The vehicle is the one the log records. The
 run-level metrics are those of the run's first braking event; ``events`` holds them all.
 
@@ -19,7 +19,7 @@ from typing import Any
 from pydantic import ValidationError
 
 from brakelab.analysis.pipeline import AnalysisResult, analyse_log
-from brakelab.campaign.criteria import Criterion, evaluate_criteria
+from brakelab.criteria import Criterion, evaluate_criteria
 from brakelab.errors import BrakelabDataError, BrakelabInputError
 from brakelab.io.log_data import LogData
 from brakelab.io.log_reader import read_log
@@ -105,7 +105,8 @@ def load_run(out_dir: Path, entry: dict[str, Any]) -> RunData:
     if criteria and not events:  # nothing measured: every criterion is unavailable
         tagged = [(None, v) for v in evaluate_criteria(criteria, {})]
     result.verdicts = [
-        CriterionResult(v.metric, v.criterion.describe(), v.criterion.source, plain(v.value), v.status, v.message, k)
+        CriterionResult(v.metric, v.criterion.describe(), v.criterion.source, plain(v.value), v.status, v.message, k,
+                        v.std, v.reason, v.criterion.marginal)
         for k, v in tagged
     ]
     return RunData(result, log, analysis.vehicle, analysis)

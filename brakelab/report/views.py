@@ -20,7 +20,7 @@ from brakelab.design import plots as design_plots
 from brakelab.physics import closed_form as cf
 from brakelab.physics import tyre
 from brakelab.report import plots
-from brakelab.report.figures import render
+from brakelab.plotting import render
 from brakelab.report.results import CampaignResults, RunResult, param_text, plain
 from brakelab.report.runs import RunData
 from brakelab.report.stats import group_stats, summarise

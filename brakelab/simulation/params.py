@@ -15,6 +15,7 @@ from brakelab.physics.brakes import caliper_gain_nm_per_pa
 from brakelab.physics.tyre import burckhardt_peak, resolve_surface
 from brakelab.simulation.scenario import Scenario
 from brakelab.units import G_MPS2, bar_to_pa, celsius_to_kelvin, kmh_to_mps, rpm_to_radps
+from brakelab.vehicle.derived import rear_wheel_inertia
 from brakelab.vehicle.model import Vehicle
 
 MANOEUVRES = {"ebs": 0, "demand": 1, "pedal": 2, "coast": 3}
@@ -68,12 +69,6 @@ def battery_tables(vehicle: Vehicle) -> np.ndarray:
     """Rows soc, ocv, r0_charge, r0_discharge, r1, tau1 (cell level)."""
     ec = vehicle.accumulator.equivalent_circuit
     return np.array([ec.soc, ec.ocv_v, ec.r0_charge_ohm, ec.r0_discharge_ohm, ec.r1_ohm, ec.tau1_s], dtype=np.float64)
-
-
-def rear_wheel_inertia(vehicle: Vehicle) -> float:
-    """Rear wheel spin inertia with the motor rotor reflected through the reduction [kg m^2]."""
-    m = vehicle.motor
-    return vehicle.wheels.spin_inertia_rear_kgm2 + m.rotor_inertia_kgm2 * m.reduction_ratio**2
 
 
 def build_params(vehicle: Vehicle, scenario: Scenario, dt_s: float, record_every: int) -> np.ndarray:

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from pydantic import ValidationError
 
-from brakelab.campaign.criteria import Criterion, evaluate_criteria
+from brakelab.criteria import Criterion, evaluate_criteria
 
 
 def crit(**kw) -> Criterion:
@@ -69,7 +69,7 @@ def test_malformed_criteria_are_rejected(bad):
 def test_every_known_metric_is_defined_in_the_docs():
     from pathlib import Path
 
-    from brakelab.campaign.criteria import KNOWN_METRICS
+    from brakelab.criteria import KNOWN_METRICS
 
     docs = (Path(__file__).resolve().parents[1] / "docs" / "metrics.md").read_text()
     missing = [m for m in KNOWN_METRICS if f"`{m}`" not in docs and m.split("_fl")[0] not in docs]
