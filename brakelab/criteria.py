@@ -38,6 +38,13 @@ KNOWN_METRICS: tuple[str, ...] = (
     "all_wheels_locked", "front_locked", "rear_locked", "first_axle_locked", "lockup_order", "abs_cycles",
     "abs_cycles_front", "abs_cycles_rear", "energy_kinetic_j", "energy_absorbed_j", "mean_brake_power_w",
     "energy_friction_j", "energy_regen_j", "regen_share", "stopping_distance_eq22_m", "stopping_distance_eq23_m",
+    # standard uncertainties, ``<metric>_std`` (what evaluate_criteria reads next to a value)
+    "initial_speed_kmh_std", "final_speed_kmh_std", "stopping_distance_m_std", "time_to_stop_s_std",
+    "reaction_time_s_std", "mean_decel_mps2_std", "peak_decel_mps2_std", "mfdd_mps2_std", "mu_peak_est_std",
+    "mu_used_max_std", "braking_efficiency_std", "brake_balance_front_std", "ideal_brake_balance_front_std",
+    "adhesion_utilisation_front_std", "adhesion_utilisation_rear_std",
+    *(f"lockup_duration_s_{w}_std" for w in _WHEELS), "energy_kinetic_j_std", "energy_absorbed_j_std",
+    "mean_brake_power_w_std", "stopping_distance_eq22_m_std", "stopping_distance_eq23_m_std",
 )
 
 Status = Literal["pass", "fail", "marginal", "unavailable"]

@@ -205,7 +205,17 @@ class SpeedSettings:
     still_accel_mps2: float = 0.4  # ... and |f_corr - b| below this ...
     still_min_s: float = 0.1  # ... for at least this long
     still_settle_s: float = 0.25  # the first part of a standstill is left to the IMU (the body rocks on the tyres)
+    still_smoothing_s: float = 0.025  # the IMU's quiet test is on its moving mean over this ...
+    still_noise_sigmas: float = 5.0  # ... its threshold at least this many of that mean's noise std
     zupt_noise_mps: float = 0.003
+    # unknown scale errors, as states with these prior standard deviations: the IMU's scale
+    # factor (f = (1 + s) a + b; a MEMS accelerometer's is good to 2-3 %) and the rolling radius
+    # (v = omega r (1 + rho); tyre pressure, wear, load: +-2 %). Wheels and the IMU see only
+    # their ratio (the wheels give v, the IMU its change, and a standstill ties the two): the
+    # filter splits a mismatch between them in proportion to these variances, and their
+    # uncertainty stays in the speed's.
+    imu_scale_std: float = 0.0125
+    radius_scale_std: float = 0.01
 
 
 @dataclass
@@ -223,6 +233,11 @@ class SpeedEstimate:
     wheel_used: np.ndarray  # bool: wheel speed update applied with its nominal variance
     standstill: np.ndarray  # bool: zero-velocity update applied
     imu_gain: float  # H of a in the IMU model: 1 with the gyro, 1 + K without [-]
+    imu_scale: float = 0.0  # estimated IMU scale error s (f = (1 + s) a + b) [-]
+    imu_scale_std: float = 0.0
+    radius_scale: float = 0.0  # estimated rolling-radius error rho (v = omega r (1 + rho)) [-]
+    radius_scale_std: float = 0.0
+    imu_noise_mps2: float = float("nan")  # IMU noise std from the cruise (successive differences)
 
 
 def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
@@ -284,20 +299,35 @@ def wheel_reference_speed(grid: Grid, vehicle: Vehicle, settings: SpeedSettings)
     return np.where(front & (n_front > 0), v_front, fastest)
 
 
-def standstill_mask(grid: Grid, f_corr: np.ndarray, bias: float, vehicle: Vehicle, settings: SpeedSettings) -> np.ndarray:
+def standstill_mask(grid: Grid, f_corr: np.ndarray, bias: float, vehicle: Vehicle, settings: SpeedSettings,
+                    imu_noise_mps2: float = 0.0, settle: bool = True) -> np.ndarray:
     """Samples of standstill: every logged wheel below ``still_wheel_mps`` and the IMU quiet
-    (|f_corr - bias| below ``still_accel_mps2``) for at least ``still_min_s``, less the first
-    ``still_settle_s`` of each such run (a stopped car rocks back on its tyres: the IMU sees that
-    motion, a zero-velocity update would not)."""
+    for at least ``still_min_s``, less the first ``still_settle_s`` of each such run (a stopped
+    car rocks back on its tyres: the IMU sees that motion, a zero-velocity update would not;
+    ``settle=False`` keeps them: the zero-velocity detection itself).
+
+    Quiet: the IMU's moving mean over ``still_smoothing_s`` within ``still_accel_mps2`` of the
+    offset, or within ``still_noise_sigmas`` of that mean's noise std (``imu_noise_mps2`` per
+    sample) when that is larger: a noisy IMU read sample by sample would break a standstill
+    into pieces shorter than the minimum."""
     vw = wheel_linear_speeds(grid, vehicle)
     logged = np.isfinite(vw).any(axis=0)
     if not logged.any():
         return np.zeros(len(grid), dtype=bool)
     still = np.all(np.abs(np.nan_to_num(vw[:, logged], nan=np.inf)) < settings.still_wheel_mps, axis=1)
-    still &= np.abs(np.nan_to_num(f_corr - bias, nan=np.inf)) < settings.still_accel_mps2
+    n_mean = max(int(round(settings.still_smoothing_s / grid.dt_s)), 1)
+    dev = np.nan_to_num(f_corr - bias, nan=np.inf)
+    if n_mean > 1 and len(dev) >= n_mean:
+        c = np.concatenate(([0.0], np.cumsum(np.where(np.isfinite(dev), dev, 1e6))))
+        mean = (c[n_mean:] - c[:-n_mean]) / n_mean  # trailing mean, centred below
+        lead = (n_mean - 1) // 2
+        dev = np.concatenate((np.full(lead, mean[0]), mean, np.full(n_mean - 1 - lead, mean[-1])))
+    noise = imu_noise_mps2 if np.isfinite(imu_noise_mps2) else 0.0
+    limit = max(settings.still_accel_mps2, settings.still_noise_sigmas * noise / np.sqrt(n_mean))
+    still &= np.abs(dev) < limit
     out = np.zeros(len(grid), dtype=bool)
     n_min = max(int(round(settings.still_min_s / grid.dt_s)), 1)
-    n_settle = int(round(settings.still_settle_s / grid.dt_s))
+    n_settle = int(round(settings.still_settle_s / grid.dt_s)) if settle else 0
     for a, b in _runs(still):
         if b - a >= n_min + n_settle:
             out[a + n_settle:b] = True
@@ -336,6 +366,13 @@ def estimate_speed(grid: Grid, vehicle: Vehicle, calib: slice, settings: SpeedSe
 
     ``calib`` selects the pre-event cruise samples (free rolling, used for the IMU offset, the
     gyro offset and the noise levels).
+
+    State ``[v, a, b, s, rho]``: speed, acceleration, IMU offset, IMU scale error and rolling
+    radius error (both constant). The IMU reads ``(1 + s) h a + b``, a free wheel
+    ``(1 + rho) v``: both are linearised at the prediction (an extended filter; the errors are
+    a few per cent). The scale is seen wherever the car's speed changes while the speed is
+    measured: free-rolling wheels during the braking (a braked axle is not), GNSS, and the
+    standstill at the end, which ties the IMU's integral to the wheels' entry speed.
     """
     dt = grid.dt_s
     n = len(grid)
@@ -345,7 +382,7 @@ def estimate_speed(grid: Grid, vehicle: Vehicle, calib: slice, settings: SpeedSe
     r_imu = max(sf if np.isfinite(sf) else 0.0, settings.imu_noise_floor_mps2) ** 2
     r_wheel = max(sw if np.isfinite(sw) else 0.0, settings.wheel_noise_floor_mps) ** 2
     r_gnss = max(vehicle.sensors.gnss_speed.noise_std, settings.gnss_noise_floor_mps) ** 2
-    still = standstill_mask(grid, f_corr, b0, vehicle, settings)
+    still = standstill_mask(grid, f_corr, b0, vehicle, settings, sf)
     # wheel acceleration (central difference) for the "faster than the car can" test
     a_wheel = np.gradient(v_wheel, dt) if n > 1 else np.zeros(n)
     gnss_at = np.full(n, np.nan)
@@ -354,10 +391,16 @@ def estimate_speed(grid: Grid, vehicle: Vehicle, calib: slice, settings: SpeedSe
         keep = (idx >= 0) & (idx < n)
         gnss_at[idx[keep]] = val[keep]
 
-    F = np.array([[1.0, dt, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])
+    # state [u, alpha, b, lam]: the speed and acceleration on the wheels' scale (what a free
+    # wheel reads: u = (1 + rho) v), the IMU offset, and the ratio of the IMU's scale to the
+    # wheels', 1 + lam = (1 + s) / (1 + rho), the one combination the data hold: the IMU reads
+    # (1 + lam) h alpha + b. The split of lam between s and rho comes from their priors, after.
+    var_s, var_rho = settings.imu_scale_std**2, settings.radius_scale_std**2
+    F = np.eye(4)
+    F[0, 1] = dt
     Q = block_diag(Q_discrete_white_noise(dim=2, dt=dt, var=settings.jerk_std_mps3**2),
-                   [[settings.bias_walk_mps2_per_sqrt_s**2 * dt]])
-    kf = KalmanFilter(dim_x=3, dim_z=1)
+                   [[settings.bias_walk_mps2_per_sqrt_s**2 * dt]], [[1e-14]])
+    kf = KalmanFilter(dim_x=4, dim_z=1)
     kf.inv = _small_inverse  # filterpy's hook for the innovation covariance inverse
     kf.F = F
     kf.Q = Q
@@ -373,65 +416,71 @@ def estimate_speed(grid: Grid, vehicle: Vehicle, calib: slice, settings: SpeedSe
     else:
         v0, v0_std = 0.0, 0.5
     f0 = float(f_corr[0]) if np.isfinite(f_corr[0]) else b0
-    kf.x = np.array([[v0], [(f0 - b0) / h_a], [b0]])
-    kf.P = np.diag([v0_std**2, 2.0**2, 0.3**2])
-    H_v, H_a, H_imu = [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, h_a, 1.0]
+    kf.x = np.array([[v0], [(f0 - b0) / h_a], [b0], [0.0]])
+    kf.P = np.diag([v0_std**2, 2.0**2, 0.3**2, var_s + var_rho])
     r_zupt = settings.zupt_noise_mps**2
     gate2 = settings.gate_sigma**2
     margin, inflation = settings.wheel_accel_margin_mps2, settings.inflation
-    xs = np.empty((n, 3))
-    Ps = np.empty((n, 3, 3))
+    xs = np.empty((n, 4))
+    Ps = np.empty((n, 4, 4))
     used = np.zeros(n, dtype=bool)
     imu_ok = np.isfinite(f_corr)
     wheel_ok = np.isfinite(v_wheel)
     gnss_ok = np.isfinite(gnss_at)
-    # the two usual measurement sets (IMU alone; IMU and a nominal wheel) built once
-    H_1, R_1 = np.array([H_imu]), np.array([[r_imu]])
-    H_2, R_2 = np.array([H_imu, H_v]), np.diag([r_imu, r_wheel])
-    z_1, z_2 = np.zeros((1, 1)), np.zeros((2, 1))
+    H_v = np.array([1.0, 0.0, 0.0, 0.0])
+    H_a = np.array([0.0, 1.0, 0.0, 0.0])
     for k in range(n):
         if k:
             kf.predict()
-        # this step's measurements, judged on the prediction, then one (stacked) update
-        v_pred, p_vv = kf.x[0, 0], kf.P[0, 0]
-        wheel_r = None
-        if not still[k] and wheel_ok[k]:
-            zw = v_wheel[k]
-            r = r_wheel * inflation if abs(a_wheel[k] - kf.x[1, 0]) > margin else r_wheel
-            if (zw - v_pred) ** 2 <= gate2 * (p_vv + r):
-                wheel_r = r
-                used[k] = r == r_wheel
-        gnss_in = (not still[k] and gnss_ok[k]
-                   and (gnss_at[k] - v_pred) ** 2 <= gate2 * (p_vv + r_gnss))
-        if imu_ok[k] and not still[k] and not gnss_in and wheel_r in (None, r_wheel):
-            if wheel_r is None:
-                z_1[0, 0] = f_corr[k]
-                kf.update(z_1, R_1, H_1)
-            else:
-                z_2[0, 0], z_2[1, 0] = f_corr[k], v_wheel[k]
-                kf.update(z_2, R_2, H_2)
+        # this step's measurements, judged on the prediction, then one (stacked) update; the
+        # IMU's linearised at the prediction: z - h(x_p) + H x_p = H x
+        v_pred, a_pred, lam_pred = kf.x[0, 0], kf.x[1, 0], kf.x[3, 0]
+        p_vv = kf.P[0, 0]
+        rows, zs, rs = [], [], []
+        if imu_ok[k]:
+            rows.append(np.array([0.0, h_a * (1.0 + lam_pred), 1.0, h_a * a_pred]))
+            zs.append(f_corr[k] + h_a * lam_pred * a_pred)
+            rs.append(r_imu)
+        if still[k]:
+            rows += [H_v, H_a]
+            zs += [0.0, 0.0]
+            rs += [r_zupt, r_zupt]
         else:
-            rows, zs, rs = [], [], []
-            if imu_ok[k]:
-                rows.append(H_imu), zs.append(f_corr[k]), rs.append(r_imu)
-            if still[k]:
-                rows += [H_v, H_a]
-                zs += [0.0, 0.0]
-                rs += [r_zupt, r_zupt]
-            else:
-                if wheel_r is not None:
-                    rows.append(H_v), zs.append(v_wheel[k]), rs.append(wheel_r)
-                if gnss_in:
-                    rows.append(H_v), zs.append(gnss_at[k]), rs.append(r_gnss)
-            if rows:
-                kf.update(np.array(zs)[:, None], np.diag(rs), np.array(rows))
+            # a wheel changing faster than the car (locking, spinning up): let in with its
+            # variance inflated, gated the same
+            if wheel_ok[k]:
+                r = r_wheel * inflation if abs(a_wheel[k] - a_pred) > margin else r_wheel
+                if (v_wheel[k] - v_pred) ** 2 <= gate2 * (p_vv + r):
+                    rows.append(H_v), zs.append(v_wheel[k]), rs.append(r)
+                    used[k] = r == r_wheel
+            # GNSS measures v itself, u / (1 + rho): on the wheels' scale with the radius's
+            # uncertainty added
+            r_g = r_gnss + (v_pred * settings.radius_scale_std) ** 2
+            if gnss_ok[k] and (gnss_at[k] - v_pred) ** 2 <= gate2 * (p_vv + r_g):
+                rows.append(H_v), zs.append(gnss_at[k]), rs.append(r_g)
+        if rows:
+            kf.update(np.array(zs)[:, None], np.diag(rs), np.array(rows))
         xs[k] = kf.x[:, 0]
         Ps[k] = kf.P
-    Fs = np.broadcast_to(F, (n, 3, 3))
-    Qs = np.broadcast_to(Q, (n, 3, 3))
+    Fs = np.broadcast_to(F, (n, 4, 4))
+    Qs = np.broadcast_to(Q, (n, 4, 4))
     xsm, Psm, _, _ = rts_smoother(xs, Ps, Fs, Qs)
+    # the split of the ratio: E[rho | lam] with lam = s - rho (to first order) and the priors
+    lam, lam_var = float(xsm[-1, 3]), float(max(Psm[-1, 3, 3], 0.0))
+    share = var_rho / (var_s + var_rho)
+    rho = -share * lam
+    rho_var = var_rho * var_s / (var_s + var_rho) + share**2 * lam_var
+    s_imu = lam + rho  # (1 + s) = (1 + lam)(1 + rho), to first order
+    s_var = var_rho * var_s / (var_s + var_rho) + (1.0 - share) ** 2 * lam_var
+    scale = 1.0 / (1.0 + rho)
+    u, alpha = xsm[:, 0], xsm[:, 1]
+    v_std = scale * np.sqrt(np.maximum(Psm[:, 0, 0], 0.0) + rho_var * (u * scale) ** 2)
+    a_std = scale * np.sqrt(np.maximum(Psm[:, 1, 1], 0.0) + rho_var * (alpha * scale) ** 2)
     return SpeedEstimate(
-        t_s=grid.t_s, v_mps=xsm[:, 0], a_mps2=xsm[:, 1], bias_mps2=xsm[:, 2],
-        v_std_mps=np.sqrt(np.maximum(Psm[:, 0, 0], 0.0)), a_std_mps2=np.sqrt(np.maximum(Psm[:, 1, 1], 0.0)),
+        t_s=grid.t_s, v_mps=u * scale, a_mps2=alpha * scale, bias_mps2=xsm[:, 2],
+        v_std_mps=v_std, a_std_mps2=a_std,
         f_corr_mps2=f_corr, v_wheel_mps=v_wheel, wheel_used=used, standstill=still, imu_gain=h_a,
+        imu_scale=float(s_imu), imu_scale_std=float(np.sqrt(s_var)),
+        radius_scale=float(rho), radius_scale_std=float(np.sqrt(rho_var)),
+        imu_noise_mps2=float(sf),
     )

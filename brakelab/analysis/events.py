@@ -71,6 +71,7 @@ class BrakingEvent:
     t_control_s: float | None  # first actuation of the control (EBS, demand, pedal), if logged
     t_calib_start_s: float  # start of the pre-event cruise window
     entry_speed_mps: float | None = None
+    t_start_std_s: float = 0.0  # standard uncertainty of t_start_s from the sample timing [s]
     accepted: bool = True
     reason: str | None = None  # why it was rejected
     notes: list[str] = field(default_factory=list)
@@ -215,6 +216,33 @@ def _entry(signals: dict[str, Signal], vehicle: Vehicle, ev: BrakingEvent,
     return None, None, None
 
 
+_KIND_CHANNELS = {"ebs": ("ebs_triggered",), "demand": ("demand_decel_mps2",), "pedal": ("pedal_travel",),
+                  "pressure": ("brake_pressure_front_pa", "brake_pressure_rear_pa"),
+                  "regen": ("motor_torque_rl_nm", "motor_torque_rr_nm"), "decel": ("accel_x_mps2",)}
+
+
+def onset_std(signals: dict[str, Signal], kind: str, t_on: float) -> float:
+    """Standard uncertainty of an actuation's onset ``t_on`` from its channel's sample timing [s].
+
+    A boolean switch taken from its change message is exact (0); between periodic samples the
+    switch is anywhere in the period (uniform: period / sqrt 12); a continuous signal's onset,
+    extrapolated within the period before its first sample above the threshold, gets the same."""
+    best = None
+    for name in _KIND_CHANNELS.get(kind, ()):
+        sig = signals.get(name)
+        if sig is None or len(sig) < 2:
+            continue
+        t = np.asarray(sig.t_s, dtype=float)
+        j = int(np.clip(np.searchsorted(t, t_on), 1, len(t) - 1))
+        if kind == "ebs" and min(abs(t[j] - t_on), abs(t[j - 1] - t_on)) < 1e-9:
+            return 0.0  # the switch's own message
+        lo, hi = max(j - 10, 0), min(j + 10, len(t))
+        period = float(np.median(np.diff(t[lo:hi]))) if hi - lo > 1 else float(t[j] - t[j - 1])
+        std = max(period, 0.0) / np.sqrt(12.0)
+        best = std if best is None else min(best, std)
+    return float(best) if best is not None else 0.0
+
+
 def find_events(signals: dict[str, Signal], vehicle: Vehicle,
                 settings: EventSettings = EventSettings()) -> list[BrakingEvent]:
     """Segment latency-corrected ``signals`` into braking events and apply the validity gates."""
@@ -244,7 +272,8 @@ def find_events(signals: dict[str, Signal], vehicle: Vehicle,
             t_off = max(m[1] for m in control)
         t_calib = max(t_on - settings.calibration_window_s, t_data0, prev_release + settings.post_window_s)
         ev = BrakingEvent(index=len(events), t_start_s=t_on, t_release_s=min(t_off, t_data1), trigger=first[2],
-                          t_control_s=t_on if control else None, t_calib_start_s=t_calib)
+                          t_control_s=t_on if control else None, t_calib_start_s=t_calib,
+                          t_start_std_s=onset_std(signals, first[2], t_on))
         events.append(ev)
         _gate(signals, vehicle, ev, settings, prev_release, t_data0)
         prev_release = ev.t_release_s

@@ -55,6 +55,15 @@ MIN_PEAK_SLIP = 0.02  # a fitted peak at a smaller slip is not a tyre's
 OBSERVE_SLIP_FRACTION = 0.8
 OBSERVE_MU_FRACTION = 0.9
 OBSERVE_MAX_REL_STD = 0.05
+# the peak is seen only with samples on both sides of it: rolling (not locked, force from the
+# torque balance) wheel samples with slip in [BELOW x s_peak, s_peak) and in
+# (s_peak, max(ABOVE x s_peak, s_peak + ABOVE_MIN)], at least SIDE_SAMPLES each, using at least
+# OBSERVE_MU_FRACTION of the peak. A tyre that locks within a few samples crosses that band
+# once: its slide (slip near 1) says the curve falls, not where its top is.
+OBSERVE_BELOW = 0.5
+OBSERVE_ABOVE = 3.0
+OBSERVE_ABOVE_MIN = 0.1
+OBSERVE_SIDE_SAMPLES = 3
 
 
 @dataclass
@@ -67,6 +76,7 @@ class FrictionEstimate:
     curve: Curve | None  # fitted curve (nominal load)
     mu_used_max: float  # largest friction used (nominal load, 5-sample mean) [-]
     samples: int  # measurements the filter used
+    mu_used_max_std: float = math.nan  # std of mu_used_max
 
 
 def _peak_with_std(x: np.ndarray, P: np.ndarray) -> tuple[float, float, float]:
@@ -93,10 +103,11 @@ def _variance(wheels: WheelEstimate, vehicle: Vehicle) -> np.ndarray:
     return np.where(wheels.fx_from_torque, var, (1.5 * MU_NOISE) ** 2)
 
 
-def friction_samples(wheels: WheelEstimate, v_mps: np.ndarray,
-                     vehicle: Vehicle) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def friction_samples(wheels: WheelEstimate, v_mps: np.ndarray, vehicle: Vehicle,
+                     with_rolling: bool = False) -> tuple[np.ndarray, ...]:
     """(sample index, slip, nominal-load friction used, variance) of the usable wheel samples,
-    in time order (wheels interleaved)."""
+    in time order (wheels interleaved); with ``with_rolling`` also whether each is a rolling
+    wheel's (force from its torque balance, not locked)."""
     mu = nominal_friction(wheels.mu_used, wheels.fz_n, vehicle)
     near_held = ~wheels.fx_from_torque
     for shift in range(1, HELD_MARGIN + 1):
@@ -110,7 +121,10 @@ def friction_samples(wheels: WheelEstimate, v_mps: np.ndarray,
     k_idx, w_idx = np.nonzero(ok)
     order = np.lexsort((w_idx, k_idx))
     k_idx, w_idx = k_idx[order], w_idx[order]
-    return k_idx, wheels.slip[k_idx, w_idx], mu[k_idx, w_idx], var[k_idx, w_idx]
+    out = (k_idx, wheels.slip[k_idx, w_idx], mu[k_idx, w_idx], var[k_idx, w_idx])
+    if with_rolling:  # the sample's force from the wheel's torque balance, and not locked
+        return (*out, wheels.fx_from_torque[k_idx, w_idx] & ~wheels.locked[k_idx, w_idx])
+    return out
 
 
 def _fit(slip: np.ndarray, mu: np.ndarray, var: np.ndarray, x_lin: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -151,15 +165,15 @@ def _curve(x: np.ndarray, slip: np.ndarray) -> np.ndarray:
 def estimate_friction(wheels: WheelEstimate, v_mps: np.ndarray, vehicle: Vehicle) -> FrictionEstimate:
     """Iterated Kalman filter over the curve parameters; peak mu with its std and the
     observability flag."""
-    k_idx, slip, mu, var = friction_samples(wheels, v_mps, vehicle)
+    k_idx, slip, mu, var, rolling = friction_samples(wheels, v_mps, vehicle, with_rolling=True)
     mu_nom = nominal_friction(wheels.mu_used, wheels.fz_n, vehicle)
     used_max, used_std = _largest_used(mu_nom, wheels, v_mps, _variance(wheels, vehicle))
     if len(k_idx) < 5:
         return FrictionEstimate(used_max, used_std, False, "too few wheel samples with a known braking force",
-                                None, None, used_max, len(k_idx))
+                                None, None, used_max, len(k_idx), used_std)
     if len(k_idx) > MAX_SAMPLES:  # evenly thinned: neighbouring samples share the derivative's window
         keep = np.linspace(0, len(k_idx) - 1, MAX_SAMPLES).round().astype(int)
-        slip, mu, var = slip[keep], mu[keep], var[keep]
+        slip, mu, var, rolling = slip[keep], mu[keep], var[keep], rolling[keep]
     x = np.array([[PRIOR.c1], [PRIOR.c2], [PRIOR.c3]])
     for _ in range(ITERATIONS):
         x, P = _fit(slip, mu, var, x)
@@ -175,19 +189,28 @@ def estimate_friction(wheels: WheelEstimate, v_mps: np.ndarray, vehicle: Vehicle
     reached = float(np.max(slip))
     if not (mu_pk > 0.0 and s_pk >= MIN_PEAK_SLIP):
         return FrictionEstimate(used_max, used_std, False, f"no peak in the fitted curve (peak slip {s_pk:.3f})",
-                                None, curve, used_max, len(k_idx))
+                                None, curve, used_max, len(k_idx), used_std)
     near = slip >= OBSERVE_SLIP_FRACTION * s_pk
     used_near = float(np.max(mu[near])) if near.any() else 0.0
+    hi = max(OBSERVE_ABOVE * s_pk, s_pk + OBSERVE_ABOVE_MIN)
+    strong = rolling & (mu >= OBSERVE_MU_FRACTION * mu_pk)
+    n_below = int(np.count_nonzero(strong & (slip >= OBSERVE_BELOW * s_pk) & (slip < s_pk)))
+    n_above = int(np.count_nonzero(strong & (slip > s_pk) & (slip <= hi)))
     if reached < OBSERVE_SLIP_FRACTION * s_pk:
         reason = f"slip reached {reached:.3f}, below {OBSERVE_SLIP_FRACTION} x the peak slip {s_pk:.3f}"
     elif used_near < OBSERVE_MU_FRACTION * mu_pk:
         reason = f"friction used reached {used_near:.3f}, below {OBSERVE_MU_FRACTION} x the fitted peak {mu_pk:.3f}"
+    elif min(n_below, n_above) < OBSERVE_SIDE_SAMPLES:
+        reason = (f"too few rolling samples either side of the fitted peak slip {s_pk:.3f} ({n_below} below, "
+                  f"{n_above} above, at least {OBSERVE_SIDE_SAMPLES} each within {OBSERVE_MU_FRACTION:.0%} of the "
+                  f"peak): the tyre passed the peak too fast (a sudden lock-up) to see it")
     elif mu_std > OBSERVE_MAX_REL_STD * mu_pk:
         reason = f"peak uncertain: std {mu_std:.3f} above {OBSERVE_MAX_REL_STD:.0%} of the fitted {mu_pk:.3f}"
     else:
-        return FrictionEstimate(mu_pk, mu_std, True, f"tyre driven to slip {reached:.3f} past the peak slip {s_pk:.3f}",
-                                s_pk, curve, used_max, len(k_idx))
-    return FrictionEstimate(used_max, used_std, False, reason, s_pk, curve, used_max, len(k_idx))
+        return FrictionEstimate(mu_pk, mu_std, True, f"tyre driven to slip {reached:.3f} past the peak slip {s_pk:.3f} "
+                                f"({n_below} rolling samples below it, {n_above} above)",
+                                s_pk, curve, used_max, len(k_idx), used_std)
+    return FrictionEstimate(used_max, used_std, False, reason, s_pk, curve, used_max, len(k_idx), used_std)
 
 
 def _largest_used(mu_nom: np.ndarray, wheels: WheelEstimate, v_mps: np.ndarray, var: np.ndarray) -> tuple[float, float]:

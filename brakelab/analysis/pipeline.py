@@ -7,6 +7,7 @@ topics are for :func:`truth_columns`, the validation helper.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
@@ -189,7 +190,8 @@ def estimate_on(est: SpeedEstimate, t_s: np.ndarray) -> SpeedEstimate:
         t_s=t_s, v_mps=lin(est.v_mps), a_mps2=lin(est.a_mps2), bias_mps2=lin(est.bias_mps2),
         v_std_mps=lin(est.v_std_mps), a_std_mps2=lin(est.a_std_mps2), f_corr_mps2=lin(est.f_corr_mps2),
         v_wheel_mps=lin(est.v_wheel_mps), wheel_used=est.wheel_used[nearest], standstill=est.standstill[nearest],
-        imu_gain=est.imu_gain)
+        imu_gain=est.imu_gain, imu_scale=est.imu_scale, imu_scale_std=est.imu_scale_std,
+        radius_scale=est.radius_scale, radius_scale_std=est.radius_scale_std, imu_noise_mps2=est.imu_noise_mps2)
 
 
 def _speed_series(grid: Grid, est: SpeedEstimate) -> pd.DataFrame:
@@ -197,19 +199,37 @@ def _speed_series(grid: Grid, est: SpeedEstimate) -> pd.DataFrame:
     return pd.DataFrame(_estimate_columns(grid, est, ("accel_x_mps2", "pitch_rate_radps")))
 
 
-def _end_of_event(ev: BrakingEvent, est: SpeedEstimate, k_start: int) -> tuple[int, float, bool]:
-    """(grid index, time, stopped) of standstill, or of the release when the car did not stop."""
+def _end_of_event(ev: BrakingEvent, est: SpeedEstimate, k_start: int, still: np.ndarray) -> tuple[int, float, bool, float]:
+    """(grid index, time, stopped, std of the time) of standstill, or of the release when the
+    car did not stop.
+
+    The standstill is where the estimated speed falls to STANDSTILL_MPS, at the latest where
+    the zero-velocity detection (``still``: every wheel stopped, the IMU quiet) begins. Its
+    uncertainty: the speed's std there over the deceleration before it, and the grid's sample
+    period (the stop falls anywhere between two samples)."""
     t, v = est.t_s, est.v_mps
+    dt = float(t[1] - t[0]) if len(t) > 1 else 0.0
     below = np.flatnonzero(v[k_start:] <= STANDSTILL_MPS)
     k_rel = min(int(np.searchsorted(t, ev.t_release_s)), len(t) - 1)
-    if below.size and k_start + int(below[0]) <= k_rel:
-        k = k_start + int(below[0])
+    detected = np.flatnonzero(still[k_start:])
+    k_below = k_start + int(below[0]) if below.size else None
+    k_det = k_start + int(detected[0]) if detected.size else None
+    if k_below is not None and k_det is not None and k_det < k_below:
+        k_below = None  # the speed estimate still creeps: the detection ends the stop
+    if k_below is not None and k_below <= k_rel:
+        k = k_below
         if k > k_start and v[k - 1] != v[k]:
             t_stop = t[k - 1] + (v[k - 1] - STANDSTILL_MPS) / (v[k - 1] - v[k]) * (t[k] - t[k - 1])
         else:
             t_stop = t[k]
-        return k, float(t_stop), True
-    return k_rel, float(t[k_rel]), False
+    elif k_det is not None and k_det <= k_rel:
+        k, t_stop = k_det, float(t[k_det])
+    else:
+        return k_rel, float(t[k_rel]), False, dt / math.sqrt(12.0)
+    k0 = max(k - int(round(0.05 / dt)) if dt else k, k_start)
+    decel = max(float(-np.mean(est.a_mps2[k0:k + 1])), 1.0)
+    std = math.sqrt((float(est.v_std_mps[k]) / decel) ** 2 + dt**2 / 12.0)
+    return k, float(t_stop), True, std
 
 
 def analyse_event(signals: dict[str, Signal], ev: BrakingEvent, vehicle: Vehicle, t_data_end: float,
@@ -235,15 +255,18 @@ def analyse_event(signals: dict[str, Signal], ev: BrakingEvent, vehicle: Vehicle
     vw = wheel_reference_speed(grid, vehicle, speed)
     ok = np.isfinite(vw[calib]) & np.isfinite(f_corr[calib])
     b0 = float(np.mean(f_corr[calib][ok])) if ok.any() else 0.0
-    still = standstill_mask(grid, f_corr, b0, vehicle, speed)
+    noise = float(np.std(np.diff(f_corr[calib][ok])) / np.sqrt(2.0)) if ok.sum() > 10 else 0.0
+    still = standstill_mask(grid, f_corr, b0, vehicle, speed, noise)
     after = np.flatnonzero(still[k_start:])
     if after.size:  # zero-velocity updates start at after[0]: keep enough for the filter to find them again
         k_cut = k_start + int(after[0]) + int((speed.still_min_s + ZUPT_KEPT_S) * GRID_HZ)
         grid = _window(grid, 0, min(k_cut, len(grid)))
     est = estimate_speed(grid, vehicle, calib, speed)
-    k_end, t_end, stopped = _end_of_event(ev, est, k_start)
+    detected = standstill_mask(grid, est.f_corr_mps2, b0, vehicle, speed, noise, settle=False)
+    k_end, t_end, stopped, t_end_std = _end_of_event(ev, est, k_start, detected)
     window = EventWindow(k_start=k_start, k_end=k_end, t_start_s=ev.t_start_s, t_end_s=t_end,
-                         t_control_s=ev.t_control_s, stopped=stopped)
+                         t_control_s=ev.t_control_s, stopped=stopped, t_start_std_s=ev.t_start_std_s,
+                         t_end_std_s=t_end_std)
     # the wheel grid over the same span, and the event's indices on it
     tw0 = phased_start(float(grid.t_s[0]), grid_phase(signals, WHEEL_SPEEDS, ev.t_calib_start_s, GRID_HZ), GRID_HZ)
     wgrid = resample(signals, tw0, float(grid.t_s[-1]), GRID_HZ)
@@ -251,7 +274,8 @@ def analyse_event(signals: dict[str, Signal], ev: BrakingEvent, vehicle: Vehicle
     kw_start = min(int(np.searchsorted(wgrid.t_s, ev.t_start_s)), len(wgrid) - 1)
     kw_end = max(min(int(np.searchsorted(wgrid.t_s, t_end)), len(wgrid) - 1), kw_start)
     wwindow = EventWindow(k_start=kw_start, k_end=kw_end, t_start_s=ev.t_start_s, t_end_s=t_end,
-                          t_control_s=ev.t_control_s, stopped=stopped)
+                          t_control_s=ev.t_control_s, stopped=stopped, t_start_std_s=ev.t_start_std_s,
+                          t_end_std_s=t_end_std)
     has_wheels = any(wgrid.get(name) is not None for name in WHEEL_SPEEDS)
     has_pressure = wgrid.get("brake_pressure_front_pa") is not None and wgrid.get("brake_pressure_rear_pa") is not None
     wh: WheelEstimate | None = None

@@ -114,9 +114,18 @@ def _slip_states(v, omega, radii, sigma0, c1, c2, c3, dt, substeps):
     return out
 
 
-def transient_slip(v_mps: np.ndarray, omega_radps: np.ndarray, vehicle: Vehicle, curve: Curve, dt_s: float) -> np.ndarray:
+def rolling_radii(vehicle: Vehicle, radius_scale: float = 0.0) -> np.ndarray:
+    """Rolling radii FL FR RL RR [m]: the vehicle's, corrected by the speed filter's radius error
+    ``radius_scale`` (a free wheel reads ``omega r = (1 + rho) v``: its true radius is
+    ``r / (1 + rho)``), so that a free-rolling wheel has no slip."""
+    nominal = np.array([vehicle.wheels.rolling_radius_front_m] * 2 + [vehicle.wheels.rolling_radius_rear_m] * 2)
+    return nominal / (1.0 + radius_scale)
+
+
+def transient_slip(v_mps: np.ndarray, omega_radps: np.ndarray, vehicle: Vehicle, curve: Curve, dt_s: float,
+                   radius_scale: float = 0.0) -> np.ndarray:
     """(n, 4) slip state: sigma d(kappa)/dt = (V - omega r) - |V| kappa, sigma from the curve [-]."""
-    radii = np.array([vehicle.wheels.rolling_radius_front_m] * 2 + [vehicle.wheels.rolling_radius_rear_m] * 2)
+    radii = rolling_radii(vehicle, radius_scale)
     om = np.nan_to_num(omega_radps, nan=0.0)
     return _slip_states(np.ascontiguousarray(v_mps, dtype=np.float64), np.ascontiguousarray(om, dtype=np.float64),
                         radii, vehicle.tyre.relaxation_length_m, curve.c1, curve.c2, curve.c3, dt_s, SLIP_SUBSTEPS)
@@ -205,13 +214,13 @@ def wheel_estimate(grid: Grid, est: SpeedEstimate, vehicle: Vehicle, curve: Curv
     dt = grid.dt_s
     n = len(grid)
     w, b, m = vehicle.wheels, vehicle.brakes, vehicle.motor
-    radii = np.array([w.rolling_radius_front_m] * 2 + [w.rolling_radius_rear_m] * 2)
+    radii = rolling_radii(vehicle, est.radius_scale)
     inertia = np.array([w.spin_inertia_front_kgm2] * 2 + [rear_wheel_inertia(vehicle)] * 2)
     omega, alpha = _wheel_speeds(grid, dt)
     v = est.v_mps
     vlow = vehicle.tyre.low_speed_threshold_mps
     slip_kin = _steady_slip(v[:, None], omega, radii[None, :], vlow)
-    slip = transient_slip(v, omega, vehicle, curve, dt)
+    slip = transient_slip(v, omega, vehicle, curve, dt, est.radius_scale)
     slip[np.isnan(omega)] = np.nan
 
     pf, pr = grid.get("brake_pressure_front_pa"), grid.get("brake_pressure_rear_pa")
