@@ -216,6 +216,9 @@ class SpeedSettings:
     # uncertainty stays in the speed's.
     imu_scale_std: float = 0.0125
     radius_scale_std: float = 0.01
+    # the IMU's vertical axis (when logged) reads g at rest, which gives its own scale error:
+    # the longitudinal axis' is taken as the same within this (axis mismatch, vertical bias)
+    imu_axis_scale_std: float = 0.006
 
 
 @dataclass
@@ -361,6 +364,38 @@ def _small_inverse(s: np.ndarray) -> np.ndarray:
     return np.linalg.inv(s)
 
 
+def vertical_scale(grid: Grid, calib: slice) -> float | None:
+    """The IMU's scale error seen on its vertical axis: at rest or cruising on a level road it
+    reads g (times cos of a mounting pitch of a few degrees: within 0.1 %), so ``mean(f_z)/g - 1``
+    over the cruise; None without a vertical channel or cruise samples."""
+    fz = grid.get("accel_z_mps2")
+    if fz is None or calib.stop - calib.start < 10:
+        return None
+    seg = fz[calib]
+    seg = seg[np.isfinite(seg)]
+    if seg.size < 10:
+        return None
+    return float(np.mean(seg)) / G_MPS2 - 1.0
+
+
+def split_scale(lam: float, lam_var: float, s_vertical: float | None,
+                settings: SpeedSettings) -> tuple[float, float, float, float]:
+    """(s, var s, rho, var rho): the IMU scale error and rolling-radius error from the filter's
+    ratio ``lam`` (= s - rho to first order) and, when the log has it, the vertical axis' scale
+    error ``s_vertical`` (= s within ``imu_axis_scale_std``: the axes of one accelerometer share
+    most of their scale error; the vertical one's bias counts in that std too), with the priors
+    of ``settings``: the posterior of a linear Gaussian model. Without the vertical axis a
+    mismatch between wheels and IMU is split in proportion to the priors' variances."""
+    P0 = np.diag([settings.imu_scale_std**2, settings.radius_scale_std**2])
+    rows, zs, rs = [[1.0, -1.0]], [lam], [max(lam_var, 1e-12)]
+    if s_vertical is not None and np.isfinite(s_vertical):
+        rows.append([1.0, 0.0]), zs.append(s_vertical), rs.append(settings.imu_axis_scale_std**2)
+    H, z, R_inv = np.array(rows), np.array(zs), np.diag(1.0 / np.array(rs))
+    P = np.linalg.inv(np.linalg.inv(P0) + H.T @ R_inv @ H)
+    x = P @ H.T @ R_inv @ z
+    return float(x[0]), float(P[0, 0]), float(x[1]), float(P[1, 1])
+
+
 def estimate_speed(grid: Grid, vehicle: Vehicle, calib: slice, settings: SpeedSettings = SpeedSettings()) -> SpeedEstimate:
     """Kalman filter (filterpy) forward over the grid, RTS smoother back.
 
@@ -465,13 +500,8 @@ def estimate_speed(grid: Grid, vehicle: Vehicle, calib: slice, settings: SpeedSe
     Fs = np.broadcast_to(F, (n, 4, 4))
     Qs = np.broadcast_to(Q, (n, 4, 4))
     xsm, Psm, _, _ = rts_smoother(xs, Ps, Fs, Qs)
-    # the split of the ratio: E[rho | lam] with lam = s - rho (to first order) and the priors
     lam, lam_var = float(xsm[-1, 3]), float(max(Psm[-1, 3, 3], 0.0))
-    share = var_rho / (var_s + var_rho)
-    rho = -share * lam
-    rho_var = var_rho * var_s / (var_s + var_rho) + share**2 * lam_var
-    s_imu = lam + rho  # (1 + s) = (1 + lam)(1 + rho), to first order
-    s_var = var_rho * var_s / (var_s + var_rho) + (1.0 - share) ** 2 * lam_var
+    s_imu, s_var, rho, rho_var = split_scale(lam, lam_var, vertical_scale(grid, calib), settings)
     scale = 1.0 / (1.0 + rho)
     u, alpha = xsm[:, 0], xsm[:, 1]
     v_std = scale * np.sqrt(np.maximum(Psm[:, 0, 0], 0.0) + rho_var * (u * scale) ** 2)
