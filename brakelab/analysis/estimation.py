@@ -27,7 +27,7 @@ logged at ``t`` holds the quantity at ``t - latency``.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from filterpy.common import Q_discrete_white_noise
@@ -386,7 +386,7 @@ def split_scale(lam: float, lam_var: float, s_vertical: float | None,
     most of their scale error; the vertical one's bias counts in that std too), with the priors
     of ``settings``: the posterior of a linear Gaussian model. Without the vertical axis a
     mismatch between wheels and IMU is split in proportion to the priors' variances."""
-    P0 = np.diag([settings.imu_scale_std**2, settings.radius_scale_std**2])
+    P0 = np.diag([settings.imu_scale_std**2, max(settings.radius_scale_std, 1e-9) ** 2])
     rows, zs, rs = [[1.0, -1.0]], [lam], [max(lam_var, 1e-12)]
     if s_vertical is not None and np.isfinite(s_vertical):
         rows.append([1.0, 0.0]), zs.append(s_vertical), rs.append(settings.imu_axis_scale_std**2)
@@ -430,6 +430,9 @@ def estimate_speed(grid: Grid, vehicle: Vehicle, calib: slice, settings: SpeedSe
     # wheel reads: u = (1 + rho) v), the IMU offset, and the ratio of the IMU's scale to the
     # wheels', 1 + lam = (1 + s) / (1 + rho), the one combination the data hold: the IMU reads
     # (1 + lam) h alpha + b. The split of lam between s and rho comes from their priors, after.
+    if not np.isfinite(v_wheel).any():  # no wheel speeds: the "wheels' scale" is the true one
+        settings = replace(settings, radius_scale_std=0.0)
+    radius_std = settings.radius_scale_std
     var_s, var_rho = settings.imu_scale_std**2, settings.radius_scale_std**2
     F = np.eye(4)
     F[0, 1] = dt
@@ -490,7 +493,7 @@ def estimate_speed(grid: Grid, vehicle: Vehicle, calib: slice, settings: SpeedSe
                     used[k] = r == r_wheel
             # GNSS measures v itself, u / (1 + rho): on the wheels' scale with the radius's
             # uncertainty added
-            r_g = r_gnss + (v_pred * settings.radius_scale_std) ** 2
+            r_g = r_gnss + (v_pred * radius_std) ** 2
             if gnss_ok[k] and (gnss_at[k] - v_pred) ** 2 <= gate2 * (p_vv + r_g):
                 rows.append(H_v), zs.append(gnss_at[k]), rs.append(r_g)
         if rows:

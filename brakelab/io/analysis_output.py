@@ -1,7 +1,8 @@
 """Write the results of ``brakelab analyse``: metrics as JSON and CSV, per-event time series as
 CSV, into an output directory.
 
-One log gives ``<name>.analysis.json`` (the document of :func:`analysis_document`),
+Every metric with a standard uncertainty has it as ``<metric>_std`` right after it (JSON keys and
+CSV columns alike). One log gives ``<name>.analysis.json`` (the document of :func:`analysis_document`),
 ``<name>.metrics.csv`` (one row per event), ``<name>.event<k>.csv`` (estimates next to the
 measurements on the wheel-speed grid, one row per grid point) and, for an event with an IMU
 channel, ``<name>.event<k>.speed.csv`` (the speed filter's series on its own grid, the IMU
@@ -28,16 +29,34 @@ CSV_FLOAT_FORMAT = "%.9g"
 EVENT_COLUMNS = ("event", "t_start_s", "t_end_s", "trigger")
 
 
+def _output_order(names: tuple[str, ...]) -> tuple[str, ...]:
+    """The metric names with each ``<metric>_std`` right after its metric (``mu_peak_est_std``
+    after ``mu_peak_est``); the vocabulary's own order otherwise."""
+    stds = {n for n in names if n.endswith("_std") and n[:-4] in names}
+    out: list[str] = []
+    for n in names:
+        if n in stds:
+            continue
+        out.append(n)
+        if f"{n}_std" in stds:
+            out.append(f"{n}_std")
+    return tuple(out)
+
+
+OUTPUT_METRICS = _output_order(METRIC_NAMES)
+
+
 def event_record(index: int, ev: EventResult) -> dict[str, Any]:
     """One event of the JSON document: its metrics, then where and why."""
     rec: dict[str, Any] = {"event": index, "t_start_s": ev.event.t_start_s, "t_end_s": ev.t_end_s,
                            "trigger": ev.event.trigger}
-    rec.update({name: ev.metrics.get(name) for name in METRIC_NAMES})
+    rec.update({name: ev.metrics.get(name) for name in OUTPUT_METRICS})
     rec["unavailable"] = dict(ev.unavailable)
     rec["notes"] = list(ev.notes)
     if ev.verdicts:
         rec["criteria"] = [{"metric": v.metric, "limit": v.criterion.describe(), "source": v.criterion.source,
-                            "value": v.value, "status": v.status, "message": v.message} for v in ev.verdicts]
+                            "value": v.value, "std": v.std, "status": v.status, "message": v.message,
+                            "reason": v.reason} for v in ev.verdicts]
     return plain(rec)
 
 
@@ -72,11 +91,11 @@ def metrics_csv(results: Iterable[AnalysisResult]) -> str:
     """One CSV row per event of each log: log path, sha256, event, times, trigger, metrics."""
     buf = io.StringIO()
     writer = csv.writer(buf, lineterminator="\n")
-    writer.writerow(("log", "sha256", *EVENT_COLUMNS, *METRIC_NAMES))
+    writer.writerow(("log", "sha256", *EVENT_COLUMNS, *OUTPUT_METRICS))
     for result in results:
         for k, ev in enumerate(result.events):
             rec = event_record(k, ev)
-            writer.writerow([result.path, result.sha256] + [_cell(rec[c]) for c in EVENT_COLUMNS + METRIC_NAMES])
+            writer.writerow([result.path, result.sha256] + [_cell(rec[c]) for c in EVENT_COLUMNS + OUTPUT_METRICS])
     return buf.getvalue()
 
 
