@@ -181,3 +181,85 @@ def test_wheel_reference_prefers_the_undriven_axle_when_its_pressure_is_logged()
     grid.channels["brake_pressure_front_pa"] = np.full(n, 20e5)  # fronts braked: the free rear, fastest
     grid.channels["brake_pressure_rear_pa"] = np.zeros(n)
     np.testing.assert_allclose(wheel_reference_speed(grid, VEH, SpeedSettings()), 20.1, rtol=1e-9)
+
+
+@pytest.mark.parametrize("scale", [0.97, 0.985, 1.015, 1.03])
+def test_an_imu_scale_error_is_calibrated_against_the_wheels_and_the_standstill(scale):
+    """The IMU reads (1 + s) a: without a scale state the speed creeps at the end of the stop
+    (by s v0, 0.3-0.6 m/s here) until the zero-velocity update. With it the speed stays on the
+    truth, within the part of the mismatch the filter has to leave to the rolling radius, and the
+    split of the two errors is reported with its std."""
+    sig = signals(seed=3)
+    a = sig["accel_x_mps2"]
+    sig["accel_x_mps2"] = Signal(a.t_s, (a.values - OFFSET) * scale + OFFSET)
+    est, v, _, inside = run(sig)
+    err = (est.v_mps - v)[inside]
+    # the radius takes its prior's share of the mismatch: rho = -var_rho / (var_s + var_rho) lam
+    st = SpeedSettings()
+    share = st.radius_scale_std**2 / (st.imu_scale_std**2 + st.radius_scale_std**2)
+    assert est.radius_scale == pytest.approx(-share * (scale - 1.0), abs=0.002)
+    assert est.imu_scale == pytest.approx((1.0 - share) * (scale - 1.0), abs=0.002)
+    moving = inside & (v > 2.0)
+    rel = est.v_mps[moving] / v[moving] - 1.0
+    assert np.std(rel) < 0.005  # the speed follows the truth in shape ...
+    assert abs(np.mean(rel)) < share * abs(scale - 1.0) + 0.004  # ... and in scale, within the radius' share
+    assert np.sqrt(np.mean(err**2)) < 0.3
+    # the truth within 3 sigma at the entry, where the radius' share of the std sits
+    k0 = int(np.searchsorted(est.t_s, T_BRAKE))
+    assert abs(est.v_mps[k0] - V0) < 3.0 * est.v_std_mps[k0]
+    # the end of the stop: the speed falls to 0.01 m/s at the true standstill (within a sample)
+    k = np.flatnonzero((est.t_s > T_BRAKE) & (est.v_mps <= 0.01))[0]
+    assert abs(est.t_s[k] - T_STOP) <= 0.0051
+
+
+def test_without_the_scale_state_the_speed_would_creep():
+    """The same 3 % error (the IMU reading low) with the scale state pinned (prior std ~0): the
+    speed creeps above 0.01 m/s for 0.2 s after the true standstill, so the test above can fail."""
+    sig = signals(seed=3)
+    a = sig["accel_x_mps2"]
+    sig["accel_x_mps2"] = Signal(a.t_s, (a.values - OFFSET) * 0.97 + OFFSET)
+    grid = resample(sig, 0.0, T_STOP + 1.0, 200.0)
+    est = estimate_speed(grid, VEH, slice(0, int(T_BRAKE * 200)), SpeedSettings(imu_scale_std=1e-6, radius_scale_std=1e-6))
+    k = np.flatnonzero((est.t_s > T_BRAKE) & (est.v_mps <= 0.01))[0]
+    assert est.t_s[k] - T_STOP > 0.15
+
+
+def test_the_vertical_axis_tells_the_imu_scale_from_the_radius():
+    """An IMU whose axes share a 3 % gain error, and wheels on a 2 % smaller tyre than the
+    vehicle file's: the ratio alone would split the 1 % mismatch by the priors; the vertical
+    axis reading 1.03 g at cruise says which is which."""
+    sig = signals(seed=4)
+    a = sig["accel_x_mps2"]
+    sig["accel_x_mps2"] = Signal(a.t_s, (a.values - OFFSET) * 1.03 + OFFSET)
+    for w in ("fl", "fr", "rl", "rr"):
+        s = sig[f"wheel_speed_{w}_radps"]
+        sig[f"wheel_speed_{w}_radps"] = Signal(s.t_s, s.values / 0.98)
+    plain, v, _, inside = run(sig)
+    rng = np.random.default_rng(9)
+    sig["accel_z_mps2"] = Signal(a.t_s, 1.03 * G_MPS2 + VEH.sensors.imu_accel.bias + rng.normal(0, 0.05, a.t_s.size))
+    with_z, _, _, _ = run(sig)
+    err_plain = abs(np.mean((plain.v_mps - v)[inside] / np.maximum(v[inside], 1.0)))
+    err_z = abs(np.mean((with_z.v_mps - v)[inside] / np.maximum(v[inside], 1.0)))
+    assert err_plain > 0.015  # the priors' split: most of the 2 % left
+    assert err_z < 0.5 * err_plain
+    rho_true = 1 / 0.98 - 1
+    assert abs(with_z.imu_scale - 0.03) < abs(plain.imu_scale - 0.03) - 0.008
+    assert abs(with_z.radius_scale - rho_true) < abs(plain.radius_scale - rho_true) - 0.008
+    assert abs(with_z.imu_scale - 0.03) < 3 * with_z.imu_scale_std
+
+
+def test_a_noisy_imu_still_finds_the_standstill():
+    """IMU noise of 0.3 m/s^2: read sample by sample the quiet test (0.4 m/s^2) would break the
+    standstill into pieces; on its moving mean, against its own noise, it holds."""
+    sig = signals(seed=5)
+    a = sig["accel_x_mps2"]
+    rng = np.random.default_rng(5)
+    sig["accel_x_mps2"] = Signal(a.t_s, a.values + rng.normal(0, 0.3, a.t_s.size))
+    grid = resample(sig, 0.0, T_STOP + 1.0, 200.0)
+    f = grid.get("accel_x_mps2") - OFFSET
+    sample_by_sample = standstill_mask(grid, f, 0.0, VEH, SpeedSettings(still_smoothing_s=0.0, still_noise_sigmas=0.0))
+    smoothed = standstill_mask(grid, f, 0.0, VEH, SpeedSettings(), imu_noise_mps2=0.3, settle=False)
+    after = grid.t_s > T_STOP + 0.05
+    assert sample_by_sample[after].mean() < 0.5
+    assert smoothed[after].mean() > 0.9
+    assert not smoothed[grid.t_s < T_STOP - 0.02].any()

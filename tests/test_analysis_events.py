@@ -158,3 +158,18 @@ def test_jittery_periodic_booleans_keep_the_unbiased_midpoint():
         errors.append(onset - trigger)
     errors = np.array(errors)
     assert abs(errors.mean()) < 0.0006 and np.abs(errors).max() < 0.008
+
+
+def test_the_trigger_instant_carries_its_sample_timing_uncertainty():
+    """A periodic EBS state at 10 Hz bounds the trigger to a 100 ms period: std 100/sqrt 12 ms;
+    its change message gives it exactly (std 0)."""
+    t, v = _cruise_then_brake()
+    sig = _wheels(t, v)
+    te = np.arange(0.0, 6.0, 0.1)
+    sig["ebs_triggered"] = Signal(te, (te >= 2.0).astype(float))
+    ev, = find_events(sig, VEH)
+    assert ev.t_start_std_s == pytest.approx(0.1 / np.sqrt(12.0))
+    k = int(np.searchsorted(te, 2.03))
+    sig["ebs_triggered"] = Signal(np.insert(te, k, 2.03), np.insert((te >= 2.03).astype(float), k, 1.0))
+    ev, = find_events(sig, VEH)
+    assert ev.t_start_s == pytest.approx(2.03) and ev.t_start_std_s == 0.0

@@ -27,7 +27,7 @@ def wheels_from(slip: np.ndarray, surface: str, noise: float, seed: int, fz: flo
     return WheelEstimate(omega_radps=np.full((n, 4), 50.0), alpha_radps2=zeros, slip_kinematic=slip4, slip=slip4,
                          brake_torque_nm=zeros, regen_torque_nm=zeros, fx_n=mu4 * fz4, fx_from_torque=np.ones((n, 4), bool),
                          fz_n=fz4, mu_used=mu4, locked=slip4 > 0.9, axle_force_n=np.zeros((n, 2)),
-                         axle_load_n=np.full((n, 2), 2 * fz), total_ground_force_n=np.zeros(n))
+                         axle_load_n=np.full((n, 2), 2 * fz), total_ground_force_n=(mu4 * fz4).sum(axis=1))
 
 
 @pytest.mark.parametrize("surface", ["fs_dry", "fs_wet", "asphalt_dry", "asphalt_wet"])
@@ -49,7 +49,7 @@ def test_gentle_braking_gives_a_lower_bound_not_a_peak():
     assert not fr.observable
     assert "slip reached" in fr.reason
     used = burckhardt_mu(0.03, s.c1, s.c2, s.c3, 0.0, 0.0)
-    assert fr.mu_peak == fr.mu_used_max
+    assert fr.mu_peak <= fr.mu_used_max  # the bound is the whole car's (here: the four wheels' mean)
     assert used - 0.05 < fr.mu_peak < burckhardt_peak(s.c1, s.c2, s.c3)[1]
 
 
@@ -91,4 +91,33 @@ def test_a_reached_peak_is_reported_only_when_the_fit_is_precise(noise, observab
     if observable:
         assert abs(fr.mu_peak - true_peak) < 2 * fr.mu_peak_std
     else:
-        assert "peak uncertain" in fr.reason and fr.mu_peak == fr.mu_used_max
+        assert "peak uncertain" in fr.reason and fr.mu_peak <= fr.mu_used_max
+
+
+def test_a_sudden_lock_up_is_not_an_observed_peak():
+    """The tyre jumps from small slip to locked within two samples (a front axle locking at
+    200 Hz): slip below the peak and the slide above it, nothing near the top. The flat fit
+    that joins them must not pass as the peak (issue 9: 0.96 +- 0.005 on a mu 1.4 track); the
+    answer is a lower bound at or below the truth."""
+    s = SURFACES["fs_dry"]
+    slip = np.concatenate([np.linspace(0.0, 0.04, 60), [0.5], np.ones(200)])
+    fr = estimate_friction(wheels_from(slip, "fs_dry", 0.01, seed=11), np.full(slip.size, 15.0), VEH)
+    _, mu_true = burckhardt_peak(s.c1, s.c2, s.c3)
+    assert fr.observable is False
+    assert "either side" in fr.reason or "below" in fr.reason
+    assert fr.mu_peak <= mu_true * 1.02
+
+
+def test_the_lower_bound_is_the_whole_cars_friction():
+    """One wheel's friction used can read high (its share of the load transfer is a model); the
+    bound is the car's: the sum of the braking forces over the sum of the (load-weighted) loads."""
+    slip = np.linspace(0.0, 0.05, 300)
+    wh = wheels_from(slip, "fs_dry", 0.0, seed=12)
+    wh.mu_used[:, 0] *= 1.3  # one wheel reads 30 % high
+    wh.fx_n[:, 0] *= 1.3
+    fr = estimate_friction(wh, np.full(slip.size, 15.0), VEH)
+    assert fr.observable is False
+    assert fr.mu_used_max > 1.2 * fr.mu_peak  # the wheel's figure ...
+    truth_total = wh.total_ground_force_n.max() / (4 * 600.0 * load_factor(600.0, VEH.tyre.nominal_load_n,
+                                                                            VEH.tyre.load_sensitivity))
+    assert fr.mu_peak == pytest.approx(truth_total, rel=0.01)  # ... the bound the car's

@@ -19,9 +19,11 @@ VEH = load_vehicle("fenice")
 DT = 0.001
 
 
-def _estimate(t, v, a) -> SpeedEstimate:
+def _estimate(t, v, a, v_std=None, a_std=None) -> SpeedEstimate:
     z = np.zeros(t.size)
-    return SpeedEstimate(t_s=t, v_mps=v, a_mps2=a, bias_mps2=z, v_std_mps=z, a_std_mps2=z, f_corr_mps2=a,
+    v_std = z if v_std is None else v_std
+    a_std = z if a_std is None else a_std
+    return SpeedEstimate(t_s=t, v_mps=v, a_mps2=a, bias_mps2=z, v_std_mps=v_std, a_std_mps2=a_std, f_corr_mps2=a,
                          v_wheel_mps=v, wheel_used=np.zeros(t.size, bool), standstill=np.zeros(t.size, bool),
                          imu_gain=1.0)
 
@@ -146,3 +148,48 @@ def test_docs_define_every_metric():
     table = {line.split("|")[1] for line in text.splitlines() if line.startswith("| `")}
     missing = [m for m in METRIC_NAMES if not any(f"`{m}`" in cell for cell in table)]
     assert not missing, missing
+
+
+def test_the_onset_is_relative_to_the_coast_down_and_the_peak():
+    """A car coasting at 0.94 m/s^2 (drag at 120 km/h) with noise, braked 100 ms after the
+    trigger: a fixed 1 m/s^2 onset meets the coast-down within milliseconds of the trigger
+    (issue 9: 22 ms); the onset relative to the level before the actuation finds the brakes."""
+    rng = np.random.default_rng(2)
+    t = np.arange(0.0, 6.0, DT)
+    t_c, t_r, d = 1.0, 0.1, 12.0
+    decel = np.where(t < t_c + t_r, 0.94, 0.94 + np.minimum((t - t_c - t_r) / 0.05, 1.0) * (d - 0.94))
+    decel = decel + rng.normal(0.0, 0.04, t.size)
+    v = 33.0 - np.concatenate(([0.0], np.cumsum(decel[1:] * DT)))
+    stop = int(np.argmax(v <= 0.0))
+    v[stop:], decel[stop:] = 0.0, 0.0
+    ms = MetricSet()
+    motion_metrics(_window(t, t_c, t[stop]), _estimate(t, v, -decel), VEH, ms)
+    rt = ms.values["reaction_time_s"]
+    assert rt == pytest.approx(t_r, abs=0.008)  # the rise to 0.1 of the peak takes 4.5 ms
+    assert t[np.argmax(decel[int(t_c / DT):] > 1.0) + int(t_c / DT)] - t_c < 0.05  # the fixed threshold would not
+
+
+def test_every_numeric_metric_carries_its_uncertainty():
+    """Speed std 0.1 m/s, deceleration std 0.2 m/s^2, the trigger known to 5 ms: the stds are
+    there, positive, and follow the closed forms of their sources."""
+    v0, d, t_c, t_r = 20.0, 8.0, 1.0, 0.1
+    t = np.arange(0.0, 5.0, DT)
+    t_on = t_c + t_r
+    v = np.clip(v0 - d * (t - t_on), 0.0, v0)
+    a = np.where((t > t_on) & (v > 0), -d, 0.0)
+    t_stop = t_on + v0 / d
+    w = _window(t, t_c, t_stop)
+    w.t_start_std_s, w.t_end_std_s = 0.005, 0.002
+    ms = MetricSet()
+    motion_metrics(w, _estimate(t, v, a, np.full(t.size, 0.1), np.full(t.size, 0.2)), VEH, ms)
+    m = ms.values
+    for name in ("initial_speed_kmh", "stopping_distance_m", "time_to_stop_s", "reaction_time_s", "mean_decel_mps2",
+                 "peak_decel_mps2", "mfdd_mps2", "energy_kinetic_j", "mean_brake_power_w", "stopping_distance_eq22_m"):
+        assert m[f"{name}_std"] > 0, name
+        assert f"{name}_std" in METRIC_NAMES
+    assert m["time_to_stop_s_std"] == pytest.approx(np.hypot(0.005, 0.002))
+    # the distance: the integrated speed std (fully correlated) and v0 x the trigger's std
+    assert m["stopping_distance_m_std"] == pytest.approx(np.hypot(0.1 * (t_stop - t_c), v0 * 0.005), rel=1e-3)
+    assert m["initial_speed_kmh_std"] == pytest.approx(0.1 * 3.6, rel=1e-6)
+    assert m["peak_decel_mps2_std"] == pytest.approx(0.2)
+    assert m["mfdd_mps2_std"] == pytest.approx(d * 0.1 / (0.8 * v0), rel=1e-3)

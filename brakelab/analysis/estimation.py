@@ -218,7 +218,7 @@ class SpeedSettings:
     radius_scale_std: float = 0.01
     # the IMU's vertical axis (when logged) reads g at rest, which gives its own scale error:
     # the longitudinal axis' is taken as the same within this (axis mismatch, vertical bias)
-    imu_axis_scale_std: float = 0.006
+    imu_axis_scale_std: float = 0.008
 
 
 @dataclass
@@ -364,10 +364,11 @@ def _small_inverse(s: np.ndarray) -> np.ndarray:
     return np.linalg.inv(s)
 
 
-def vertical_scale(grid: Grid, calib: slice) -> float | None:
+def vertical_scale(grid: Grid, calib: slice, bias_mps2: float = 0.0) -> float | None:
     """The IMU's scale error seen on its vertical axis: at rest or cruising on a level road it
-    reads g (times cos of a mounting pitch of a few degrees: within 0.1 %), so ``mean(f_z)/g - 1``
-    over the cruise; None without a vertical channel or cruise samples."""
+    reads g (times cos of a mounting pitch of a few degrees: within 0.1 %) plus the declared bias
+    (vehicle ``sensors.imu_accel.bias``), so ``(mean(f_z) - bias)/g - 1`` over the cruise; None
+    without a vertical channel or cruise samples."""
     fz = grid.get("accel_z_mps2")
     if fz is None or calib.stop - calib.start < 10:
         return None
@@ -375,7 +376,7 @@ def vertical_scale(grid: Grid, calib: slice) -> float | None:
     seg = seg[np.isfinite(seg)]
     if seg.size < 10:
         return None
-    return float(np.mean(seg)) / G_MPS2 - 1.0
+    return (float(np.mean(seg)) - bias_mps2) / G_MPS2 - 1.0
 
 
 def split_scale(lam: float, lam_var: float, s_vertical: float | None,
@@ -504,7 +505,7 @@ def estimate_speed(grid: Grid, vehicle: Vehicle, calib: slice, settings: SpeedSe
     Qs = np.broadcast_to(Q, (n, 4, 4))
     xsm, Psm, _, _ = rts_smoother(xs, Ps, Fs, Qs)
     lam, lam_var = float(xsm[-1, 3]), float(max(Psm[-1, 3, 3], 0.0))
-    s_imu, s_var, rho, rho_var = split_scale(lam, lam_var, vertical_scale(grid, calib), settings)
+    s_imu, s_var, rho, rho_var = split_scale(lam, lam_var, vertical_scale(grid, calib, vehicle.sensors.imu_accel.bias), settings)
     scale = 1.0 / (1.0 + rho)
     u, alpha = xsm[:, 0], xsm[:, 1]
     v_std = scale * np.sqrt(np.maximum(Psm[:, 0, 0], 0.0) + rho_var * (u * scale) ** 2)

@@ -21,7 +21,8 @@ friction, torque unknown) are left out; a locked wheel's force comes from the ve
 The peak is *observable* only when the tyre was driven up to it: some wheel reached at least
 ``OBSERVE_SLIP_FRACTION`` of the estimated peak slip while using at least
 ``OBSERVE_MU_FRACTION`` of the estimated peak, and the relative standard deviation is below
-``OBSERVE_MAX_REL_STD``. Otherwise the answer is the largest friction used, a lower bound.
+``OBSERVE_MAX_REL_STD``, and rolling samples lie on both sides of the fitted peak. Otherwise the
+answer is a lower bound: the whole car's friction used (:func:`car_friction_bound`).
 """
 
 from __future__ import annotations
@@ -32,7 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 from filterpy.kalman import KalmanFilter
 
-from brakelab.analysis.wheels import Curve, WheelEstimate, nominal_friction
+from brakelab.analysis.wheels import Curve, WheelEstimate, _load_factor, nominal_friction
 from brakelab.physics.tyre import burckhardt_peak
 from brakelab.vehicle.derived import rear_wheel_inertia
 from brakelab.vehicle.model import Vehicle
@@ -168,8 +169,9 @@ def estimate_friction(wheels: WheelEstimate, v_mps: np.ndarray, vehicle: Vehicle
     k_idx, slip, mu, var, rolling = friction_samples(wheels, v_mps, vehicle, with_rolling=True)
     mu_nom = nominal_friction(wheels.mu_used, wheels.fz_n, vehicle)
     used_max, used_std = _largest_used(mu_nom, wheels, v_mps, _variance(wheels, vehicle))
+    bound, bound_std = car_friction_bound(wheels, v_mps, vehicle)
     if len(k_idx) < 5:
-        return FrictionEstimate(used_max, used_std, False, "too few wheel samples with a known braking force",
+        return FrictionEstimate(bound, bound_std, False, "too few wheel samples with a known braking force",
                                 None, None, used_max, len(k_idx), used_std)
     if len(k_idx) > MAX_SAMPLES:  # evenly thinned: neighbouring samples share the derivative's window
         keep = np.linspace(0, len(k_idx) - 1, MAX_SAMPLES).round().astype(int)
@@ -188,7 +190,7 @@ def estimate_friction(wheels: WheelEstimate, v_mps: np.ndarray, vehicle: Vehicle
     curve = Curve(*x[:, 0].tolist())
     reached = float(np.max(slip))
     if not (mu_pk > 0.0 and s_pk >= MIN_PEAK_SLIP):
-        return FrictionEstimate(used_max, used_std, False, f"no peak in the fitted curve (peak slip {s_pk:.3f})",
+        return FrictionEstimate(bound, bound_std, False, f"no peak in the fitted curve (peak slip {s_pk:.3f})",
                                 None, curve, used_max, len(k_idx), used_std)
     near = slip >= OBSERVE_SLIP_FRACTION * s_pk
     used_near = float(np.max(mu[near])) if near.any() else 0.0
@@ -210,7 +212,26 @@ def estimate_friction(wheels: WheelEstimate, v_mps: np.ndarray, vehicle: Vehicle
         return FrictionEstimate(mu_pk, mu_std, True, f"tyre driven to slip {reached:.3f} past the peak slip {s_pk:.3f} "
                                 f"({n_below} rolling samples below it, {n_above} above)",
                                 s_pk, curve, used_max, len(k_idx), used_std)
-    return FrictionEstimate(used_max, used_std, False, reason, s_pk, curve, used_max, len(k_idx), used_std)
+    return FrictionEstimate(bound, bound_std, False, reason, s_pk, curve, used_max, len(k_idx), used_std)
+
+
+def car_friction_bound(wheels: WheelEstimate, v_mps: np.ndarray, vehicle: Vehicle) -> tuple[float, float]:
+    """A lower bound of the nominal-load peak friction from the whole car: the largest (5-sample
+    mean) ``sum Fx / sum(lf(Fz_i) Fz_i)``, the tyres' braking force from the vehicle balance
+    (eq. 2.1: m D - drag - rolling) over the normal loads weighted by the load sensitivity
+    ``lf``. No tyre uses more than its peak, so their sum cannot either; and it needs no share of
+    the force or the load transfer between the wheels (a pitching body moves load between the
+    axles that the quasi-static eq. 2.13 puts elsewhere, which makes one wheel's friction used
+    read high). Its std: the noise floor over the mean, and the IMU's (a scale error)."""
+    t = vehicle.tyre
+    fz = np.nan_to_num(wheels.fz_n)
+    weighted = np.sum(fz * _load_factor(np.maximum(fz, 1.0), t.nominal_load_n, t.load_sensitivity), axis=1)
+    mu = np.where((v_mps > MIN_SPEED_MPS) & (weighted > 0), wheels.total_ground_force_n / np.maximum(weighted, 1.0), np.nan)
+    if len(mu) >= LOWER_BOUND_SAMPLES:
+        mu = np.convolve(mu, np.ones(LOWER_BOUND_SAMPLES) / LOWER_BOUND_SAMPLES, "valid")
+    if not np.isfinite(mu).any():
+        return math.nan, math.nan
+    return float(np.nanmax(mu)), MU_NOISE / math.sqrt(LOWER_BOUND_SAMPLES)
 
 
 def _largest_used(mu_nom: np.ndarray, wheels: WheelEstimate, v_mps: np.ndarray, var: np.ndarray) -> tuple[float, float]:
