@@ -1,0 +1,137 @@
+"""brakelab on logs it did not write (issue 9): the independent bench's CI matrix
+(``tests/independent``: a second car model sharing no code with brakelab, a sensor-fault matrix,
+brakelab-format logs and ROS 2 bags) analysed from the sensor topics, judged against the
+model's truth with the bench's scoring (``independent.score``).
+
+Targets, worst case over the matrix: stopping distance 1.5 %, MFDD 2 %, time to stop 2 %, mean
+deceleration 2 %, reaction time 10 ms + half the EBS period; peak mu observable within 5 % and
+|err|/std <= 3 (99 %), never above 5; not observable: the bound never above the truth by more
+than 2 %; a criterion's CI outcome as the truth's unless the truth lies within 2 std of the limit.
+
+What cannot be met, asserted as strict expected failures (so that a fix shows): timing the
+analysis cannot know (a latency or clock offset the vehicle file does not declare; an EBS state
+sampled at 10 Hz, whose trigger is known to +-50 ms only), and the peak friction on the bench's
+car, whose body pitch moves load between the axles in a way the quasi-static load transfer of
+eq. 2.13 does not follow (the fit reads 5-12 % low, within 4 sigma).
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from independent import make_case, matrix  # noqa: E402
+from independent.score import (MU_BOUND_OVER, MU_REL_TARGET, MU_Z_MAX, REL_TARGETS, score_case)  # noqa: E402
+
+from brakelab.criteria import KNOWN_METRICS  # noqa: E402
+
+# faults whose timing the log does not say: the analysis cannot undo them (see the module doc)
+UNKNOWN_TIMING = ("latency20ms", "latency_mixed", "clock_offset")
+SLOW_TRIGGER_HZ = 20.0  # an EBS state sampled slower than this: the trigger is known to +-1/(2 rate) only
+ROS_TOO = ("nominal", "imu_scale+1.5%", "joint_order", "corner_scale+3%_bias+0.3_radius-2%", "dropouts")
+
+
+@pytest.fixture(scope="module")
+def scored(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("foreign")
+    out = []
+    for spec, faults, seed in matrix("ci"):
+        case = make_case(spec, faults, seed, folder)
+        formats = ("brakelab", "ros2") if faults.name in ROS_TOO else ("brakelab",)
+        for fmt in formats:
+            out.append((faults, score_case(case, fmt)))
+    return out
+
+
+def _timing_known(faults) -> bool:
+    return faults.name not in UNKNOWN_TIMING and faults.ebs.rate_hz >= SLOW_TRIGGER_HZ
+
+
+def test_every_log_gives_its_event_with_uncertainties(scored):
+    for _, r in scored:
+        assert r["event"] is not None, (r["case"], r["misses"])
+        m = r["event"]
+        for name in ("stopping_distance_m", "time_to_stop_s", "mean_decel_mps2", "mfdd_mps2", "reaction_time_s"):
+            assert f"{name}_std" in KNOWN_METRICS
+            assert m[f"{name}_std"] is not None and m[f"{name}_std"] > 0, (r["case"], name)
+
+
+@pytest.mark.parametrize("name", ["mfdd_mps2", "mean_decel_mps2"])
+def test_decelerations_within_target_everywhere(scored, name):
+    worst = max(abs(r["errors"][name]) for _, r in scored)
+    assert worst <= REL_TARGETS[name], worst
+
+
+@pytest.mark.parametrize("name", ["stopping_distance_m", "time_to_stop_s"])
+def test_distance_and_time_within_target_where_the_timing_is_known(scored, name):
+    rows = [(f, r) for f, r in scored if _timing_known(f)]
+    assert len(rows) >= 15
+    worst = max(abs(r["errors"][name]) for _, r in rows)
+    assert worst <= REL_TARGETS[name], worst
+
+
+def test_reaction_time_within_target_where_the_timing_is_known(scored):
+    for f, r in scored:
+        if f.name in UNKNOWN_TIMING:
+            continue
+        assert abs(r["errors"]["reaction_time_s"]) <= r["reaction_allowance_s"], (r["case"], r["errors"])
+
+
+def test_a_slow_trigger_is_honest_about_itself(scored):
+    """EBS at 10 Hz (alone or in the slow stack of the corner cases): the trigger is anywhere in a
+    100 ms period. The distance and time errors
+    may exceed the targets but stay within 3 of their reported standard uncertainties."""
+    rows = [r for f, r in scored if f.ebs.rate_hz < SLOW_TRIGGER_HZ and f.name not in UNKNOWN_TIMING]
+    assert len(rows) >= 3
+    for r in rows:
+        m = r["event"]
+        for name in ("stopping_distance_m", "time_to_stop_s"):
+            err_abs = r["errors"][name] * m[name] / (1.0 + r["errors"][name])  # estimate - truth
+            assert abs(err_abs) <= 3.0 * m[f"{name}_std"], (r["case"], name, err_abs, m[f"{name}_std"])
+
+
+@pytest.mark.xfail(strict=True, reason="a latency or clock offset the vehicle file does not declare looks exactly "
+                                       "like a later brake: the analysis cannot know it")
+def test_undeclared_latency_would_need_declaring(scored):
+    rows = [r for f, r in scored if f.name in UNKNOWN_TIMING]
+    assert max(abs(r["errors"]["stopping_distance_m"]) for r in rows) <= REL_TARGETS["stopping_distance_m"]
+    assert max(abs(r["errors"]["time_to_stop_s"]) for r in rows) <= REL_TARGETS["time_to_stop_s"]
+
+
+def test_peak_friction_is_never_confidently_wrong(scored):
+    """Observable: |error|/std never above 5. Not observable: the bound never above the truth
+    by more than 2 % (the whole car's friction used: no tyre can use more than its peak)."""
+    zs = []
+    for _, r in scored:
+        mu = r["mu"]
+        if mu["observable"]:
+            zs.append(mu["z"])
+            assert mu["z"] <= MU_Z_MAX, (r["case"], mu)
+        else:
+            assert mu["rel_err"] <= MU_BOUND_OVER, (r["case"], mu)
+    assert zs and all(math.isfinite(z) for z in zs)
+
+
+@pytest.mark.xfail(strict=True, reason="the loads are quasi-static (eq. 2.13); the bench's pitching body moves load "
+                                       "between the axles differently, and the observed peak reads 5-12 % low")
+def test_observed_peak_friction_within_5_percent(scored):
+    errs = [abs(r["mu"]["rel_err"]) for _, r in scored if r["mu"]["observable"]]
+    assert max(errs) <= MU_REL_TARGET
+
+
+def test_verdicts_follow_the_truth_unless_it_is_within_the_uncertainty(scored):
+    """The CI outcome of each criterion (pass; marginal counts as failed, the default) equals
+    the truth's, unless the truth lies within 2 reported std of the limit."""
+    judged = 0
+    for _, r in scored:
+        for v in r["verdicts"]:
+            judged += 1
+            near = v["std"] is not None and abs(v["truth"] - float(v["limit"].split()[1])) <= 2.0 * v["std"]
+            ci_pass = v["status"] == "pass"
+            assert ci_pass == (v["truth_status"] == "pass") or near, (r["case"], v)
+    assert judged >= 30
