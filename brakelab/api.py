@@ -38,3 +38,20 @@ def simulate_to_log(vehicle: str | Path = "fenice", scenario: dict | Scenario | 
 
     result = simulate_run(vehicle, scenario, seed=seed, overrides=overrides)
     return result, write_log(result, out, seed=seed)
+
+
+def validate_accumulator(current_csv: str | Path, voltage_csv: str | Path, *, vehicle: str | Path = "fenice",
+                         offset: str | float = "auto", overrides: dict[str, Any] | None = None):
+    """Drive the vehicle's pack model with a measured current trace and compare it with the
+    measured voltage (``time_s,pack_current_A`` and ``time_s,pack_voltage_V`` CSV files):
+    returns a :class:`brakelab.analysis.accumulator_validation.PackValidation`."""
+    from brakelab.analysis.accumulator_validation import validate_pack
+    from brakelab.io.telemetry_csv import CURRENT_COLUMNS, VOLTAGE_COLUMNS, read_channel
+    from brakelab.physics.accumulator import PackParams
+
+    veh = load_vehicle(vehicle, overrides)
+    t_i, current = read_channel(current_csv, CURRENT_COLUMNS)
+    t_v, voltage = read_channel(voltage_csv, VOLTAGE_COLUMNS)
+    params = PackParams.from_vehicle(veh.accumulator)
+    return validate_pack(t_i, current, t_v, voltage, params, offset=offset,
+                         cell_nominal_v=veh.accumulator.cell_nominal_voltage_v)

@@ -38,7 +38,9 @@ CELL_NOMINAL_V = 3.6  # INR21700-40T nominal cell voltage [V]
 
 @pytest.fixture(scope="module")
 def params() -> PackParams:
-    return PackParams.from_vehicle(load_vehicle("fenice").accumulator)
+    """The default pack at constant temperature (the thermal model is tested in
+    test_accumulator_validation.py; these closed forms hold with R0 at its table values)."""
+    return dataclasses.replace(PackParams.from_vehicle(load_vehicle("fenice").accumulator), thermal=None)
 
 
 def flat(params: PackParams, r1_ohm: float, tau1_s: float) -> PackParams:

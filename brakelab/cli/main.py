@@ -39,6 +39,7 @@ _COMMAND_MODULES = (
     "brakelab.cli.analyse",
     "brakelab.cli.report",
     "brakelab.cli.design",
+    "brakelab.cli.accumulator",
 )
 
 for _name in _COMMAND_MODULES:

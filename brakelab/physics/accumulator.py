@@ -187,6 +187,68 @@ def simulate_cell_trace(t_s, current_cell_a, soc0, v1_0, capacity_ah, soc_tab, o
     return v_out, soc_out, v1_out
 
 
+@numba.njit(cache=True)
+def arrhenius_factor(temperature_c, reference_c, activation_k):
+    """R(T) / R(T_ref) = exp(E (1/T - 1/T_ref)), temperatures in degC, E = Ea/R [K] [-]."""
+    return math.exp(activation_k * (1.0 / (temperature_c + 273.15) - 1.0 / (reference_c + 273.15)))
+
+
+@numba.njit(cache=True)
+def thermal_step(temperature_c, heat_j, heat_capacity_j_per_k, cooling_w_per_k, ambient_c, dt_s):
+    """Exact step of C dT/dt = P - G (T - T_amb) with the heat ``heat_j`` spread evenly over ``dt_s`` [degC]."""
+    if cooling_w_per_k <= 0.0:
+        return temperature_c + heat_j / heat_capacity_j_per_k
+    t_inf = ambient_c + heat_j / dt_s / cooling_w_per_k
+    a = math.exp(-cooling_w_per_k * dt_s / heat_capacity_j_per_k)
+    return t_inf + (temperature_c - t_inf) * a
+
+
+@numba.njit(cache=True)
+def simulate_cell_trace_thermal(t_s, current_cell_a, soc0, v1_0, temp0_c, capacity_ah, soc_tab, ocv_tab, r0c_tab,
+                                r0d_tab, r1_tab, tau_tab, heat_capacity_j_per_k, cooling_w_per_k, ambient_c,
+                                r0_reference_c, r0_activation_k):
+    """As :func:`simulate_cell_trace`, with a lumped cell temperature [degC] (also returned).
+
+    R0 = R0_table(SOC) x :func:`arrhenius_factor` (T); the heat of a step is the R0 and R1 loss
+    of :func:`pack_energy_terms` for one cell; the temperature follows :func:`thermal_step`.
+    """
+    n = t_s.shape[0]
+    v_out = np.empty(n)
+    soc_out = np.empty(n)
+    v1_out = np.empty(n)
+    temp_out = np.empty(n)
+    soc = soc0
+    v1 = v1_0
+    temp = temp0_c
+    for k in range(n):
+        i = current_cell_a[k]
+        ocv, r0, r1, tau = cell_parameters(soc, i, soc_tab, ocv_tab, r0c_tab, r0d_tab, r1_tab, tau_tab)
+        r0 = r0 * arrhenius_factor(temp, r0_reference_c, r0_activation_k)
+        v_out[k] = ocv - r0 * i - v1
+        soc_out[k] = soc
+        v1_out[k] = v1
+        temp_out[k] = temp
+        if k + 1 < n:
+            dt = t_s[k + 1] - t_s[k]
+            _terminal, _chem, loss, _stored = pack_energy_terms(soc, v1, i, dt, r0, r1, tau, capacity_ah, soc_tab,
+                                                               ocv_tab, 1, 1)
+            temp = thermal_step(temp, loss, heat_capacity_j_per_k, cooling_w_per_k, ambient_c, dt)
+            v1 = rc_step(v1, i, r1, tau, dt)
+            soc = soc_step(soc, i, capacity_ah, dt)
+    return v_out, soc_out, v1_out, temp_out
+
+
+@dataclass(frozen=True)
+class ThermalParams:
+    """Lumped cell thermal model (``vehicle.accumulator.thermal``), SI and degC."""
+
+    heat_capacity_j_per_k: float  # cell mass x specific heat
+    cooling_w_per_k: float
+    ambient_c: float
+    r0_reference_c: float
+    r0_activation_k: float
+
+
 def _table(values) -> np.ndarray:
     arr = np.array(values, dtype=np.float64)
     arr.setflags(write=False)
@@ -210,11 +272,20 @@ class PackParams:
     r0d_tab: np.ndarray  # R0 discharging [ohm]
     r1_tab: np.ndarray  # [ohm]
     tau_tab: np.ndarray  # [s]
+    thermal: ThermalParams | None = None  # None: R0 at its table values, no temperature
 
     @classmethod
     def from_vehicle(cls, accumulator: Accumulator) -> "PackParams":
         """Build from ``vehicle.accumulator`` (validated schema)."""
         ec = accumulator.equivalent_circuit
+        th = accumulator.thermal
+        thermal = None if th is None else ThermalParams(
+            heat_capacity_j_per_k=th.cell_mass_kg * th.cell_specific_heat_jpkgk,
+            cooling_w_per_k=th.cell_cooling_w_per_k,
+            ambient_c=th.ambient_temperature_c,
+            r0_reference_c=th.r0_reference_temperature_c,
+            r0_activation_k=th.r0_activation_temperature_k,
+        )
         return cls(
             cells_series=accumulator.cells_series,
             cells_parallel=accumulator.cells_parallel,
@@ -229,6 +300,7 @@ class PackParams:
             r0d_tab=_table(ec.r0_discharge_ohm),
             r1_tab=_table(ec.r1_ohm),
             tau_tab=_table(ec.tau1_s),
+            thermal=thermal,
         )
 
     @property
@@ -242,13 +314,25 @@ class PackParams:
 
 
 def simulate_pack(
-    t_s: np.ndarray, current_a: np.ndarray, params: PackParams, soc0: float, v1_0: float = 0.0
+    t_s: np.ndarray, current_a: np.ndarray, params: PackParams, soc0: float, v1_0: float = 0.0,
+    temperature0_c: float | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Pack terminal voltage [V] and SOC [-] at ``t_s`` for a measured pack current [A].
 
     The current is held from each sample to the next (zero-order hold); ``v1_0`` is the
-    initial cell RC voltage [V].
+    initial cell RC voltage [V]. With ``params.thermal`` the cells warm up and R0 follows
+    their temperature (from ``temperature0_c``, default the ambient); see
+    :func:`simulate_pack_states` for the temperature itself.
     """
+    states = simulate_pack_states(t_s, current_a, params, soc0, v1_0, temperature0_c)
+    return states[0], states[1]
+
+
+def simulate_pack_states(
+    t_s: np.ndarray, current_a: np.ndarray, params: PackParams, soc0: float, v1_0: float = 0.0,
+    temperature0_c: float | None = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Pack terminal voltage [V], SOC [-] and cell temperature [degC] (NaN without a thermal model)."""
     t = np.ascontiguousarray(t_s, dtype=np.float64)
     i_pack = np.ascontiguousarray(current_a, dtype=np.float64)
     if t.ndim != 1 or i_pack.shape != t.shape:
@@ -263,10 +347,16 @@ def simulate_pack(
         raise BrakelabInputError(
             "time must be strictly increasing", field="t_s", expected=f"t[{k + 1}] > {t[k]}", found=float(t[k + 1])
         )
-    v_cell, soc, _v1 = simulate_cell_trace(
-        t, i_pack / params.cells_parallel, float(soc0), float(v1_0), params.capacity_ah, *params.tables
-    )
-    return params.cells_series * v_cell, soc
+    i_cell = i_pack / params.cells_parallel
+    th = params.thermal
+    if th is None:
+        v_cell, soc, _v1 = simulate_cell_trace(t, i_cell, float(soc0), float(v1_0), params.capacity_ah, *params.tables)
+        return params.cells_series * v_cell, soc, np.full(t.shape, np.nan)
+    temp0 = th.ambient_c if temperature0_c is None else float(temperature0_c)
+    v_cell, soc, _v1, temp = simulate_cell_trace_thermal(
+        t, i_cell, float(soc0), float(v1_0), temp0, params.capacity_ah, *params.tables,
+        th.heat_capacity_j_per_k, th.cooling_w_per_k, th.ambient_c, th.r0_reference_c, th.r0_activation_k)
+    return params.cells_series * v_cell, soc, temp
 
 
 def zero_order_hold(t_src_s: np.ndarray, x_src: np.ndarray, t_dst_s: np.ndarray) -> np.ndarray:

@@ -6,7 +6,7 @@ of a :class:`~brakelab.simulation.result.SimResult` with the vehicle's sensor sp
 
 * sample times ``t_k = k / rate_hz`` on the fixed log epoch (t = 0 at the start of the run),
   up to the end of the record;
-* value ``y_k = truth(t_k - latency_s) + bias + noise_std * noise_scale * n_k``, the truth
+* value ``y_k = truth(t_k - latency_s) + bias + bias_drift_per_s t_k + noise_std * noise_scale * n_k``, the truth
   linearly interpolated in the recorded channel (its first value held before t = 0),
   ``n_k`` standard normal;
 * then quantised to the nearest multiple of ``quantum`` (0 = no quantisation).
@@ -152,9 +152,11 @@ def noise_stream(seed: int, topic: str, field: str) -> np.random.Generator:
     return np.random.Generator(np.random.PCG64(np.random.SeedSequence(seed, spawn_key=(key,))))
 
 
-def _measure(truth: np.ndarray, spec: SensorSpec, noise_scale: float, rng: np.random.Generator) -> np.ndarray:
+def _measure(truth: np.ndarray, spec: SensorSpec, noise_scale: float, rng: np.random.Generator,
+             t_s: np.ndarray) -> np.ndarray:
     noise = rng.standard_normal(truth.shape) * (spec.noise_std * noise_scale)
-    return quantise(truth + spec.bias + noise, spec.quantum)
+    offset = spec.bias + spec.bias_drift_per_s * t_s if spec.bias_drift_per_s else spec.bias
+    return quantise(truth + offset + noise, spec.quantum)
 
 
 def sample_sensors(result: SimResult, seed: int) -> Samples:
@@ -177,7 +179,7 @@ def sample_sensors(result: SimResult, seed: int) -> Samples:
             spec = getattr(sensors, src.spec) if src.spec else timing
             truth = _at(result, src.channel, src.column, _interpolant(result.t_s, t - spec.latency_s)) * src.factor
             if src.spec:
-                truth = _measure(truth, spec, scenario.noise_scale, noise_stream(seed, topic.name, name))
+                truth = _measure(truth, spec, scenario.noise_scale, noise_stream(seed, topic.name, name), t)
             data[name] = truth
         if topic.name == "/control/demand":
             data["strategy"] = np.full(t.shape, scenario.strategy)

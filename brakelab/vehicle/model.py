@@ -154,18 +154,32 @@ class EquivalentCircuit(_Strict):
         return self
 
 
+class AccumulatorThermal(_Strict):
+    """Lumped thermal model of a cell (every cell alike): heat from the R0 and R1 losses, a
+    heat capacity and a cooling conductance to ambient; R0 follows Arrhenius in temperature."""
+
+    cell_mass_kg: float = Field(gt=0)
+    cell_specific_heat_jpkgk: float = Field(gt=0)
+    cell_cooling_w_per_k: float = Field(ge=0, description="conductance cell -> ambient [W/K]")
+    ambient_temperature_c: float = Field(gt=-60, lt=80)
+    r0_reference_temperature_c: float = Field(gt=-60, lt=80, description="temperature of the R0 tables [degC]")
+    r0_activation_temperature_k: float = Field(ge=0, description="Ea/R of R0: R0(T) = R0_ref exp(E (1/T - 1/T_ref)) [K]")
+
+
 class Accumulator(_Strict):
     cells_series: int = Field(gt=0)
     cells_parallel: int = Field(gt=0)
     cell_capacity_ah: float = Field(gt=0)
     cell_max_voltage_v: float = Field(gt=0)
     cell_min_voltage_v: float = Field(gt=0)
+    cell_nominal_voltage_v: float | None = Field(None, gt=0, description="datasheet nominal; None: OCV at SOC 0.5")
     cell_charge_current_limit_a: float = Field(gt=0)
     cell_discharge_current_limit_a: float = Field(gt=0)
     pack_power_limit_w: float = Field(gt=0)
     regen_soc_taper_start: float = Field(ge=0, le=1, description="regen tapers linearly to zero at SOC 1 [-]")
     initial_soc: float = Field(ge=0, le=1)
     equivalent_circuit: EquivalentCircuit
+    thermal: AccumulatorThermal | None = None
 
 
 class Control(_Strict):
@@ -188,7 +202,8 @@ class Control(_Strict):
 class SensorSpec(_Strict):
     rate_hz: float = Field(gt=0)
     noise_std: float = Field(ge=0, description="in the unit of the logged field")
-    bias: float = 0.0
+    bias: float = Field(0.0, description="offset, in the unit of the logged field")
+    bias_drift_per_s: float = Field(0.0, description="linear drift of the offset from t = 0 [unit/s]")
     quantum: float = Field(ge=0, description="resolution, 0 = none")
     latency_s: float = Field(ge=0)
 

@@ -90,6 +90,7 @@ accumulator:
   cell_capacity_ah: {value: 4.0, source: "INR21700-40T nominal"}
   cell_max_voltage_v: {value: 4.2, source: "INR21700-40T"}
   cell_min_voltage_v: {value: 2.5, source: "INR21700-40T"}
+  cell_nominal_voltage_v: {value: 3.6, source: "INR21700-40T datasheet"}
   cell_charge_current_limit_a: {value: 6.0, source: "INR21700-40T 1.5 C; 24 A for the pack"}
   cell_discharge_current_limit_a: {value: 35.0, source: "INR21700-40T continuous"}
   pack_power_limit_w: {value: 80000.0, source: "FSAE EV.3.3 power limit"}
@@ -97,12 +98,19 @@ accumulator:
   initial_soc: {value: 0.8, source: "assumption"}
   equivalent_circuit:
     source: {value: "shared/data/fenice/ecm_batt_new_1s1p_1RC_20231026_1804.csv (cell, R0 corrected for the fixture)", source: "lorecol/Regenerative-Braking-Development"}
-    soc: {value: [0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0], source: "ecm_batt_new_1s1p_1RC SOC"}
-    ocv_v: {value: [3.41774, 3.47195, 3.56009, 3.66905, 3.74826, 3.82252, 3.89017, 3.98495, 4.06505, 4.0845, 4.19842], source: "ecm_batt_new_1s1p_1RC V0"}
-    r0_charge_ohm: {value: [0.0138572, 0.0137741, 0.0136691, 0.0136883, 0.0136211, 0.0137908, 0.0136741, 0.0137404, 0.0138616, 0.013672, 0.0139452], source: "ecm_batt_new_1s1p_1RC R0_charge"}
-    r0_discharge_ohm: {value: [0.0135397, 0.0133285, 0.0131721, 0.0136183, 0.0136694, 0.01379, 0.0135103, 0.0133257, 0.0136441, 0.0138881, 0.0141519], source: "ecm_batt_new_1s1p_1RC R0_discharge"}
-    r1_ohm: {value: [0.00766457, 0.00703445, 0.00634896, 0.00629796, 0.00668546, 0.00632193, 0.00622559, 0.00783262, 0.00730331, 0.00661089, 0.00711303], source: "ecm_batt_new_1s1p_1RC R1"}
-    tau1_s: {value: [14.5507, 13.8746, 12.5313, 11.0634, 11.6422, 12.807, 11.4263, 12.3015, 12.0859, 9.78095, 8.78487], source: "ecm_batt_new_1s1p_1RC Tau1"}
+    soc: {value: [-0.08, -0.065, -0.05, -0.03, 0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0], source: "ecm_batt_new_1s1p_1RC SOC; below SOC 0: extension (see ocv_v)"}
+    ocv_v: {value: [2.70, 3.00, 3.20, 3.30, 3.41774, 3.47195, 3.56009, 3.66905, 3.74826, 3.82252, 3.89017, 3.98495, 4.06505, 4.0845, 4.19842], source: "ecm_batt_new_1s1p_1RC V0; below SOC 0 (-0.03 ... -0.08 of 4.0 Ah) an assumed steep tail: 3.30 V where the FENICE pack rests nearly empty (3.30 V per cell at the end of a 30-minute endurance run, E-Agle telemetry), down to 2.70 V at rest near the 2.5 V loaded cut-off of the INR21700-40T datasheet; the shape of the low-SOC OCV of 21700 NMC cells, not a measurement of this cell"}
+    r0_charge_ohm: {value: [0.0138572, 0.0138572, 0.0138572, 0.0138572, 0.0138572, 0.0137741, 0.0136691, 0.0136883, 0.0136211, 0.0137908, 0.0136741, 0.0137404, 0.0138616, 0.013672, 0.0139452], source: "ecm_batt_new_1s1p_1RC R0_charge; held at the SOC 0 value below it (assumption)"}
+    r0_discharge_ohm: {value: [0.0135397, 0.0135397, 0.0135397, 0.0135397, 0.0135397, 0.0133285, 0.0131721, 0.0136183, 0.0136694, 0.01379, 0.0135103, 0.0133257, 0.0136441, 0.0138881, 0.0141519], source: "ecm_batt_new_1s1p_1RC R0_discharge; held at the SOC 0 value below it (assumption)"}
+    r1_ohm: {value: [0.00766457, 0.00766457, 0.00766457, 0.00766457, 0.00766457, 0.00703445, 0.00634896, 0.00629796, 0.00668546, 0.00632193, 0.00622559, 0.00783262, 0.00730331, 0.00661089, 0.00711303], source: "ecm_batt_new_1s1p_1RC R1; held at the SOC 0 value below it (assumption)"}
+    tau1_s: {value: [14.5507, 14.5507, 14.5507, 14.5507, 14.5507, 13.8746, 12.5313, 11.0634, 11.6422, 12.807, 11.4263, 12.3015, 12.0859, 9.78095, 8.78487], source: "ecm_batt_new_1s1p_1RC Tau1; held at the SOC 0 value below it (assumption)"}
+  thermal:
+    cell_mass_kg: {value: 0.0666, source: "INR21700-40T: 70 g max (datasheet), 66.6 g weighed in a public capacity test"}
+    cell_specific_heat_jpkgk: {value: 1000.0, source: "assumption: typical of cylindrical NMC Li-ion cells (about 0.9-1.1 kJ/(kg K))"}
+    cell_cooling_w_per_k: {value: 0.05, source: "assumption: air-cooled pack, about 10 W/(m^2 K) over the cell's 0.005 m^2 can"}
+    ambient_temperature_c: {value: 25.0, source: "assumption: the pack starts at ambient"}
+    r0_reference_temperature_c: {value: 25.0, source: "assumption: the ECM tables were fitted at room temperature"}
+    r0_activation_temperature_k: {value: 2000.0, source: "assumption: Ea/R of the ohmic resistance, about 17 kJ/mol, within the 15-30 kJ/mol usual for NMC cells"}
 control:
   ebs_reaction_delay_s: {value: 0.1, source: "assumption: shutdown circuit to EBS valve; DT.3.2.5 allows 0.2 s"}
   abs_slip_release: {value: 0.2, source: "assumption: just past the dry slick's peak slip (0.17)"}
