@@ -1,8 +1,12 @@
-# GitHub Actions: run a brakelab campaign on every pull request, attach the report, publish the
-# JUnit results and fail the check on a failed criterion or a regression against main.
+# GitHub Actions for a Formula Student team's own repository: run the team's brakelab campaign
+# on every pull request and every push to main, keep main's results as the baseline, and fail a
+# pull request on a failed criterion or a regression against main.
 #
-# Copy to .github/workflows/brakelab.yml. The baseline is the report of the same campaign on
-# the main branch, kept as an artifact by the push job below.
+# Copy to .github/workflows/brakelab.yml in YOUR repository (brakelab is installed as a pinned
+# dependency; your campaigns, vehicle files and tolerances live in your repository). Publishing
+# the JUnit check and the PR comment needs write permissions, which pull requests from forks do
+# not get: that part is in brakelab-publish.yml, which runs after this workflow with the
+# repository's own token.
 name: brakelab
 
 on:
@@ -12,13 +16,13 @@ on:
 
 permissions:
   contents: read
-  checks: write          # publish the JUnit results as a check
-  pull-requests: write   # comment the Markdown summary on the PR
-  actions: read          # download the baseline artifact of main
+  actions: read          # download main's baseline artifact
 
 env:
-  CAMPAIGN: campaigns/quick.yaml
+  BRAKELAB: "brakelab==0.2.0"        # pin the version: a new brakelab may change results
+  CAMPAIGN: campaigns/ebs.yaml       # your campaign file; or a bundled one by name, e.g. quick
   OUT: out/campaign
+  NUMBA_CACHE_DIR: ${{ github.workspace }}/.numba-cache
 
 jobs:
   campaign:
@@ -32,7 +36,14 @@ jobs:
           cache: pip
 
       - name: Install brakelab
-        run: pip install -e .
+        run: python -m pip install "$BRAKELAB"
+
+      # The simulator is compiled by numba on first use (about 15 s); keep the compiled cache.
+      - name: Cache the compiled simulator
+        uses: actions/cache@v4
+        with:
+          path: ${{ env.NUMBA_CACHE_DIR }}
+          key: numba-${{ runner.os }}-py3.11-${{ env.BRAKELAB }}
 
       - name: Baseline from main (pull requests only)
         if: github.event_name == 'pull_request'
@@ -44,18 +55,18 @@ jobs:
           path: baseline
           if_no_artifact_found: warn
 
-      # `brakelab run` simulates every run and writes the report (DIR/report/) at the end.
-      # CI=true (set by GitHub) keeps the output plain and appends the summary to
-      # $GITHUB_STEP_SUMMARY. Exit 1: a run or a criterion failed.
+      # Simulate (each run is analysed where it is made), without the report: the report
+      # step below writes it once, with the baseline comparison, and appends the summary to
+      # $GITHUB_STEP_SUMMARY once. Exit 1: a run or a criterion failed.
       - name: Run the campaign
         id: run
-        run: brakelab run "$CAMPAIGN" --out "$OUT" --jobs 2 --quiet
+        run: brakelab run "$CAMPAIGN" --out "$OUT" --jobs 2 --quiet --no-report
         continue-on-error: true
 
-      # Compare with main's results: exit 1 on a regression, 2 if the baseline is of
-      # another campaign. Without a baseline this only rewrites the same report.
-      - name: Compare with the baseline
-        id: compare
+      # Exit 1 on a failed, marginal or unavailable criterion, or on a regression against
+      # main; 2 if the baseline belongs to another campaign.
+      - name: Report
+        id: report
         if: always()
         run: |
           if [ -f baseline/results.json ]; then
@@ -72,28 +83,21 @@ jobs:
           name: brakelab-report
           path: ${{ env.OUT }}/report/
 
+      # main's results are the baseline even when a criterion fails there (a campaign that is
+      # expected to fail still needs something to compare with).
       - name: Keep the baseline (main only)
-        if: github.event_name == 'push' && steps.run.outcome == 'success'
+        if: always() && github.event_name == 'push' && hashFiles(format('{0}/report/results.json', env.OUT)) != ''
         uses: actions/upload-artifact@v4
         with:
           name: brakelab-baseline
           path: ${{ env.OUT }}/report/results.json
+          overwrite: true
 
-      - name: Publish the JUnit results
-        if: always()
-        uses: mikepenz/action-junit-report@v4
-        with:
-          report_paths: ${{ env.OUT }}/report/junit.xml
-          check_name: brakelab criteria
-          detailed_summary: true
-
-      - name: Comment the summary on the pull request
+      # For brakelab-publish.yml: which pull request this was.
+      - name: Keep the pull request number
         if: always() && github.event_name == 'pull_request'
-        uses: marocchino/sticky-pull-request-comment@v2
-        with:
-          header: brakelab
-          path: ${{ env.OUT }}/report/summary.md
+        run: echo "${{ github.event.number }}" > "$OUT/report/pr-number.txt"
 
       - name: Fail on a failed criterion or a regression
-        if: steps.run.outcome == 'failure' || steps.compare.outcome == 'failure'
+        if: steps.run.outcome == 'failure' || steps.report.outcome == 'failure'
         run: exit 1
