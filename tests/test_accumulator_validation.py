@@ -158,3 +158,47 @@ def test_cli_validate_bad_input(args, message):
     assert res.exit_code == 2
     assert message in res.output
     assert "Traceback" not in res.output
+
+
+def test_regen_energy_with_drifting_offset_on_a_simulated_log(tmp_path):
+    """A regenerating stop whose current sensor has FENICE's offset (-1.4 A, drifting): the
+    offset found while the car stands with no torque is removed from the recovered energy."""
+    from brakelab.analysis.pack_current import offset_from_signals, regen_energy
+    from brakelab.api import simulate_to_log
+    from brakelab.io.log_reader import read_log
+
+    scenario = {"initial_speed_kmh": 60.0, "manoeuvre": "demand", "strategy": "series", "hold_time_s": 3.0}
+    clean_res, clean_path = simulate_to_log(scenario=scenario, seed=5, out=tmp_path / "clean.mcap")
+    biased = {"sensors.accumulator_current": "{rate_hz: 50, noise_std: 0.2, bias: -1.4, bias_drift_per_s: -0.002, "
+                                             "quantum: 0.1, latency_s: 0.01}"}
+    _res, biased_path = simulate_to_log(scenario=scenario, seed=5, out=tmp_path / "biased.mcap", overrides=biased)
+    energies = {}
+    for name, path in (("clean", clean_path), ("biased", biased_path)):
+        log = read_log(path)
+        cur, volt = log.signals["battery_current_a"], log.signals["battery_voltage_v"]
+        u = np.interp(cur.t_s, volt.t_s, volt.values)
+        raw = regen_energy(cur.t_s, u, cur.values, None)
+        fixed = regen_energy(cur.t_s, u, cur.values, offset_from_signals(log.signals), current_noise_std_a=0.2)
+        energies[name] = (raw, fixed)
+    truth = energies["clean"][1].energy_j
+    assert truth > 1000.0  # the stop regenerates
+    raw_err = energies["biased"][0].energy_j - truth
+    fixed = energies["biased"][1]
+    assert abs(raw_err) > 0.04 * truth  # the offset inflates the recovered energy by several %
+    assert abs(fixed.energy_j - truth) < 0.01 * truth
+    assert abs(fixed.energy_j - truth) < 3 * fixed.std_j
+    assert fixed.offset_a < -1.0
+
+
+@pytest.mark.parametrize("run_name", RUNS)
+def test_real_runs_offset_and_no_phantom_regen(run_name):
+    """The shared FENICE runs have no regeneration: the recovered energy must stay near zero."""
+    from brakelab.analysis.pack_current import regen_energy
+
+    run = read_telemetry_run(DATA_DIR, run_name)
+    u = np.interp(run.current_time_s, run.voltage_time_s, run.voltage_v)
+    est = estimate_current_offset(run.current_time_s, run.current_a)
+    res = regen_energy(run.current_time_s, u, run.current_a, est)
+    drawn = float(np.trapezoid(u * run.current_a, run.current_time_s))
+    assert est.found and abs(est.mean_a) < 0.5
+    assert res.energy_j < 0.01 * drawn

@@ -30,6 +30,7 @@ import numpy as np
 MIN_REST_S = 2.0  # shortest steady, near-zero stretch taken as rest [s]
 MAX_STD_A = 0.5  # scatter of the reading at rest (sensor noise and quantum) [A]
 MAX_ABS_A = 5.0  # largest offset believed [A]
+DRIFT_A_PER_S = 0.002  # drift allowed away from a rest interval: twice FENICE's 1.6 A over 30 min [A/s]
 
 
 @dataclass(frozen=True)
@@ -48,6 +49,15 @@ class CurrentOffset:
     @property
     def mean_a(self) -> float:
         return float(np.mean(self.values_a)) if self.found else 0.0
+
+    def std_at(self, t_s: np.ndarray) -> np.ndarray:
+        """Standard uncertainty of :meth:`offset_at` [A]: the intervals' own, growing by
+        :data:`DRIFT_A_PER_S` with the distance to the nearest rest interval."""
+        t = np.asarray(t_s, dtype=float)
+        if not self.found:
+            return np.full(t.shape, self.std_a)
+        dist = np.min(np.abs(t[:, None] - self.times_s[None, :]), axis=1) if t.ndim == 1 else np.abs(t - self.times_s[0])
+        return np.hypot(self.std_a, DRIFT_A_PER_S * dist)
 
     def offset_at(self, t_s: np.ndarray) -> np.ndarray:
         """The offset [A] at ``t_s``: linear between rest intervals, held outside them."""
@@ -134,3 +144,38 @@ def offset_from_signals(signals) -> CurrentOffset | None:
             held = np.interp(t, np.asarray(s.t_s, dtype=float), np.abs(np.asarray(s.values, dtype=float)))
             at_rest &= held < NO_TORQUE_NM
     return estimate_current_offset(t, np.asarray(cur.values, dtype=float), at_rest=at_rest)
+
+
+@dataclass(frozen=True)
+class RegenEnergy:
+    """Energy into the accumulator over a window [J], with the offset removed, and its std."""
+
+    energy_j: float
+    std_j: float
+    offset_a: float  # mean offset removed over the window [A]
+    offset_std_a: float
+
+
+def regen_energy(t_s: np.ndarray, voltage_v: np.ndarray, current_a: np.ndarray,
+                 offset: CurrentOffset | None, *, current_noise_std_a: float = 0.0) -> RegenEnergy:
+    """Net energy charged into the pack over the samples given: integral of -u (i - offset) dt,
+    floored at 0 (current positive = discharge) [J].
+
+    Standard uncertainty: the integral of |u| times the offset's std (:meth:`CurrentOffset.std_at`,
+    which grows with the distance to a rest interval: one error for the whole window), and the
+    sensor noise, independent per sample, added in quadrature.
+    No offset (None): nothing removed, and the offset's uncertainty taken as :data:`MAX_ABS_A`.
+    """
+    t = np.asarray(t_s, dtype=float)
+    u = np.nan_to_num(np.asarray(voltage_v, dtype=float))
+    i = np.nan_to_num(np.asarray(current_a, dtype=float))
+    if t.size < 2:
+        return RegenEnergy(0.0, 0.0, 0.0, 0.0)
+    off = offset.offset_at(t) if offset is not None and offset.found else np.zeros_like(t)
+    off_std = offset.std_at(t) if offset is not None else np.full(t.shape, MAX_ABS_A)
+    energy = float(np.trapezoid(-u * (i - off), t))
+    offset_part = abs(float(np.trapezoid(np.abs(u) * off_std, t)))  # one error for the window: added linearly
+    dt = np.diff(t)
+    noise = current_noise_std_a * float(np.sqrt(np.sum((0.5 * (u[1:] + u[:-1]) * dt) ** 2)))
+    std = math.hypot(offset_part, noise)
+    return RegenEnergy(max(energy, 0.0), std, float(np.mean(off)), float(np.mean(off_std)))
