@@ -1,0 +1,176 @@
+"""Cases of the independent bench: ``make_case`` (model -> faults -> both log formats) and
+``matrix`` (the cases x faults to run)."""
+
+from __future__ import annotations
+
+import json
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from . import model
+from .faults import FaultSpec, Timing, apply_faults
+from .model import CaseSpec, TyreCurve
+from .writers import (ROS_START_NS, vehicle_description, vehicle_values, write_brakelab_log, write_mapping,
+                      write_ros2_bag, write_vehicle_file)
+
+
+@dataclass
+class Case:
+    """One case on disk: both logs, the mapping and vehicle file of the bag, and the truth."""
+
+    name: str
+    spec: CaseSpec
+    faults: FaultSpec
+    seed: int
+    folder: Path
+    brakelab_log: Path
+    ros_bag: Path
+    mapping: Path
+    vehicle_file: Path
+    truth: dict                       # model.truth_metrics (times on the model clock)
+    # model time of each format's t = 0 (brakelab: the log epoch; ROS: the earliest log time)
+    time_zero_s: dict[str, float] = field(default_factory=dict)
+    run: model.Run | None = None
+
+    def summary(self) -> dict:
+        return {"name": self.name, "seed": self.seed, "spec": self.spec.as_dict(), "faults": self.faults.as_dict(),
+                "truth": self.truth, "time_zero_s": self.time_zero_s}
+
+
+def _slug(text: str) -> str:
+    return re.sub(r"[^A-Za-z0-9_.-]+", "_", text).strip("_")
+
+
+def make_case(spec: CaseSpec, faults: FaultSpec, seed: int, folder: str | Path, *, keep_run: bool = False,
+              truth_topic: bool = True) -> Case:
+    """Simulate ``spec`` with the model, apply ``faults`` (seeded), write both logs into ``folder``."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    name = _slug(f"{spec.name}__{faults.name}__s{seed}")
+    run = model.simulate_case(spec)
+    samples = apply_faults(run, faults, seed)
+    desc = vehicle_description(spec, faults)
+    bl = write_brakelab_log(folder / f"{name}.mcap", samples, run, vehicle_values(desc), seed, truth=truth_topic)
+    bag = write_ros2_bag(folder / f"{name}.ros2.mcap", samples, faults)
+    mapping = write_mapping(folder / f"{name}.mapping.yaml", faults)
+    veh = write_vehicle_file(folder / f"{name}.vehicle.yaml", desc)
+    first_ros = min(float(s.t_s.min()) for s in samples.values() if len(s.t_s)) + 0.0005
+    case = Case(name=name, spec=spec, faults=faults, seed=seed, folder=folder, brakelab_log=bl, ros_bag=bag,
+                mapping=mapping, vehicle_file=veh, truth=run.metrics,
+                time_zero_s={"brakelab": 0.0, "ros2": first_ros, "ros2_epoch_ns": ROS_START_NS},
+                run=run if keep_run else None)
+    (folder / f"{name}.case.json").write_text(json.dumps(case.summary(), indent=1, default=str))
+    return case
+
+
+# ---------------------------------------------------------------------------------------------
+# the matrix
+
+MU12 = TyreCurve(mu_peak=1.2, peak_slip=0.12, locked_ratio=0.75)
+MU14 = TyreCurve(mu_peak=1.4, peak_slip=0.10, locked_ratio=0.70, load_sensitivity=0.12)
+MU14_SHARP = TyreCurve(mu_peak=1.4, peak_slip=0.08, locked_ratio=0.6, E=-0.5)
+MU10_FLAT = TyreCurve(mu_peak=1.0, peak_slip=0.15, locked_ratio=0.9, load_sensitivity=0.12)
+MU08_WET = TyreCurve(mu_peak=0.8, peak_slip=0.10, locked_ratio=0.8)
+
+CASES: dict[str, CaseSpec] = {c.name: c for c in (
+    CaseSpec(name="ebs80_mu12_axle", speed_kmh=80.0, tyre=MU12),
+    CaseSpec(name="ebs80_mu14_wheel", speed_kmh=80.0, tyre=MU14, brake_layout="wheel"),
+    CaseSpec(name="ebs120_coast_mu12", speed_kmh=120.0, tyre=MU12, coast_s=1.5),
+    CaseSpec(name="ebs40_mu12", speed_kmh=40.0, tyre=MU12),
+    CaseSpec(name="ebs60_mu14_sharp_wheel", speed_kmh=60.0, tyre=MU14_SHARP, brake_layout="wheel", ebs_delay_s=0.13),
+    CaseSpec(name="ebs80_mu10_flat_lowp", speed_kmh=80.0, tyre=MU10_FLAT, front_pressure_bar=22.0, rear_pressure_bar=9.0,
+             ramp_s=0.15),
+    CaseSpec(name="ebs80_mu08_wet", speed_kmh=80.0, tyre=MU08_WET, front_pressure_bar=60.0, rear_pressure_bar=20.0),
+    CaseSpec(name="ebs120_coast_mu14_wheel", speed_kmh=120.0, tyre=MU14, coast_s=1.5, brake_layout="wheel"),
+)}
+
+NOMINAL = FaultSpec()
+REORDERED = ("rr", "fl", "rl", "fr")
+
+
+def _faults() -> dict[str, FaultSpec]:
+    f = NOMINAL
+    out = {
+        "nominal": f,
+        "imu_scale+3%": f.with_(name="imu_scale+3%", imu_scale=0.03),
+        "imu_scale-3%": f.with_(name="imu_scale-3%", imu_scale=-0.03),
+        "imu_scale+1.5%": f.with_(name="imu_scale+1.5%", imu_scale=0.015),
+        "imu_bias+0.3": f.with_(name="imu_bias+0.3", imu_bias_mps2=0.3),
+        "imu_bias-0.3": f.with_(name="imu_bias-0.3", imu_bias_mps2=-0.3),
+        "imu_pitch+2deg": f.with_(name="imu_pitch+2deg", imu_pitch_deg=2.0),
+        "imu_pitch-2deg": f.with_(name="imu_pitch-2deg", imu_pitch_deg=-2.0),
+        "radius+2%": f.with_(name="radius+2%", radius_err=(0.02,) * 4),
+        "radius-2%": f.with_(name="radius-2%", radius_err=(-0.02,) * 4),
+        "latency20ms": f.with_(name="latency20ms", imu=Timing(500.0, latency_s=0.02, quantum=0.002),
+                               wheel=Timing(200.0, latency_s=0.02, quantum=0.01),
+                               pressure=Timing(500.0, latency_s=0.02, quantum=0.1)),
+        "latency_mixed": f.with_(name="latency_mixed", imu=Timing(500.0, latency_s=0.0, quantum=0.002),
+                                 wheel=Timing(200.0, latency_s=0.015, quantum=0.01),
+                                 pressure=Timing(500.0, latency_s=0.005, quantum=0.1), ebs=Timing(50.0, latency_s=0.01)),
+        "rates_low": f.with_(name="rates_low", imu=Timing(100.0, quantum=0.002), wheel=Timing(50.0, quantum=0.01),
+                             pressure=Timing(50.0, quantum=0.1), ebs=Timing(10.0)),
+        "rates_high": f.with_(name="rates_high", imu=Timing(1000.0, quantum=0.002), wheel=Timing(1000.0, quantum=0.01),
+                              pressure=Timing(1000.0, quantum=0.1), ebs=Timing(100.0)),
+        "jitter": f.with_(name="jitter", imu=Timing(500.0, jitter_s=0.0004, quantum=0.002),
+                          wheel=Timing(200.0, jitter_s=0.001, quantum=0.01), pressure=Timing(500.0, jitter_s=0.0004, quantum=0.1),
+                          ebs=Timing(50.0, jitter_s=0.002)),
+        "dropouts": f.with_(name="dropouts", imu=Timing(500.0, quantum=0.002, dropouts=2),
+                            wheel=Timing(200.0, quantum=0.01, dropouts=2), pressure=Timing(500.0, quantum=0.1, dropouts=1),
+                            ebs=Timing(50.0, dropouts=1)),
+        "clock_offset": f.with_(name="clock_offset", imu=Timing(500.0, clock_offset_s=0.012, quantum=0.002),
+                                wheel=Timing(200.0, clock_offset_s=-0.008, quantum=0.01),
+                                pressure=Timing(500.0, clock_offset_s=0.004, quantum=0.1)),
+        "coarse_quantum": f.with_(name="coarse_quantum", imu=Timing(500.0, quantum=0.02), wheel=Timing(200.0, quantum=0.1),
+                                  pressure=Timing(500.0, quantum=1.0)),
+        "ebs10hz": f.with_(name="ebs10hz", ebs=Timing(10.0, phase_s=0.037)),
+        "joint_order": f.with_(name="joint_order", joint_order=REORDERED),
+    }
+    # worst corners: everyday calibration errors together, with the timing of a slow stack
+    slow = dict(imu=Timing(200.0, latency_s=0.01, jitter_s=0.0005, quantum=0.005, dropouts=1),
+                wheel=Timing(100.0, latency_s=0.02, jitter_s=0.001, quantum=0.05, dropouts=1),
+                pressure=Timing(100.0, latency_s=0.01, quantum=0.5), ebs=Timing(10.0, phase_s=0.061))
+    for sc in (0.03, -0.03):
+        for b in (0.3, -0.3):
+            for rr in (0.02, -0.02):
+                nm = f"corner_scale{sc:+.0%}_bias{b:+.1f}_radius{rr:+.0%}"
+                out[nm] = f.with_(name=nm, imu_scale=sc, imu_bias_mps2=b, radius_err=(rr,) * 4, imu_pitch_deg=2.0 if b > 0 else -2.0,
+                                  joint_order=REORDERED, **slow)
+    return out
+
+
+FAULTS = _faults()
+
+CI_MATRIX = (
+    ("ebs80_mu12_axle", "nominal"),
+    ("ebs80_mu12_axle", "imu_scale+1.5%"),
+    ("ebs80_mu12_axle", "imu_scale-3%"),
+    ("ebs80_mu14_wheel", "imu_bias+0.3"),
+    ("ebs80_mu14_wheel", "radius-2%"),
+    ("ebs120_coast_mu12", "nominal"),
+    ("ebs120_coast_mu12", "imu_pitch-2deg"),
+    ("ebs40_mu12", "latency20ms"),
+    ("ebs40_mu12", "rates_low"),
+    ("ebs60_mu14_sharp_wheel", "jitter"),
+    ("ebs60_mu14_sharp_wheel", "dropouts"),
+    ("ebs80_mu10_flat_lowp", "nominal"),
+    ("ebs80_mu10_flat_lowp", "clock_offset"),
+    ("ebs80_mu08_wet", "ebs10hz"),
+    ("ebs80_mu08_wet", "joint_order"),
+    ("ebs120_coast_mu14_wheel", "corner_scale+3%_bias+0.3_radius-2%"),
+)
+
+
+def matrix(level: str = "ci") -> list[tuple[CaseSpec, FaultSpec, int]]:
+    """(case, faults, seed) to run. ``ci``: 16 pairs, each fault type at least once; ``full``:
+    every case with every fault (corners included), seeds 1 and 2 for the nominal timing."""
+    if level == "ci":
+        return [(CASES[c], FAULTS[f], 1 + k) for k, (c, f) in enumerate(CI_MATRIX)]
+    if level == "full":
+        out = []
+        for c in CASES.values():
+            for f in FAULTS.values():
+                out.append((c, f, 1))
+            out.append((c, NOMINAL, 2))
+        return out
+    raise ValueError(f"level: expected 'ci' or 'full', found {level!r}")
