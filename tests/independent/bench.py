@@ -69,20 +69,31 @@ def make_case(spec: CaseSpec, faults: FaultSpec, seed: int, folder: str | Path, 
 
 MU12 = TyreCurve(mu_peak=1.2, peak_slip=0.12, locked_ratio=0.75)
 MU14 = TyreCurve(mu_peak=1.4, peak_slip=0.10, locked_ratio=0.70, load_sensitivity=0.12)
+MU14_HIGH_SLIDE = TyreCurve(mu_peak=1.4, peak_slip=0.10, locked_ratio=0.80)
 MU14_SHARP = TyreCurve(mu_peak=1.4, peak_slip=0.08, locked_ratio=0.6, E=-0.5)
 MU10_FLAT = TyreCurve(mu_peak=1.0, peak_slip=0.15, locked_ratio=0.9, load_sensitivity=0.12)
+MU09 = TyreCurve(mu_peak=0.9, peak_slip=0.12, locked_ratio=0.85)
 MU08_WET = TyreCurve(mu_peak=0.8, peak_slip=0.10, locked_ratio=0.8)
 
+# The trigger falls between samples (cruise times off the sample grids). Truth mean
+# decelerations spread around the 10 m/s^2 limit and 40 km/h stopping distances around 10 m, so
+# that sensor errors can turn verdicts.
 CASES: dict[str, CaseSpec] = {c.name: c for c in (
-    CaseSpec(name="ebs80_mu12_axle", speed_kmh=80.0, tyre=MU12),
-    CaseSpec(name="ebs80_mu14_wheel", speed_kmh=80.0, tyre=MU14, brake_layout="wheel"),
-    CaseSpec(name="ebs120_coast_mu12", speed_kmh=120.0, tyre=MU12, coast_s=1.5),
-    CaseSpec(name="ebs40_mu12", speed_kmh=40.0, tyre=MU12),
-    CaseSpec(name="ebs60_mu14_sharp_wheel", speed_kmh=60.0, tyre=MU14_SHARP, brake_layout="wheel", ebs_delay_s=0.13),
+    CaseSpec(name="ebs80_mu12_axle", speed_kmh=80.0, tyre=MU12, cruise_s=2.0137),
+    CaseSpec(name="ebs80_mu14_wheel", speed_kmh=80.0, tyre=MU14, brake_layout="wheel", cruise_s=1.9871),
+    CaseSpec(name="ebs80_mu14_slide08", speed_kmh=80.0, tyre=MU14_HIGH_SLIDE, cruise_s=2.0213),
+    CaseSpec(name="ebs120_coast_mu12", speed_kmh=120.0, tyre=MU12, coast_s=1.5, cruise_s=1.0077),
+    CaseSpec(name="ebs40_mu12", speed_kmh=40.0, tyre=MU12, cruise_s=1.9923),
+    CaseSpec(name="ebs40_mu09", speed_kmh=40.0, tyre=MU09, cruise_s=2.0051, brake_layout="wheel"),
+    CaseSpec(name="ebs60_mu14_sharp_wheel", speed_kmh=60.0, tyre=MU14_SHARP, brake_layout="wheel", ebs_delay_s=0.13,
+             cruise_s=2.0311),
     CaseSpec(name="ebs80_mu10_flat_lowp", speed_kmh=80.0, tyre=MU10_FLAT, front_pressure_bar=22.0, rear_pressure_bar=9.0,
-             ramp_s=0.15),
-    CaseSpec(name="ebs80_mu08_wet", speed_kmh=80.0, tyre=MU08_WET, front_pressure_bar=60.0, rear_pressure_bar=20.0),
-    CaseSpec(name="ebs120_coast_mu14_wheel", speed_kmh=120.0, tyre=MU14, coast_s=1.5, brake_layout="wheel"),
+             ramp_s=0.15, cruise_s=1.9789),
+    CaseSpec(name="ebs80_mu12_lowp_slowramp", speed_kmh=80.0, tyre=MU12, front_pressure_bar=26.0, rear_pressure_bar=11.0,
+             ramp_s=0.3, cruise_s=2.0173),
+    CaseSpec(name="ebs80_mu08_wet", speed_kmh=80.0, tyre=MU08_WET, front_pressure_bar=60.0, rear_pressure_bar=20.0,
+             cruise_s=1.9957),
+    CaseSpec(name="ebs120_coast_mu14_wheel", speed_kmh=120.0, tyre=MU14, coast_s=1.5, brake_layout="wheel", cruise_s=1.0119),
 )}
 
 NOMINAL = FaultSpec()
@@ -96,6 +107,8 @@ def _faults() -> dict[str, FaultSpec]:
         "imu_scale+3%": f.with_(name="imu_scale+3%", imu_scale=0.03),
         "imu_scale-3%": f.with_(name="imu_scale-3%", imu_scale=-0.03),
         "imu_scale+1.5%": f.with_(name="imu_scale+1.5%", imu_scale=0.015),
+        "imu_scale+2%": f.with_(name="imu_scale+2%", imu_scale=0.02),
+        "imu_scale-2%": f.with_(name="imu_scale-2%", imu_scale=-0.02),
         "imu_bias+0.3": f.with_(name="imu_bias+0.3", imu_bias_mps2=0.3),
         "imu_bias-0.3": f.with_(name="imu_bias-0.3", imu_bias_mps2=-0.3),
         "imu_pitch+2deg": f.with_(name="imu_pitch+2deg", imu_pitch_deg=2.0),
@@ -145,16 +158,18 @@ CI_MATRIX = (
     ("ebs80_mu12_axle", "nominal"),
     ("ebs80_mu12_axle", "imu_scale+1.5%"),
     ("ebs80_mu12_axle", "imu_scale-3%"),
-    ("ebs80_mu14_wheel", "imu_bias+0.3"),
+    ("ebs80_mu14_wheel", "imu_scale+2%"),
     ("ebs80_mu14_wheel", "radius-2%"),
+    ("ebs80_mu14_slide08", "imu_scale-2%"),
+    ("ebs80_mu14_slide08", "imu_bias+0.3"),
     ("ebs120_coast_mu12", "nominal"),
     ("ebs120_coast_mu12", "imu_pitch-2deg"),
     ("ebs40_mu12", "latency20ms"),
-    ("ebs40_mu12", "rates_low"),
+    ("ebs40_mu09", "rates_low"),
     ("ebs60_mu14_sharp_wheel", "jitter"),
     ("ebs60_mu14_sharp_wheel", "dropouts"),
-    ("ebs80_mu10_flat_lowp", "nominal"),
     ("ebs80_mu10_flat_lowp", "clock_offset"),
+    ("ebs80_mu12_lowp_slowramp", "coarse_quantum"),
     ("ebs80_mu08_wet", "ebs10hz"),
     ("ebs80_mu08_wet", "joint_order"),
     ("ebs120_coast_mu14_wheel", "corner_scale+3%_bias+0.3_radius-2%"),
@@ -162,7 +177,7 @@ CI_MATRIX = (
 
 
 def matrix(level: str = "ci") -> list[tuple[CaseSpec, FaultSpec, int]]:
-    """(case, faults, seed) to run. ``ci``: 16 pairs, each fault type at least once; ``full``:
+    """(case, faults, seed) to run. ``ci``: 18 pairs, each fault type at least once; ``full``:
     every case with every fault (corners included), seeds 1 and 2 for the nominal timing."""
     if level == "ci":
         return [(CASES[c], FAULTS[f], 1 + k) for k, (c, f) in enumerate(CI_MATRIX)]

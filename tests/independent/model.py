@@ -151,6 +151,7 @@ class CaseSpec:
     after_stop_s: float = 1.2              # logged standstill after the stop
     pitch_gradient_deg_per_g: float = 1.0  # suspension pitch stiffness, as the steady pitch per g of the sprung body
     pitch_damping_ratio: float = 0.45
+    resistance: bool = True                # aero drag and rolling resistance (off: closed-form checks)
 
     @property
     def trigger_s(self) -> float:
@@ -161,29 +162,34 @@ class CaseSpec:
 
 
 # parameter vector indices (numba sees them as constants)
-P_V0, P_T_COAST, P_T_TRIG, P_DELAY, P_RAMP, P_PF, P_PR, P_TAU_H, P_K_PITCH, P_C_PITCH, P_LAYOUT, P_T_END, P_AFTER = range(13)
-NP = 13
+(P_V0, P_T_COAST, P_T_TRIG, P_DELAY, P_RAMP, P_PF, P_PR, P_TAU_H, P_K_PITCH, P_C_PITCH, P_LAYOUT, P_T_END, P_AFTER,
+ P_RES) = range(14)
+NP = 14
 # per-wheel arrays: tyre (B, C, D, E, load sensitivity), gain factor, caliper tau
 # record columns
 (R_T, R_X, R_V, R_A, R_PITCH, R_PITCH_RATE, R_PITCH_ACC, R_W0, R_W1, R_W2, R_W3, R_S0, R_S1, R_S2, R_S3,
  R_FZ0, R_FZ1, R_FZ2, R_FZ3, R_FX0, R_FX1, R_FX2, R_FX3, R_TB0, R_TB1, R_TB2, R_TB3, R_PF, R_PR, R_TRIG,
- R_MOTOR) = range(31)
-NR = 31
+ R_MOTOR, R_E_BRAKE, R_E_RES, R_E_SLIP, R_E_MOTOR) = range(35)
+NR = 35
 COLUMNS = ("t_s", "x_m", "v_mps", "a_mps2", "pitch_rad", "pitch_rate_radps", "pitch_acc_radps2",
            "omega_fl", "omega_fr", "omega_rl", "omega_rr", "slip_fl", "slip_fr", "slip_rl", "slip_rr",
            "fz_fl", "fz_fr", "fz_rl", "fz_rr", "fx_fl", "fx_fr", "fx_rl", "fx_rr",
-           "tb_fl", "tb_fr", "tb_rl", "tb_rr", "p_front_bar", "p_rear_bar", "triggered", "motor_torque_wheel_nm")
+           "tb_fl", "tb_fr", "tb_rl", "tb_rr", "p_front_bar", "p_rear_bar", "triggered", "motor_torque_wheel_nm",
+           "e_brake_j", "e_resistance_j", "e_slip_j", "e_motor_j")
 
-# state: x, v, pitch, pitch rate, omega x4, line pressure f, r, caliper pressure x4, motor torque
+# state: x, v, pitch, pitch rate, omega x4, line pressure f, r, caliper pressure x4, motor torque,
+# and the energy accounts (cumulative work [J]: brake discs, drag + rolling, tyre slip, motors)
 S_X, S_V, S_TH, S_THD, S_W, S_PF, S_PR, S_PC, S_M = 0, 1, 2, 3, 4, 8, 9, 10, 14
-NS = 15
+S_EB, S_ER, S_ES, S_EM = 15, 16, 17, 18
+NS = 19
 
 
 @njit(cache=True)
-def _resistance(v):
+def _resistance(v, on):
+    """Aero drag and rolling resistance [N] (``on`` = 0 switches both off, for closed-form checks)."""
     drag = 0.5 * AIR_DENSITY_KGPM3 * DRAG_COEFFICIENT * FRONTAL_AREA_M2 * v * v
     roll = ROLLING_RESISTANCE * MASS_KG * G_MPS2 if v > 0.0 else 0.0
-    return drag + roll
+    return on * (drag + roll)
 
 
 @njit(cache=True)
@@ -219,7 +225,7 @@ def _deriv(t, s, P, tyre, gain, ctau, locked, stopped, out, aux):
         tb[i] = max(p_cal, 0.0) * CALIPER_GAIN_NM_PER_BAR * gain[i]
     # motor: holds the cruise speed, off from the coast-down or the trigger
     if t < P[P_T_COAST] and t < P[P_T_TRIG]:
-        m_cmd = _resistance(v) * WHEEL_RADIUS_M / 2.0
+        m_cmd = _resistance(v, P[P_RES]) * WHEEL_RADIUS_M / 2.0
     else:
         m_cmd = 0.0
     out[S_M] = (m_cmd - s[S_M]) / MOTOR_TAU_S
@@ -241,7 +247,7 @@ def _deriv(t, s, P, tyre, gain, ctau, locked, stopped, out, aux):
     fz = np.empty(4)
     fx_f = 0.0
     fx_r = 0.0
-    resist = _resistance(v) if not stopped else 0.0
+    resist = _resistance(v, P[P_RES]) if not stopped else 0.0
     for _ in range(3):
         fx_tot = fx_f + fx_r
         decel = (fx_tot + resist) / MASS_KG
@@ -257,6 +263,10 @@ def _deriv(t, s, P, tyre, gain, ctau, locked, stopped, out, aux):
         fx_f = fx[0] + fx[1]
         fx_r = fx[2] + fx[3]
     fx_tot = fx_f + fx_r
+    out[S_EB] = 0.0
+    out[S_ER] = 0.0
+    out[S_ES] = 0.0
+    out[S_EM] = 0.0
     if stopped:
         decel = 0.0
         out[S_X] = 0.0
@@ -275,6 +285,10 @@ def _deriv(t, s, P, tyre, gain, ctau, locked, stopped, out, aux):
                 inertia = SPIN_INERTIA_FRONT_KGM2 if i < 2 else REAR_SPIN_INERTIA_KGM2
                 drive = s[S_M] if i >= 2 else 0.0
                 out[S_W + i] = (fx[i] * WHEEL_RADIUS_M - tb[i] + drive) / inertia
+                out[S_EB] += tb[i] * s[S_W + i]
+                out[S_EM] += drive * s[S_W + i]
+            out[S_ES] += fx[i] * (v - s[S_W + i] * WHEEL_RADIUS_M)
+        out[S_ER] = resist * v
     # pitch of the sprung body: inertial moment of its share of the deceleration about the
     # ground, less what the anti geometry carries, against the spring and damper
     moment = SPRUNG_KG * decel * SPRUNG_CG_HEIGHT_M - (ANTI_DIVE * fx_f + ANTI_LIFT * fx_r) * SPRUNG_KG / MASS_KG * SPRUNG_CG_HEIGHT_M
@@ -289,16 +303,11 @@ def _deriv(t, s, P, tyre, gain, ctau, locked, stopped, out, aux):
 
 
 @njit(cache=True)
-def _run(P, tyre, gain, ctau, dt, record_every):
+def _run(P, tyre, gain, ctau, s0, dt, record_every):
     n_max = int(P[P_T_END] / dt) + 2
     n_rec = n_max // record_every + 2
     rec = np.zeros((n_rec, NR))
-    s = np.zeros(NS)
-    v0 = P[P_V0]
-    s[S_V] = v0
-    for i in range(4):
-        s[S_W + i] = v0 / WHEEL_RADIUS_M
-    s[S_M] = _resistance(v0) * WHEEL_RADIUS_M / 2.0
+    s = s0.copy()
     locked = np.zeros(4, dtype=np.bool_)
     stopped = False
     events = np.full(4, -1.0)  # standstill time, distance at standstill, end time, -
@@ -334,6 +343,10 @@ def _run(P, tyre, gain, ctau, dt, record_every):
             row[R_PR] = s[S_PR]
             row[R_TRIG] = 1.0 if t >= P[P_T_TRIG] else 0.0
             row[R_MOTOR] = s[S_M]
+            row[R_E_BRAKE] = s[S_EB]
+            row[R_E_RES] = s[S_ER]
+            row[R_E_SLIP] = s[S_ES]
+            row[R_E_MOTOR] = s[S_EM]
             r += 1
         if t >= t_end - 0.5 * dt or r >= n_rec:
             break
@@ -426,6 +439,7 @@ def _params(case: CaseSpec) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndar
     # longest possible run: stop at 3 m/s^2 plus the standstill logged
     P[P_T_END] = case.trigger_s + case.ebs_delay_s + case.ramp_s + P[P_V0] / 3.0 + case.after_stop_s + 1.0
     P[P_AFTER] = case.after_stop_s
+    P[P_RES] = 1.0 if case.resistance else 0.0
     B, C, D, E = case.tyre.coefficients()
     tyre = np.array([[B, C, D, E, case.tyre.load_sensitivity]] * 4)
     if case.brake_layout == "wheel":
@@ -437,10 +451,36 @@ def _params(case: CaseSpec) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndar
     return P, tyre, gain, ctau
 
 
-def simulate_case(case: CaseSpec) -> Run:
-    """Run the model for ``case``: truth series and truth metrics."""
+def _initial_state(case: CaseSpec, P: np.ndarray) -> np.ndarray:
+    """Steady cruise at the case's speed: the rear tyres at the driving slip that balances drag
+    and rolling resistance, the body at the squat of that drive force."""
+    from scipy.optimize import brentq
+
+    s0 = np.zeros(NS)
+    v0 = P[P_V0]
+    resist = (0.5 * AIR_DENSITY_KGPM3 * DRAG_COEFFICIENT * FRONTAL_AREA_M2 * v0**2
+              + ROLLING_RESISTANCE * MASS_KG * G_MPS2) * P[P_RES]
+    fz_r = 0.5 * MASS_KG * G_MPS2 * CG_TO_FRONT_M / WHEELBASE_M  # squat moves a few N only
+    B, C, D, E = case.tyre.coefficients()
+    ls = case.tyre.load_sensitivity
+
+    def force(slip):
+        return float(mf_mu(slip, B, C, D, E)) * (1.0 - ls * (fz_r - NOMINAL_LOAD_N) / NOMINAL_LOAD_N) * fz_r
+
+    slip_r = brentq(lambda x: force(x) + 0.5 * resist, -case.tyre.peak_slip, 0.0, xtol=1e-15) if resist > 0 else 0.0
+    s0[S_V] = v0
+    for i in range(4):
+        s0[S_W + i] = v0 * (1.0 - (slip_r if i >= 2 else 0.0)) / WHEEL_RADIUS_M
+    s0[S_M] = resist * WHEEL_RADIUS_M / 2.0
+    s0[S_TH] = ANTI_LIFT * resist * SPRUNG_KG / MASS_KG * SPRUNG_CG_HEIGHT_M / P[P_K_PITCH]
+    return s0
+
+
+def simulate_case(case: CaseSpec, dt_s: float = DT_S, record_every: int = RECORD_EVERY) -> Run:
+    """Run the model for ``case``: truth series (every ``record_every`` steps of ``dt_s``) and
+    truth metrics."""
     P, tyre, gain, ctau = _params(case)
-    rec, events = _run(P, tyre, gain, ctau, DT_S, RECORD_EVERY)
+    rec, events = _run(P, tyre, gain, ctau, _initial_state(case, P), dt_s, record_every)
     channels = {name: rec[:, j].copy() for j, name in enumerate(COLUMNS)}
     t = channels["t_s"]
     stand = float(events[0]) if events[0] >= 0 else None
