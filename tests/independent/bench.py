@@ -72,7 +72,8 @@ MU14 = TyreCurve(mu_peak=1.4, peak_slip=0.10, locked_ratio=0.70, load_sensitivit
 MU14_HIGH_SLIDE = TyreCurve(mu_peak=1.4, peak_slip=0.10, locked_ratio=0.80)
 MU14_SHARP = TyreCurve(mu_peak=1.4, peak_slip=0.08, locked_ratio=0.6, E=-0.5)
 MU10_FLAT = TyreCurve(mu_peak=1.0, peak_slip=0.15, locked_ratio=0.9, load_sensitivity=0.12)
-MU09 = TyreCurve(mu_peak=0.9, peak_slip=0.12, locked_ratio=0.85)
+MU14_SLIDE078 = TyreCurve(mu_peak=1.4, peak_slip=0.10, locked_ratio=0.78, load_sensitivity=0.12)
+MU09 = TyreCurve(mu_peak=0.9, peak_slip=0.12, locked_ratio=0.82)
 MU08_WET = TyreCurve(mu_peak=0.8, peak_slip=0.10, locked_ratio=0.8)
 
 # The trigger falls between samples (cruise times off the sample grids). Truth mean
@@ -82,6 +83,7 @@ CASES: dict[str, CaseSpec] = {c.name: c for c in (
     CaseSpec(name="ebs80_mu12_axle", speed_kmh=80.0, tyre=MU12, cruise_s=2.0137),
     CaseSpec(name="ebs80_mu14_wheel", speed_kmh=80.0, tyre=MU14, brake_layout="wheel", cruise_s=1.9871),
     CaseSpec(name="ebs80_mu14_slide08", speed_kmh=80.0, tyre=MU14_HIGH_SLIDE, cruise_s=2.0213),
+    CaseSpec(name="ebs80_mu14_slide078_wheel", speed_kmh=80.0, tyre=MU14_SLIDE078, brake_layout="wheel", cruise_s=2.0041),
     CaseSpec(name="ebs120_coast_mu12", speed_kmh=120.0, tyre=MU12, coast_s=1.5, cruise_s=1.0077),
     CaseSpec(name="ebs40_mu12", speed_kmh=40.0, tyre=MU12, cruise_s=1.9923),
     CaseSpec(name="ebs40_mu09", speed_kmh=40.0, tyre=MU09, cruise_s=2.0051, brake_layout="wheel"),
@@ -107,6 +109,7 @@ def _faults() -> dict[str, FaultSpec]:
         "imu_scale+3%": f.with_(name="imu_scale+3%", imu_scale=0.03),
         "imu_scale-3%": f.with_(name="imu_scale-3%", imu_scale=-0.03),
         "imu_scale+1.5%": f.with_(name="imu_scale+1.5%", imu_scale=0.015),
+        "imu_scale-1.5%": f.with_(name="imu_scale-1.5%", imu_scale=-0.015),
         "imu_scale+2%": f.with_(name="imu_scale+2%", imu_scale=0.02),
         "imu_scale-2%": f.with_(name="imu_scale-2%", imu_scale=-0.02),
         "imu_bias+0.3": f.with_(name="imu_bias+0.3", imu_bias_mps2=0.3),
@@ -161,11 +164,13 @@ CI_MATRIX = (
     ("ebs80_mu14_wheel", "imu_scale+2%"),
     ("ebs80_mu14_wheel", "radius-2%"),
     ("ebs80_mu14_slide08", "imu_scale-2%"),
-    ("ebs80_mu14_slide08", "imu_bias+0.3"),
+    ("ebs80_mu14_slide078_wheel", "imu_scale-1.5%"),
+    ("ebs80_mu14_slide078_wheel", "imu_bias+0.3"),
     ("ebs120_coast_mu12", "nominal"),
     ("ebs120_coast_mu12", "imu_pitch-2deg"),
     ("ebs40_mu12", "latency20ms"),
     ("ebs40_mu09", "rates_low"),
+    ("ebs40_mu09", "latency_mixed"),
     ("ebs60_mu14_sharp_wheel", "jitter"),
     ("ebs60_mu14_sharp_wheel", "dropouts"),
     ("ebs80_mu10_flat_lowp", "clock_offset"),
@@ -177,7 +182,7 @@ CI_MATRIX = (
 
 
 def matrix(level: str = "ci") -> list[tuple[CaseSpec, FaultSpec, int]]:
-    """(case, faults, seed) to run. ``ci``: 18 pairs, each fault type at least once; ``full``:
+    """(case, faults, seed) to run. ``ci``: 20 pairs, each fault type at least once; ``full``:
     every case with every fault (corners included), seeds 1 and 2 for the nominal timing."""
     if level == "ci":
         return [(CASES[c], FAULTS[f], 1 + k) for k, (c, f) in enumerate(CI_MATRIX)]
