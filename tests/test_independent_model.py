@@ -295,3 +295,20 @@ def test_bench_shares_no_code_with_brakelab_model_or_estimator():
                 if n.startswith("brakelab"):
                     assert path.name == "score.py", f"{path.name} imports {n}"
                     assert not n.startswith(("brakelab.physics", "brakelab.simulation")), f"{path.name} imports {n}"
+
+
+def test_brakelab_analyse_reads_both_formats(case):
+    """``brakelab analyse`` (the CLI) on the brakelab log and on the bag with its mapping and vehicle file."""
+    import json
+
+    from typer.testing import CliRunner
+
+    from brakelab.cli.main import app
+
+    runner = CliRunner()
+    for args in ([str(case.brakelab_log)],
+                 [str(case.ros_bag), "--mapping", str(case.mapping), "--vehicle", str(case.vehicle_file)]):
+        result = runner.invoke(app, ["analyse", *args, "--format", "json"])
+        assert result.exit_code == 0, result.output
+        doc = json.loads(result.output)
+        assert len(doc["events"]) == 1 and doc["events"][0]["trigger"] == "ebs", args

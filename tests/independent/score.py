@@ -30,6 +30,8 @@ MU_REL_TARGET = 0.05       # observable peak within 5 %
 MU_Z_P99 = 3.0             # |err|/std <= 3 for 99 % of observable cases ...
 MU_Z_MAX = 5.0             # ... never above 5
 MU_BOUND_OVER = 0.02       # a not-observable lower bound never above the truth by more than 2 %
+TARGETS = {**REL_TARGETS, "reaction_time_s": REACTION_TARGET_S, "mu_peak_rel": MU_REL_TARGET, "mu_z_p99": MU_Z_P99,
+           "mu_z_max": MU_Z_MAX, "mu_bound_over": MU_BOUND_OVER}
 
 
 @dataclass(frozen=True)
