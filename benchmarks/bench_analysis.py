@@ -32,7 +32,6 @@ PASS/MISS column and the case that is worst.
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 import tempfile
 import time
@@ -136,23 +135,11 @@ def accuracy(campaigns: list[str], folder: Path) -> None:
               f"{c.get('mu_truth', float('nan')):7.3f} {mu_err:>8s} {m.get('mu_observable')}")
 
 
-def _fmt_pct(x) -> str:
-    return "n/a" if x is None else f"{100 * x:+.2f} %"
-
-
-def _worst(rows, key):
-    """(worst |value| row, count of rows without a value) of ``key(row)``."""
-    vals = [(abs(key(r)), r) for r in rows if key(r) is not None]
-    missing = sum(1 for r in rows if key(r) is None)
-    return (max(vals, key=lambda p: p[0]) if vals else None), missing
-
-
-def foreign(level: str, formats: tuple[str, ...], folder: Path) -> list[dict]:
+def foreign(level: str, formats: tuple[str, ...], folder: Path, reuse: bool = False) -> list[dict]:
     """Run brakelab on the independent bench's matrix; print per-log rows and the worst-case table."""
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-    from independent import make_case, matrix
-    from independent.score import (MU_BOUND_OVER, MU_REL_TARGET, MU_Z_MAX, MU_Z_P99, REACTION_TARGET_S, REL_TARGETS,
-                                   score_case)
+    from independent import matrix
+    from independent.score import score_matrix, worst_case
 
     runs = matrix(level)
     print(f"independent bench, level {level}: {len(runs)} cases x {len(formats)} formats")
@@ -160,89 +147,32 @@ def foreign(level: str, formats: tuple[str, ...], folder: Path) -> list[dict]:
             f"{'mu est':>6s} {'std':>6s} {'mu true':>7s} {'obs':>3s} {'z':>5s}  misses")
     print(head)
     print("-" * len(head))
-    rows = []
     t0 = time.perf_counter()
-    for spec, faults, seed in runs:
-        case = make_case(spec, faults, seed, folder)
-        for fmt in formats:
-            try:
-                r = score_case(case, fmt)
-            except Exception as exc:  # noqa: BLE001 - a crash is a result of the bench, reported per case
-                r = {"case": case.name, "format": fmt, "errors": {}, "mu": {}, "verdicts": [], "event": None,
-                     "misses": [f"error: {type(exc).__name__}: {exc}"[:120]], "reaction_allowance_s": 0.0}
-            r["truth"] = case.truth
-            rows.append(r)
-            e, mu = r["errors"], r["mu"]
 
-            def p(k):
-                return "-" if e.get(k) is None else f"{100 * e[k]:+.2f}"
+    def show(r: dict) -> None:
+        e, mu = r["errors"], r["mu"]
 
-            rt = "-" if e.get("reaction_time_s") is None else f"{1e3 * e['reaction_time_s']:+.1f}"
-            z = mu.get("z")
-            print(f"{case.name[:62]:62s} {fmt:8s} {p('stopping_distance_m'):>7s} {p('mfdd_mps2'):>7s} "
-                  f"{p('time_to_stop_s'):>7s} {p('mean_decel_mps2'):>7s} {rt:>8s} "
-                  f"{'-' if mu.get('est') is None else format(mu['est'], '.3f'):>6s} "
-                  f"{'-' if mu.get('std') is None else format(mu['std'], '.3f'):>6s} {mu.get('truth', float('nan')):7.3f} "
-                  f"{'yes' if mu.get('observable') else 'no':>3s} {'-' if z is None else format(z, '.1f'):>5s}  "
-                  f"{', '.join(r['misses']) or '-'}", flush=True)
+        def p(k):
+            return "-" if e.get(k) is None else f"{100 * e[k]:+.2f}"
+
+        rt = "-" if e.get("reaction_time_s") is None else f"{1e3 * e['reaction_time_s']:+.1f}"
+        z = mu.get("z")
+        print(f"{r['case'][:62]:62s} {r['format']:8s} {p('stopping_distance_m'):>7s} {p('mfdd_mps2'):>7s} "
+              f"{p('time_to_stop_s'):>7s} {p('mean_decel_mps2'):>7s} {rt:>8s} "
+              f"{'-' if mu.get('est') is None else format(mu['est'], '.3f'):>6s} "
+              f"{'-' if mu.get('std') is None else format(mu['std'], '.3f'):>6s} {mu.get('truth', float('nan')):7.3f} "
+              f"{'yes' if mu.get('observable') else 'no':>3s} {'-' if z is None else format(z, '.1f'):>5s}  "
+              f"{', '.join(r['misses']) or '-'}", flush=True)
+
+    rows = score_matrix(level, folder, formats, reuse=reuse, on_row=show)
     print(f"({time.perf_counter() - t0:.0f} s)")
-    # worst case per quantity
     print()
     print(f"WORST CASE over {len(rows)} analysed logs ({len(runs)} cases x {', '.join(formats)})")
     head = f"{'quantity':34s} {'target':34s} {'worst':>22s} {'result':6s} worst case"
     print(head)
     print("-" * len(head))
-
-    def line(quantity, target, worst_text, ok, where):
-        print(f"{quantity:34s} {target:34s} {worst_text:>22s} {'PASS' if ok else 'MISS':6s} {where}")
-
-    def where(r):
-        return f"{r['case']} [{r['format']}]"
-
-    labels = {"stopping_distance_m": "stopping distance", "mfdd_mps2": "MFDD", "time_to_stop_s": "time to stop",
-              "mean_decel_mps2": "mean deceleration"}
-    for name, target in REL_TARGETS.items():
-        w, missing = _worst(rows, lambda r, n=name: r["errors"].get(n))
-        text = "n/a" if w is None else f"{100 * w[0]:.2f} %" + (f" ({missing} n/a)" if missing else "")
-        line(labels[name], f"|err| <= {100 * target:.1f} %", text, w is not None and w[0] <= target and not missing,
-             "-" if w is None else where(w[1]))
-    # reaction time: against each log's own allowance
-    rt = [(abs(r["errors"]["reaction_time_s"]) - r["reaction_allowance_s"], r) for r in rows
-          if r["errors"].get("reaction_time_s") is not None]
-    missing = sum(1 for r in rows if r["errors"].get("reaction_time_s") is None)
-    if rt:
-        m, r = max(rt, key=lambda p: p[0])
-        text = f"{1e3 * abs(r['errors']['reaction_time_s']):.1f} ms (allow {1e3 * r['reaction_allowance_s']:.0f})"
-        line("reaction time", f"|err| <= {1e3 * REACTION_TARGET_S:.0f} ms + half EBS period", text + (f" ({missing} n/a)" if missing else ""),
-             m <= 0 and not missing, where(r))
-    else:
-        line("reaction time", f"|err| <= {1e3 * REACTION_TARGET_S:.0f} ms + half EBS period", "n/a", False, "-")
-    obs = [r for r in rows if r["mu"].get("observable")]
-    w, _ = _worst(obs, lambda r: r["mu"].get("rel_err"))
-    line(f"peak mu, observable ({len(obs)} logs)", f"|err| <= {100 * MU_REL_TARGET:.0f} %",
-         "none observable" if w is None else f"{100 * w[0]:.2f} %", w is None or w[0] <= MU_REL_TARGET,
-         "-" if w is None else where(w[1]))
-    zs = sorted((r["mu"]["z"], where(r)) for r in obs if r["mu"].get("z") is not None)
-    if zs:
-        k99 = min(len(zs) - 1, math.ceil(0.99 * len(zs)) - 1)
-        line("peak mu, observable: |err|/std", f"p99 <= {MU_Z_P99:g}", f"p99 {zs[k99][0]:.1f}", zs[k99][0] <= MU_Z_P99, zs[k99][1])
-        line("peak mu, observable: |err|/std", f"max <= {MU_Z_MAX:g}", f"max {zs[-1][0]:.1f}", zs[-1][0] <= MU_Z_MAX, zs[-1][1])
-    not_obs = [r for r in rows if r["event"] is not None and not r["mu"].get("observable") and r["mu"].get("rel_err") is not None]
-    if not_obs:
-        r = max(not_obs, key=lambda r: r["mu"]["rel_err"])
-        line(f"peak mu, not observable ({len(not_obs)} logs)", f"bound <= truth + {100 * MU_BOUND_OVER:.0f} %",
-             f"{100 * r['mu']['rel_err']:+.2f} %", r["mu"]["rel_err"] <= MU_BOUND_OVER, where(r))
-    else:
-        line("peak mu, not observable (0 logs)", f"bound <= truth + {100 * MU_BOUND_OVER:.0f} %", "-", True, "-")
-    verdicts = [(v, r) for r in rows for v in r["verdicts"]]
-    bad = [(v, r) for v, r in verdicts if not v["ok"]]
-    no_event = [r for r in rows if r["event"] is None]
-    text = f"{len(bad)} of {len(verdicts)} wrong"
-    detail = "-" if not bad else (f"{bad[0][0]['metric']} {bad[0][0]['status']} (truth {bad[0][0]['truth']:.3g}: "
-                                  f"{bad[0][0]['truth_status']}) {where(bad[0][1])}")
-    line("criterion verdicts vs truth", "differ only if marginal (2 std)", text, not bad, detail)
-    line("logs analysed (an event found)", "all", f"{len(rows) - len(no_event)} of {len(rows)}", not no_event,
-         "-" if not no_event else where(no_event[0]))
+    for w in worst_case(rows):
+        print(f"{w['quantity']:34s} {w['target']:34s} {w['worst']:>22s} {'PASS' if w['ok'] else 'MISS':6s} {w['where']}")
     return rows
 
 
@@ -255,12 +185,13 @@ def main() -> None:
     ap.add_argument("--foreign", action="store_true", help="judge brakelab on the independent bench's logs (issue 9)")
     ap.add_argument("--level", choices=("ci", "full"), default="ci", help="matrix of --foreign")
     ap.add_argument("--format", choices=("brakelab", "ros2", "both"), default="both", help="log format(s) of --foreign")
-    ap.add_argument("--keep", help="with --foreign: write the cases' logs into this folder (kept)")
+    ap.add_argument("--keep", help="with --foreign: write the cases' logs into this folder (kept, and reused by the "
+                                   "next run when made by the same bench sources)")
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         if args.foreign:
             formats = ("brakelab", "ros2") if args.format == "both" else (args.format,)
-            foreign(args.level, formats, Path(args.keep) if args.keep else Path(tmp))
+            foreign(args.level, formats, Path(args.keep) if args.keep else Path(tmp), reuse=bool(args.keep))
         elif args.accuracy:
             accuracy(args.campaign, Path(tmp))
         else:

@@ -312,3 +312,13 @@ def test_brakelab_analyse_reads_both_formats(case):
         assert result.exit_code == 0, result.output
         doc = json.loads(result.output)
         assert len(doc["events"]) == 1 and doc["events"][0]["trigger"] == "ebs", args
+
+
+def test_make_case_reuses_only_the_same_case(tmp_path):
+    spec, f = CASES["ebs40_mu12"], FAULTS["nominal"]
+    a = make_case(spec, f, 3, tmp_path)
+    stamp = a.brakelab_log.stat().st_mtime_ns
+    b = make_case(spec, f, 3, tmp_path, reuse=True)
+    assert b.brakelab_log.stat().st_mtime_ns == stamp and b.truth == a.truth
+    c = make_case(spec, f.with_(imu_scale=0.01), 3, tmp_path, reuse=True)  # same name, other faults: remade
+    assert c.brakelab_log.stat().st_mtime_ns != stamp and c.truth == a.truth

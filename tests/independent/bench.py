@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import json
 import re
 from dataclasses import dataclass, field
@@ -38,16 +39,37 @@ class Case:
                 "truth": self.truth, "time_zero_s": self.time_zero_s}
 
 
+def source_hash() -> str:
+    """Hash of the bench's own sources (model, faults, writers, bench): a reused case must come
+    from the same code."""
+    h = hashlib.sha256()
+    for name in ("model.py", "faults.py", "writers.py", "bench.py"):
+        h.update((Path(__file__).parent / name).read_bytes())
+    return h.hexdigest()[:16]
+
+
 def _slug(text: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.-]+", "_", text).strip("_")
 
 
 def make_case(spec: CaseSpec, faults: FaultSpec, seed: int, folder: str | Path, *, keep_run: bool = False,
-              truth_topic: bool = True) -> Case:
-    """Simulate ``spec`` with the model, apply ``faults`` (seeded), write both logs into ``folder``."""
+              truth_topic: bool = True, reuse: bool = False) -> Case:
+    """Simulate ``spec`` with the model, apply ``faults`` (seeded), write both logs into ``folder``.
+    ``reuse``: return the case already in ``folder`` when it was made from the same spec, faults,
+    seed and bench sources (the logs do not depend on brakelab: an estimator can be rerun on them)."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     name = _slug(f"{spec.name}__{faults.name}__s{seed}")
+    files = {k: folder / f"{name}{ext}" for k, ext in (("bl", ".mcap"), ("bag", ".ros2.mcap"), ("map", ".mapping.yaml"),
+                                                          ("veh", ".vehicle.yaml"), ("json", ".case.json"))}
+    if reuse and not keep_run and all(p.exists() for p in files.values()):
+        old = json.loads(files["json"].read_text())
+        new = json.loads(json.dumps({"spec": spec.as_dict(), "faults": faults.as_dict(), "seed": seed,
+                                     "source": source_hash(), "truth_topic": truth_topic}, default=str))
+        if {k: old.get(k) for k in new} == new:
+            return Case(name=name, spec=spec, faults=faults, seed=seed, folder=folder, brakelab_log=files["bl"],
+                        ros_bag=files["bag"], mapping=files["map"], vehicle_file=files["veh"], truth=old["truth"],
+                        time_zero_s=old["time_zero_s"])
     run = model.simulate_case(spec)
     samples = apply_faults(run, faults, seed)
     desc = vehicle_description(spec, faults)
@@ -60,7 +82,8 @@ def make_case(spec: CaseSpec, faults: FaultSpec, seed: int, folder: str | Path, 
                 mapping=mapping, vehicle_file=veh, truth=run.metrics,
                 time_zero_s={"brakelab": 0.0, "ros2": first_ros, "ros2_epoch_ns": ROS_START_NS},
                 run=run if keep_run else None)
-    (folder / f"{name}.case.json").write_text(json.dumps(case.summary(), indent=1, default=str))
+    files["json"].write_text(json.dumps(case.summary() | {"source": source_hash(), "truth_topic": truth_topic},
+                                        indent=1, default=str))
     return case
 
 

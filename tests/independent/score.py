@@ -151,3 +151,95 @@ def score_case(case: Case, fmt: str = "brakelab", result=None) -> dict[str, Any]
     out["verdicts"] = judge_verdicts(m, ev.unavailable, truth)
     out["misses"] += [f"verdict {v['metric']}" for v in out["verdicts"] if not v["ok"]]
     return out
+
+
+def _where(r: dict) -> str:
+    return f"{r['case']} [{r['format']}]"
+
+
+def worst_case(rows: list[dict]) -> list[dict]:
+    """The worst case per quantity of ``score_case`` rows, against the targets: a list of
+    ``{quantity, target, worst (text), value (number or None), ok, where}``. A quantity that a
+    log does not produce counts against its target (``n/a``)."""
+    out = []
+
+    def put(quantity, target, text, value, ok, where):
+        out.append({"quantity": quantity, "target": target, "worst": text, "value": value, "ok": bool(ok), "where": where})
+
+    labels = {"stopping_distance_m": "stopping distance", "mfdd_mps2": "MFDD", "time_to_stop_s": "time to stop",
+              "mean_decel_mps2": "mean deceleration"}
+    for name, target in REL_TARGETS.items():
+        vals = [(abs(r["errors"][name]), r) for r in rows if r["errors"].get(name) is not None]
+        missing = len(rows) - len(vals)
+        w = max(vals, key=lambda p: p[0]) if vals else None
+        text = "n/a" if w is None else f"{100 * w[0]:.2f} %" + (f" ({missing} n/a)" if missing else "")
+        put(labels[name], f"|err| <= {100 * target:.1f} %", text, None if w is None else w[0],
+            w is not None and w[0] <= target and not missing, "-" if w is None else _where(w[1]))
+    rt = [(abs(r["errors"]["reaction_time_s"]) - r["reaction_allowance_s"], r) for r in rows
+          if r["errors"].get("reaction_time_s") is not None]
+    missing = len(rows) - len(rt)
+    target = f"|err| <= {1e3 * REACTION_TARGET_S:.0f} ms + half EBS period"
+    if rt:
+        m, r = max(rt, key=lambda p: p[0])
+        text = f"{1e3 * abs(r['errors']['reaction_time_s']):.1f} ms (allow {1e3 * r['reaction_allowance_s']:.0f})"
+        put("reaction time", target, text + (f" ({missing} n/a)" if missing else ""), abs(r["errors"]["reaction_time_s"]),
+            m <= 0 and not missing, _where(r))
+    else:
+        put("reaction time", target, "n/a", None, False, "-")
+    obs = [r for r in rows if r["mu"].get("observable")]
+    vals = [(abs(r["mu"]["rel_err"]), r) for r in obs if r["mu"].get("rel_err") is not None]
+    w = max(vals, key=lambda p: p[0]) if vals else None
+    put(f"peak mu, observable ({len(obs)} logs)", f"|err| <= {100 * MU_REL_TARGET:.0f} %",
+        "none observable" if w is None else f"{100 * w[0]:.2f} %", None if w is None else w[0],
+        w is None or w[0] <= MU_REL_TARGET, "-" if w is None else _where(w[1]))
+    zs = sorted((r["mu"]["z"], _where(r)) for r in obs if r["mu"].get("z") is not None)
+    if zs:
+        k99 = min(len(zs) - 1, math.ceil(0.99 * len(zs)) - 1)
+        put("peak mu, observable: |err|/std", f"p99 <= {MU_Z_P99:g}", f"p99 {zs[k99][0]:.1f}", zs[k99][0],
+            zs[k99][0] <= MU_Z_P99, zs[k99][1])
+        put("peak mu, observable: |err|/std", f"max <= {MU_Z_MAX:g}", f"max {zs[-1][0]:.1f}", zs[-1][0],
+            zs[-1][0] <= MU_Z_MAX, zs[-1][1])
+    bounds = [r for r in rows if r["event"] is not None and not r["mu"].get("observable") and r["mu"].get("rel_err") is not None]
+    target = f"bound <= truth + {100 * MU_BOUND_OVER:.0f} %"
+    if bounds:
+        r = max(bounds, key=lambda r: r["mu"]["rel_err"])
+        put(f"peak mu, not observable ({len(bounds)} logs)", target, f"{100 * r['mu']['rel_err']:+.2f} %", r["mu"]["rel_err"],
+            r["mu"]["rel_err"] <= MU_BOUND_OVER, _where(r))
+    else:
+        put("peak mu, not observable (0 logs)", target, "-", None, True, "-")
+    verdicts = [(v, r) for r in rows for v in r["verdicts"]]
+    bad = [(v, r) for v, r in verdicts if not v["ok"]]
+    detail = "-" if not bad else (f"{bad[0][0]['metric']} {bad[0][0]['status']} (truth {bad[0][0]['truth']:.3g}: "
+                                  f"{bad[0][0]['truth_status']}) {_where(bad[0][1])}")
+    put("criterion verdicts vs truth", "differ only if marginal (2 std)", f"{len(bad)} of {len(verdicts)} wrong", len(bad),
+        not bad, detail)
+    no_event = [r for r in rows if r["event"] is None]
+    put("logs analysed (an event found)", "all", f"{len(rows) - len(no_event)} of {len(rows)}", len(no_event), not no_event,
+        "-" if not no_event else _where(no_event[0]))
+    return out
+
+
+def score_matrix(level: str = "ci", folder=None, formats: tuple[str, ...] = FORMATS, *, reuse: bool = True,
+                 on_row=None) -> list[dict]:
+    """``score_case`` of every case of ``matrix(level)`` in every format: the rows for
+    :func:`worst_case`. Cases are made in ``folder`` (reused when already made by the same bench
+    sources); ``on_row(row)`` is called as each row is ready. A crash of the analysis is a
+    row with the error in ``misses``. Each row also holds the case's ``truth``."""
+    from pathlib import Path
+
+    from .bench import make_case, matrix
+
+    rows = []
+    for spec, faults, seed in matrix(level):
+        case = make_case(spec, faults, seed, Path(folder), reuse=reuse)
+        for fmt in formats:
+            try:
+                r = score_case(case, fmt)
+            except Exception as exc:  # noqa: BLE001 - a crash is a result of the bench, reported per case
+                r = {"case": case.name, "format": fmt, "errors": {}, "mu": {}, "verdicts": [], "event": None,
+                     "misses": [f"error: {type(exc).__name__}: {exc}"[:160]], "reaction_allowance_s": 0.0, "warnings": []}
+            r["truth"] = case.truth
+            rows.append(r)
+            if on_row is not None:
+                on_row(r)
+    return rows

@@ -13,7 +13,6 @@ from pathlib import Path
 
 import numpy as np
 import yaml
-from mcap.records import Schema  # noqa: F401  (the record types the writer produces)
 from mcap.writer import CompressionType, Writer
 
 from . import model
