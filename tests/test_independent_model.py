@@ -174,6 +174,12 @@ def test_faults_scale_bias_mounting_radius(ebs80):
     assert abs(ebs80["pitch_rad"][0]) < 1e-3 and np.ptp(ebs80["pitch_rad"][ebs80["t_s"] < 1.5]) < 1e-9
     np.testing.assert_allclose(s["imu"].values["ax"][cruise], 1.03 * -G_MPS2 * math.sin(theta) - 0.3, atol=1e-7)
     np.testing.assert_allclose(s["imu"].values["az"][cruise], 1.03 * G_MPS2 * math.cos(theta), atol=1e-7)
+    # an IMU 0.3 m above the pitch axis adds 0.3 m x the pitch acceleration
+    lever = apply_faults(ebs80, QUIET.with_(imu_height_m=0.3), 1)["imu"]
+    plain = apply_faults(ebs80, QUIET, 1)["imu"]
+    expected = plain.values["ax"] + 0.3 * np.interp(plain.t_s, ebs80["t_s"], ebs80["pitch_acc_radps2"])
+    np.testing.assert_allclose(lever.values["ax"], expected, atol=1e-9)
+    assert np.max(np.abs(lever.values["ax"] - plain.values["ax"])) > 0.1
     w = s["wheel"]
     v0 = CASES["ebs80_mu12_axle"].speed_kmh / 3.6
     np.testing.assert_allclose(w.values["fl"][w.t_s < 1.5], v0 / model.WHEEL_RADIUS_M / 1.02, atol=1e-9)
@@ -209,9 +215,10 @@ def test_matrix_levels():
     assert 12 <= len(ci) <= 20 and len(full) > 300
     # every fault type of the issue appears in CI
     names = {f.name for _, f, _ in ci}
-    for kind in ("imu_scale", "imu_bias", "imu_pitch", "radius", "latency", "rates", "jitter", "dropouts", "clock_offset",
-                 "quantum", "ebs10hz", "joint_order", "corner"):
+    for kind in ("imu_scale", "imu_bias", "imu_pitch", "imu_height", "radius", "latency", "rates", "jitter", "dropouts", "clock_offset",
+                 "quantum", "ebs10hz", "corner"):
         assert any(kind in n for n in names), kind
+    assert any(f.joint_order != WHEELS for _, f, _ in ci)
     assert {f.name for _, f, _ in full} == set(FAULTS)
     with pytest.raises(ValueError):
         matrix("huge")

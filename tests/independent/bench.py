@@ -139,6 +139,7 @@ def _faults() -> dict[str, FaultSpec]:
         "imu_bias-0.3": f.with_(name="imu_bias-0.3", imu_bias_mps2=-0.3),
         "imu_pitch+2deg": f.with_(name="imu_pitch+2deg", imu_pitch_deg=2.0),
         "imu_pitch-2deg": f.with_(name="imu_pitch-2deg", imu_pitch_deg=-2.0),
+        "imu_height0.3m": f.with_(name="imu_height0.3m", imu_height_m=0.3),
         "radius+2%": f.with_(name="radius+2%", radius_err=(0.02,) * 4),
         "radius-2%": f.with_(name="radius-2%", radius_err=(-0.02,) * 4),
         "latency20ms": f.with_(name="latency20ms", imu=Timing(500.0, latency_s=0.02, quantum=0.002),
@@ -191,6 +192,7 @@ CI_MATRIX = (
     ("ebs80_mu14_slide078_wheel", "imu_bias+0.3"),
     ("ebs120_coast_mu12", "nominal"),
     ("ebs120_coast_mu12", "imu_pitch-2deg"),
+    ("ebs60_mu14_sharp_wheel", "imu_height0.3m"),
     ("ebs40_mu12", "latency20ms"),
     ("ebs40_mu09", "rates_low"),
     ("ebs40_mu09", "latency_mixed"),
@@ -199,7 +201,6 @@ CI_MATRIX = (
     ("ebs80_mu10_flat_lowp", "clock_offset"),
     ("ebs80_mu12_lowp_slowramp", "coarse_quantum"),
     ("ebs80_mu08_wet", "ebs10hz"),
-    ("ebs80_mu08_wet", "joint_order"),
     ("ebs120_coast_mu14_wheel", "corner_scale+3%_bias+0.3_radius-2%"),
 )
 

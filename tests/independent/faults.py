@@ -42,6 +42,7 @@ class FaultSpec:
     imu_scale: float = 0.0          # relative gain error of the accelerometer (both axes)
     imu_bias_mps2: float = 0.0      # longitudinal accelerometer bias
     imu_pitch_deg: float = 0.0      # mounting pitch of the IMU, nose down positive
+    imu_height_m: float = 0.0       # IMU above the body's pitch axis: sees the pitch acceleration x height
     radius_err: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)  # true rolling radius / nominal - 1
     imu: Timing = Timing(500.0, quantum=0.002)
     wheel: Timing = Timing(200.0, quantum=0.01)
@@ -118,7 +119,7 @@ def apply_faults(run: Run, faults: FaultSpec, seed: int) -> dict[str, Samples]:
     tv = t - tm.latency_s
     a = truth_at("a_mps2", tv)
     th = truth_at("pitch_rad", tv) + math.radians(faults.imu_pitch_deg)
-    ax = a * np.cos(th) - G_MPS2 * np.sin(th)
+    ax = a * np.cos(th) - G_MPS2 * np.sin(th) + faults.imu_height_m * truth_at("pitch_acc_radps2", tv)
     az = a * np.sin(th) + G_MPS2 * np.cos(th)
     gain = 1.0 + faults.imu_scale
     ax = gain * ax + faults.imu_bias_mps2 + rng.normal(0.0, faults.accel_noise_mps2, len(t))

@@ -219,6 +219,20 @@ def worst_case(rows: list[dict]) -> list[dict]:
     return out
 
 
+def score_named(case: str, fault: str = "nominal", seed: int = 1, fmt: str = "ros2", folder=None) -> dict[str, Any]:
+    """One named case of ``CASES`` with one fault of ``FAULTS`` through brakelab: ``score_case``
+    (made in ``folder``, or a temporary folder removed afterwards)."""
+    import tempfile
+    from pathlib import Path
+
+    from .bench import CASES, FAULTS, make_case
+
+    if folder is None:
+        with tempfile.TemporaryDirectory() as tmp:
+            return score_case(make_case(CASES[case], FAULTS[fault], seed, Path(tmp)), fmt)
+    return score_case(make_case(CASES[case], FAULTS[fault], seed, Path(folder), reuse=True), fmt)
+
+
 def score_matrix(level: str = "ci", folder=None, formats: tuple[str, ...] = FORMATS, *, reuse: bool = True,
                  on_row=None) -> list[dict]:
     """``score_case`` of every case of ``matrix(level)`` in every format: the rows for
