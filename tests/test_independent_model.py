@@ -199,6 +199,10 @@ def test_faults_timing(ebs80):
     base = apply_faults(ebs80, QUIET, 3)["imu"]
     np.testing.assert_allclose(t_meas, base.t_s, atol=1e-12)
     np.testing.assert_allclose(s["imu"].values["ax"], np.interp(t_meas - 0.02, base.t_s, base.values["ax"]), atol=0.05)
+    # a hall sensor's cut-off: 0 below 3 rad/s, the speed above
+    cut = apply_faults(ebs80, QUIET.with_(wheel_cutoff_radps=3.0), 3)["wheel"].values["rl"]
+    full = apply_faults(ebs80, QUIET, 3)["wheel"].values["rl"]
+    assert np.array_equal(cut, np.where(full < 3.0, 0.0, full)) and np.any((full > 0) & (full < 3.0))
     # two 50 ms dropouts of the wheel speeds
     gaps = np.diff(s["wheel"].t_s)
     assert 1 <= int(np.sum(gaps > 0.015)) <= 2 and gaps.max() >= 0.05

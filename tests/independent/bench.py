@@ -165,6 +165,7 @@ def _faults() -> dict[str, FaultSpec]:
                                   pressure=Timing(500.0, quantum=1.0)),
         "ebs10hz": f.with_(name="ebs10hz", ebs=Timing(10.0, phase_s=0.037)),
         "joint_order": f.with_(name="joint_order", joint_order=REORDERED),
+        "wheel_cutoff": f.with_(name="wheel_cutoff", wheel_cutoff_radps=3.0),
     }
     # worst corners: everyday calibration errors together, with the timing of a slow stack
     slow = dict(imu=Timing(200.0, latency_s=0.01, jitter_s=0.0005, quantum=0.005, dropouts=1),

@@ -53,6 +53,7 @@ class FaultSpec:
     wheel_noise_radps: float = 0.05
     pressure_noise_bar: float = 0.3
     dropout_s: float = 0.05
+    wheel_cutoff_radps: float = 0.0  # a hall sensor reads 0 below this speed (too few teeth per sample)
     joint_order: tuple[str, str, str, str] = WHEELS  # name order of the JointState wheel speeds
 
     def as_dict(self) -> dict:
@@ -136,6 +137,7 @@ def apply_faults(run: Run, faults: FaultSpec, seed: int) -> dict[str, Samples]:
     for i, w in enumerate(WHEELS):
         om = truth_at(f"omega_{w}", tv) / (1.0 + faults.radius_err[i])
         om = om + rng.normal(0.0, faults.wheel_noise_radps, len(t)) * (om > 0.5)  # a hall sensor reads 0 at rest
+        om = np.where(om < faults.wheel_cutoff_radps, 0.0, om)
         vals[w] = _quantise(np.maximum(om, 0.0), tm.quantum)
     out["wheel"] = Samples(t + tm.clock_offset_s, vals)
     # line pressures
