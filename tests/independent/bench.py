@@ -49,7 +49,8 @@ def source_hash() -> str:
 
 
 def _slug(text: str) -> str:
-    return re.sub(r"[^A-Za-z0-9_.-]+", "_", text).strip("_")
+    """A file name of a case name: ``+`` -> ``p``, ``%`` -> ``pct`` (``+3%`` and ``-3%`` stay apart)."""
+    return re.sub(r"[^A-Za-z0-9_.-]+", "_", text.replace("+", "p").replace("%", "pct")).strip("_")
 
 
 def make_case(spec: CaseSpec, faults: FaultSpec, seed: int, folder: str | Path, *, keep_run: bool = False,
@@ -167,7 +168,8 @@ def _faults() -> dict[str, FaultSpec]:
         "joint_order": f.with_(name="joint_order", joint_order=REORDERED),
         "wheel_cutoff": f.with_(name="wheel_cutoff", wheel_cutoff_radps=3.0),
     }
-    # worst corners: everyday calibration errors together, with the timing of a slow stack
+    # worst corners: everyday calibration errors together, with the timing of a slow stack; the
+    # mounting pitch adds to the bias (a nose-down mount reads -g sin(2 deg) = -0.34 m/s^2)
     slow = dict(imu=Timing(200.0, latency_s=0.01, jitter_s=0.0005, quantum=0.005, dropouts=1),
                 wheel=Timing(100.0, latency_s=0.02, jitter_s=0.001, quantum=0.05, dropouts=1),
                 pressure=Timing(100.0, latency_s=0.01, quantum=0.5), ebs=Timing(10.0, phase_s=0.061))
@@ -175,7 +177,7 @@ def _faults() -> dict[str, FaultSpec]:
         for b in (0.3, -0.3):
             for rr in (0.02, -0.02):
                 nm = f"corner_scale{sc:+.0%}_bias{b:+.1f}_radius{rr:+.0%}"
-                out[nm] = f.with_(name=nm, imu_scale=sc, imu_bias_mps2=b, radius_err=(rr,) * 4, imu_pitch_deg=2.0 if b > 0 else -2.0,
+                out[nm] = f.with_(name=nm, imu_scale=sc, imu_bias_mps2=b, radius_err=(rr,) * 4, imu_pitch_deg=-2.0 if b > 0 else 2.0,
                                   joint_order=REORDERED, **slow)
     return out
 
