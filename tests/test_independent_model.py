@@ -174,6 +174,12 @@ def test_faults_scale_bias_mounting_radius(ebs80):
     assert abs(ebs80["pitch_rad"][0]) < 1e-3 and np.ptp(ebs80["pitch_rad"][ebs80["t_s"] < 1.5]) < 1e-9
     np.testing.assert_allclose(s["imu"].values["ax"][cruise], 1.03 * -G_MPS2 * math.sin(theta) - 0.3, atol=1e-7)
     np.testing.assert_allclose(s["imu"].values["az"][cruise], 1.03 * G_MPS2 * math.cos(theta), atol=1e-7)
+    # an IMU 0.3 m above the pitch axis adds 0.3 m x the pitch acceleration
+    lever = apply_faults(ebs80, QUIET.with_(imu_height_m=0.3), 1)["imu"]
+    plain = apply_faults(ebs80, QUIET, 1)["imu"]
+    expected = plain.values["ax"] + 0.3 * np.interp(plain.t_s, ebs80["t_s"], ebs80["pitch_acc_radps2"])
+    np.testing.assert_allclose(lever.values["ax"], expected, atol=1e-9)
+    assert np.max(np.abs(lever.values["ax"] - plain.values["ax"])) > 0.1
     w = s["wheel"]
     v0 = CASES["ebs80_mu12_axle"].speed_kmh / 3.6
     np.testing.assert_allclose(w.values["fl"][w.t_s < 1.5], v0 / model.WHEEL_RADIUS_M / 1.02, atol=1e-9)
@@ -193,6 +199,10 @@ def test_faults_timing(ebs80):
     base = apply_faults(ebs80, QUIET, 3)["imu"]
     np.testing.assert_allclose(t_meas, base.t_s, atol=1e-12)
     np.testing.assert_allclose(s["imu"].values["ax"], np.interp(t_meas - 0.02, base.t_s, base.values["ax"]), atol=0.05)
+    # a hall sensor's cut-off: 0 below 3 rad/s, the speed above
+    cut = apply_faults(ebs80, QUIET.with_(wheel_cutoff_radps=3.0), 3)["wheel"].values["rl"]
+    full = apply_faults(ebs80, QUIET, 3)["wheel"].values["rl"]
+    assert np.array_equal(cut, np.where(full < 3.0, 0.0, full)) and np.any((full > 0) & (full < 3.0))
     # two 50 ms dropouts of the wheel speeds
     gaps = np.diff(s["wheel"].t_s)
     assert 1 <= int(np.sum(gaps > 0.015)) <= 2 and gaps.max() >= 0.05
@@ -209,9 +219,10 @@ def test_matrix_levels():
     assert 12 <= len(ci) <= 20 and len(full) > 300
     # every fault type of the issue appears in CI
     names = {f.name for _, f, _ in ci}
-    for kind in ("imu_scale", "imu_bias", "imu_pitch", "radius", "latency", "rates", "jitter", "dropouts", "clock_offset",
-                 "quantum", "ebs10hz", "joint_order", "corner"):
+    for kind in ("imu_scale", "imu_bias", "imu_pitch", "imu_height", "radius", "latency", "rates", "jitter", "dropouts", "clock_offset",
+                 "quantum", "ebs10hz", "corner"):
         assert any(kind in n for n in names), kind
+    assert any(f.joint_order != WHEELS for _, f, _ in ci)
     assert {f.name for _, f, _ in full} == set(FAULTS)
     with pytest.raises(ValueError):
         matrix("huge")
@@ -295,3 +306,30 @@ def test_bench_shares_no_code_with_brakelab_model_or_estimator():
                 if n.startswith("brakelab"):
                     assert path.name == "score.py", f"{path.name} imports {n}"
                     assert not n.startswith(("brakelab.physics", "brakelab.simulation")), f"{path.name} imports {n}"
+
+
+def test_brakelab_analyse_reads_both_formats(case):
+    """``brakelab analyse`` (the CLI) on the brakelab log and on the bag with its mapping and vehicle file."""
+    import json
+
+    from typer.testing import CliRunner
+
+    from brakelab.cli.main import app
+
+    runner = CliRunner()
+    for args in ([str(case.brakelab_log)],
+                 [str(case.ros_bag), "--mapping", str(case.mapping), "--vehicle", str(case.vehicle_file)]):
+        result = runner.invoke(app, ["analyse", *args, "--format", "json"])
+        assert result.exit_code == 0, result.output
+        doc = json.loads(result.output)
+        assert len(doc["events"]) == 1 and doc["events"][0]["trigger"] == "ebs", args
+
+
+def test_make_case_reuses_only_the_same_case(tmp_path):
+    spec, f = CASES["ebs40_mu12"], FAULTS["nominal"]
+    a = make_case(spec, f, 3, tmp_path)
+    stamp = a.brakelab_log.stat().st_mtime_ns
+    b = make_case(spec, f, 3, tmp_path, reuse=True)
+    assert b.brakelab_log.stat().st_mtime_ns == stamp and b.truth == a.truth
+    c = make_case(spec, f.with_(imu_scale=0.01), 3, tmp_path, reuse=True)  # same name, other faults: remade
+    assert c.brakelab_log.stat().st_mtime_ns != stamp and c.truth == a.truth

@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import json
 import re
 from dataclasses import dataclass, field
@@ -38,16 +39,38 @@ class Case:
                 "truth": self.truth, "time_zero_s": self.time_zero_s}
 
 
+def source_hash() -> str:
+    """Hash of the bench's own sources (model, faults, writers, bench): a reused case must come
+    from the same code."""
+    h = hashlib.sha256()
+    for name in ("model.py", "faults.py", "writers.py", "bench.py"):
+        h.update((Path(__file__).parent / name).read_bytes())
+    return h.hexdigest()[:16]
+
+
 def _slug(text: str) -> str:
-    return re.sub(r"[^A-Za-z0-9_.-]+", "_", text).strip("_")
+    """A file name of a case name: ``+`` -> ``p``, ``%`` -> ``pct`` (``+3%`` and ``-3%`` stay apart)."""
+    return re.sub(r"[^A-Za-z0-9_.-]+", "_", text.replace("+", "p").replace("%", "pct")).strip("_")
 
 
 def make_case(spec: CaseSpec, faults: FaultSpec, seed: int, folder: str | Path, *, keep_run: bool = False,
-              truth_topic: bool = True) -> Case:
-    """Simulate ``spec`` with the model, apply ``faults`` (seeded), write both logs into ``folder``."""
+              truth_topic: bool = True, reuse: bool = False) -> Case:
+    """Simulate ``spec`` with the model, apply ``faults`` (seeded), write both logs into ``folder``.
+    ``reuse``: return the case already in ``folder`` when it was made from the same spec, faults,
+    seed and bench sources (the logs do not depend on brakelab: an estimator can be rerun on them)."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     name = _slug(f"{spec.name}__{faults.name}__s{seed}")
+    files = {k: folder / f"{name}{ext}" for k, ext in (("bl", ".mcap"), ("bag", ".ros2.mcap"), ("map", ".mapping.yaml"),
+                                                          ("veh", ".vehicle.yaml"), ("json", ".case.json"))}
+    if reuse and not keep_run and all(p.exists() for p in files.values()):
+        old = json.loads(files["json"].read_text())
+        new = json.loads(json.dumps({"spec": spec.as_dict(), "faults": faults.as_dict(), "seed": seed,
+                                     "source": source_hash(), "truth_topic": truth_topic}, default=str))
+        if {k: old.get(k) for k in new} == new:
+            return Case(name=name, spec=spec, faults=faults, seed=seed, folder=folder, brakelab_log=files["bl"],
+                        ros_bag=files["bag"], mapping=files["map"], vehicle_file=files["veh"], truth=old["truth"],
+                        time_zero_s=old["time_zero_s"])
     run = model.simulate_case(spec)
     samples = apply_faults(run, faults, seed)
     desc = vehicle_description(spec, faults)
@@ -60,7 +83,8 @@ def make_case(spec: CaseSpec, faults: FaultSpec, seed: int, folder: str | Path, 
                 mapping=mapping, vehicle_file=veh, truth=run.metrics,
                 time_zero_s={"brakelab": 0.0, "ros2": first_ros, "ros2_epoch_ns": ROS_START_NS},
                 run=run if keep_run else None)
-    (folder / f"{name}.case.json").write_text(json.dumps(case.summary(), indent=1, default=str))
+    files["json"].write_text(json.dumps(case.summary() | {"source": source_hash(), "truth_topic": truth_topic},
+                                        indent=1, default=str))
     return case
 
 
@@ -116,6 +140,7 @@ def _faults() -> dict[str, FaultSpec]:
         "imu_bias-0.3": f.with_(name="imu_bias-0.3", imu_bias_mps2=-0.3),
         "imu_pitch+2deg": f.with_(name="imu_pitch+2deg", imu_pitch_deg=2.0),
         "imu_pitch-2deg": f.with_(name="imu_pitch-2deg", imu_pitch_deg=-2.0),
+        "imu_height0.3m": f.with_(name="imu_height0.3m", imu_height_m=0.3),
         "radius+2%": f.with_(name="radius+2%", radius_err=(0.02,) * 4),
         "radius-2%": f.with_(name="radius-2%", radius_err=(-0.02,) * 4),
         "latency20ms": f.with_(name="latency20ms", imu=Timing(500.0, latency_s=0.02, quantum=0.002),
@@ -141,8 +166,10 @@ def _faults() -> dict[str, FaultSpec]:
                                   pressure=Timing(500.0, quantum=1.0)),
         "ebs10hz": f.with_(name="ebs10hz", ebs=Timing(10.0, phase_s=0.037)),
         "joint_order": f.with_(name="joint_order", joint_order=REORDERED),
+        "wheel_cutoff": f.with_(name="wheel_cutoff", wheel_cutoff_radps=3.0),
     }
-    # worst corners: everyday calibration errors together, with the timing of a slow stack
+    # worst corners: everyday calibration errors together, with the timing of a slow stack; the
+    # mounting pitch adds to the bias (a nose-down mount reads -g sin(2 deg) = -0.34 m/s^2)
     slow = dict(imu=Timing(200.0, latency_s=0.01, jitter_s=0.0005, quantum=0.005, dropouts=1),
                 wheel=Timing(100.0, latency_s=0.02, jitter_s=0.001, quantum=0.05, dropouts=1),
                 pressure=Timing(100.0, latency_s=0.01, quantum=0.5), ebs=Timing(10.0, phase_s=0.061))
@@ -150,7 +177,7 @@ def _faults() -> dict[str, FaultSpec]:
         for b in (0.3, -0.3):
             for rr in (0.02, -0.02):
                 nm = f"corner_scale{sc:+.0%}_bias{b:+.1f}_radius{rr:+.0%}"
-                out[nm] = f.with_(name=nm, imu_scale=sc, imu_bias_mps2=b, radius_err=(rr,) * 4, imu_pitch_deg=2.0 if b > 0 else -2.0,
+                out[nm] = f.with_(name=nm, imu_scale=sc, imu_bias_mps2=b, radius_err=(rr,) * 4, imu_pitch_deg=-2.0 if b > 0 else 2.0,
                                   joint_order=REORDERED, **slow)
     return out
 
@@ -168,6 +195,7 @@ CI_MATRIX = (
     ("ebs80_mu14_slide078_wheel", "imu_bias+0.3"),
     ("ebs120_coast_mu12", "nominal"),
     ("ebs120_coast_mu12", "imu_pitch-2deg"),
+    ("ebs60_mu14_sharp_wheel", "imu_height0.3m"),
     ("ebs40_mu12", "latency20ms"),
     ("ebs40_mu09", "rates_low"),
     ("ebs40_mu09", "latency_mixed"),
@@ -176,7 +204,6 @@ CI_MATRIX = (
     ("ebs80_mu10_flat_lowp", "clock_offset"),
     ("ebs80_mu12_lowp_slowramp", "coarse_quantum"),
     ("ebs80_mu08_wet", "ebs10hz"),
-    ("ebs80_mu08_wet", "joint_order"),
     ("ebs120_coast_mu14_wheel", "corner_scale+3%_bias+0.3_radius-2%"),
 )
 
