@@ -364,11 +364,13 @@ def _small_inverse(s: np.ndarray) -> np.ndarray:
     return np.linalg.inv(s)
 
 
-def vertical_scale(grid: Grid, calib: slice, bias_mps2: float = 0.0) -> float | None:
-    """The IMU's scale error seen on its vertical axis: at rest or cruising on a level road it
-    reads g (times cos of a mounting pitch of a few degrees: within 0.1 %) plus the declared bias
-    (vehicle ``sensors.imu_accel.bias``), so ``(mean(f_z) - bias)/g - 1`` over the cruise; None
-    without a vertical channel or cruise samples."""
+def vertical_scale(grid: Grid, calib: slice, bias_mps2: float = 0.0, gravity_x_mps2: float = 0.0) -> float | None:
+    """The IMU's scale error seen in gravity: cruising at a steady speed, the specific force in
+    the car's x-z plane is gravity alone, whatever the grade and the mounting pitch, so
+    ``|(gravity_x, mean(f_z) - bias)| / g - 1`` over the cruise; ``gravity_x_mps2`` the
+    longitudinal reading less the cruise's acceleration (the filter's offset b), ``bias`` the
+    declared one (vehicle ``sensors.imu_accel.bias``). None without a vertical channel or
+    cruise samples."""
     fz = grid.get("accel_z_mps2")
     if fz is None or calib.stop - calib.start < 10:
         return None
@@ -376,7 +378,19 @@ def vertical_scale(grid: Grid, calib: slice, bias_mps2: float = 0.0) -> float | 
     seg = seg[np.isfinite(seg)]
     if seg.size < 10:
         return None
-    return (float(np.mean(seg)) - bias_mps2) / G_MPS2 - 1.0
+    return float(np.hypot(gravity_x_mps2, float(np.mean(seg)) - bias_mps2)) / G_MPS2 - 1.0
+
+
+def _gravity_x(grid: Grid, v_wheel: np.ndarray, calib: slice, dt: float) -> float:
+    """The raw longitudinal reading over the cruise less the cruise's acceleration (the slope of
+    the wheels' speed): gravity's x component (grade and mounting pitch) and the x bias [m/s^2]."""
+    f = grid.get("accel_x_mps2")
+    v, fc = v_wheel[calib], f[calib]
+    ok = np.isfinite(v) & np.isfinite(fc)
+    if ok.sum() < 10:
+        return 0.0
+    slope = np.polyfit(np.arange(len(v))[ok] * dt, v[ok], 1)[0]
+    return float(np.mean(fc[ok]) - slope)
 
 
 def split_scale(lam: float, lam_var: float, s_vertical: float | None,
@@ -505,7 +519,8 @@ def estimate_speed(grid: Grid, vehicle: Vehicle, calib: slice, settings: SpeedSe
     Qs = np.broadcast_to(Q, (n, 4, 4))
     xsm, Psm, _, _ = rts_smoother(xs, Ps, Fs, Qs)
     lam, lam_var = float(xsm[-1, 3]), float(max(Psm[-1, 3, 3], 0.0))
-    s_imu, s_var, rho, rho_var = split_scale(lam, lam_var, vertical_scale(grid, calib, vehicle.sensors.imu_accel.bias), settings)
+    s_imu, s_var, rho, rho_var = split_scale(lam, lam_var, vertical_scale(grid, calib, vehicle.sensors.imu_accel.bias,
+                                                                    _gravity_x(grid, v_wheel, calib, dt)), settings)
     scale = 1.0 / (1.0 + rho)
     u, alpha = xsm[:, 0], xsm[:, 1]
     v_std = scale * np.sqrt(np.maximum(Psm[:, 0, 0], 0.0) + rho_var * (u * scale) ** 2)
