@@ -18,8 +18,8 @@ from pathlib import Path
 
 from mcap.reader import make_reader
 
+from brakelab.api import write_run_log
 from brakelab.io.log_reader import read_log
-from brakelab.io.mcap_log import write_log
 from brakelab.io.vehicle_file import load_vehicle
 from brakelab.simulation.engine import simulate
 from brakelab.simulation.scenario import Scenario
@@ -31,7 +31,7 @@ def make_log(path: Path, minutes: float) -> Path:
         initial_speed_kmh=60.0, release_speed_kmh=20.0, stops=500, cool_down_s=10.0, gnss=True,
         max_duration_s=60.0 * minutes,
     )
-    return write_log(simulate(load_vehicle("fenice"), scenario, seed=1), path, seed=1)
+    return write_run_log(simulate(load_vehicle("fenice"), scenario, seed=1), path, seed=1)
 
 
 def bare_iteration(path: Path) -> int:

@@ -19,7 +19,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from brakelab.io.mcap_log import write_log
+from brakelab.api import write_run_log
 from brakelab.io.vehicle_file import load_vehicle
 from brakelab.simulation.engine import DEFAULT_DT_S, simulate
 from brakelab.simulation.scenario import Scenario
@@ -67,7 +67,7 @@ def main() -> None:
         wt = []
         for _ in range(max(3, args.repeats // 3)):
             t0 = time.perf_counter()
-            write_log(r, path, seed=1)
+            write_run_log(r, path, seed=1)
             wt.append(time.perf_counter() - t0)
         size = os.path.getsize(path)
     print(f"log writing (sensors + MCAP) of the same run: median {statistics.median(wt) * 1e3:.1f} ms, "

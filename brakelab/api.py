@@ -34,10 +34,21 @@ def simulate_run(vehicle: str | Path = "fenice", scenario: dict | Scenario | Non
 def simulate_to_log(vehicle: str | Path = "fenice", scenario: dict | Scenario | None = None, *, seed: int = 0,
                     out: str | Path = "run.mcap", overrides: dict[str, Any] | None = None):
     """Simulate one run and record it as an MCAP log: returns (SimResult, log path)."""
-    from brakelab.io.mcap_log import write_log
-
     result = simulate_run(vehicle, scenario, seed=seed, overrides=overrides)
-    return result, write_log(result, out, seed=seed)
+    return result, write_run_log(result, out, seed=seed)
+
+
+def write_run_log(result, path: str | Path, seed: int | None = None) -> Path:
+    """Record a simulated run (a SimResult) as an MCAP log at ``path``: returns the path.
+
+    The sensors are sampled here (noise seeded by ``seed``, default the simulation's seed) and
+    the samples and metadata handed to the log writer, which writes atomically.
+    """
+    from brakelab.io.mcap_log import write_log
+    from brakelab.simulation.recording import log_contents
+
+    samples, metadata = log_contents(result, seed)
+    return write_log(path, samples, metadata)
 
 
 def validate_accumulator(current_csv: str | Path, voltage_csv: str | Path, *, vehicle: str | Path = "fenice",

@@ -20,8 +20,8 @@ from __future__ import annotations
 import pytest
 
 from brakelab.analysis.pipeline import analyse_log, truth_comparison, validation_vehicle
+from brakelab.api import write_run_log
 from brakelab.io.log_reader import read_log
-from brakelab.io.mcap_log import write_log
 from brakelab.io.vehicle_file import load_vehicle
 from brakelab.simulation.engine import simulate
 from brakelab.simulation.scenario import Scenario
@@ -49,7 +49,7 @@ def analysed(tmp_path_factory):
     folder = tmp_path_factory.mktemp("accuracy")
     for k, (name, (scenario, _)) in enumerate(CASES.items()):
         result = simulate(vehicle, Scenario(**scenario), seed=100 + k)
-        log = read_log(write_log(result, folder / f"{name}.mcap"))
+        log = read_log(write_run_log(result, folder / f"{name}.mcap"))
         analysis = analyse_log(log)
         out[name] = (analysis, truth_comparison(analysis, log))
     return out
@@ -98,7 +98,7 @@ def test_imu_and_gnss_without_wheel_speeds(tmp_path):
     import dataclasses
 
     vehicle = validation_vehicle(load_vehicle("fenice"))
-    log = read_log(write_log(simulate(vehicle, Scenario(gnss=True), seed=7), tmp_path / "gnss.mcap"))
+    log = read_log(write_run_log(simulate(vehicle, Scenario(gnss=True), seed=7), tmp_path / "gnss.mcap"))
     log = dataclasses.replace(log, signals={k: s for k, s in log.signals.items() if not k.startswith("wheel_speed")})
     analysis = analyse_log(log)
     assert len(analysis.events) == 1

@@ -10,8 +10,8 @@ import pytest
 from typer.testing import CliRunner
 
 from brakelab.analysis.metrics import METRIC_NAMES
+from brakelab.api import write_run_log
 from brakelab.cli.main import app
-from brakelab.io.mcap_log import write_log
 from brakelab.io.vehicle_file import load_vehicle
 from brakelab.simulation.engine import simulate
 from brakelab.simulation.scenario import Scenario
@@ -23,8 +23,8 @@ runner = CliRunner()
 def logs(tmp_path_factory):
     folder = tmp_path_factory.mktemp("cli")
     veh = load_vehicle("fenice")
-    ebs = write_log(simulate(veh, Scenario(initial_speed_kmh=40.0), seed=11), folder / "ebs.mcap")
-    wet = write_log(simulate(veh, Scenario(initial_speed_kmh=40.0, surface="wet"), seed=12), folder / "wet.mcap")
+    ebs = write_run_log(simulate(veh, Scenario(initial_speed_kmh=40.0), seed=11), folder / "ebs.mcap")
+    wet = write_run_log(simulate(veh, Scenario(initial_speed_kmh=40.0, surface="wet"), seed=12), folder / "wet.mcap")
     return ebs, wet
 
 

@@ -12,12 +12,12 @@ import pytest
 
 from brakelab.analysis.metrics import METRIC_NAMES
 from brakelab.analysis.pipeline import analyse_log
+from brakelab.api import write_run_log
 from brakelab.criteria import Criterion
 from brakelab.errors import BrakelabInputError
 from brakelab.io.analysis_output import analysis_document
 from brakelab.io.log_data import Signal
 from brakelab.io.log_reader import read_log
-from brakelab.io.mcap_log import write_log
 from brakelab.io.vehicle_file import load_vehicle
 from brakelab.simulation.engine import simulate
 from brakelab.simulation.scenario import Scenario
@@ -29,7 +29,7 @@ FENICE = load_vehicle("fenice")
 def regen_log(tmp_path_factory):
     """A demand stop with series regeneration, GNSS logged."""
     result = simulate(FENICE, Scenario(manoeuvre="demand", strategy="series", gnss=True), seed=7)
-    return read_log(write_log(result, tmp_path_factory.mktemp("logs") / "regen.mcap"))
+    return read_log(write_run_log(result, tmp_path_factory.mktemp("logs") / "regen.mcap"))
 
 
 def _without(log, *names):
@@ -59,7 +59,7 @@ def test_missing_channels_make_metrics_unavailable_with_the_reason(regen_log, dr
 
 def test_the_log_records_its_vehicle(tmp_path):
     heavy = FENICE.model_copy(update={"chassis": FENICE.chassis.model_copy(update={"mass_kg": 320.0})})
-    log = read_log(write_log(simulate(heavy, Scenario(), seed=2), tmp_path / "heavy.mcap"))
+    log = read_log(write_run_log(simulate(heavy, Scenario(), seed=2), tmp_path / "heavy.mcap"))
     result = analyse_log(log, FENICE)
     assert result.vehicle.chassis.mass_kg == 320.0 and result.vehicle_source == "log metadata"
     assert any("instead of the one given" in w for w in result.warnings)

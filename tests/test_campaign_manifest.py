@@ -7,10 +7,10 @@ import os
 
 import pytest
 
+from brakelab.api import write_run_log
 from brakelab.errors import BrakelabInputError
 from brakelab.io.manifest import (MANIFEST_FORMAT, file_sha256, log_is_complete, log_relpath, manifest_text,
                                   open_out_dir, read_manifest, write_manifest)
-from brakelab.io.mcap_log import write_log
 from brakelab.io.vehicle_file import load_vehicle
 from brakelab.simulation.engine import simulate
 from brakelab.simulation.scenario import Scenario
@@ -54,7 +54,7 @@ def test_read_manifest_rejects_other_json(tmp_path):
 def test_log_is_complete_only_for_a_whole_mcap(tmp_path):
     scenario = Scenario(initial_speed_kmh=20, hold_time_s=0.1, trigger_time_s=0.1)
     result = simulate(load_vehicle("fenice"), scenario, seed=3)
-    log = write_log(result, tmp_path / "run.mcap", seed=3)
+    log = write_run_log(result, tmp_path / "run.mcap", seed=3)
     data = log.read_bytes()
     assert log_is_complete(log)
     cut = tmp_path / "cut.mcap"

@@ -26,11 +26,11 @@ from mcap.stream_reader import breakup_chunk
 from mcap.writer import CompressionType, Writer
 from test_sensors import analytic_stop
 
+from brakelab.api import write_run_log
 from brakelab.errors import BrakelabDataError
 from brakelab.io.log_data import QUANTITIES
 from brakelab.io.log_reader import read_log
 from brakelab.io.mapping import Mapping, load_mapping
-from brakelab.io.mcap_log import write_log
 from brakelab.simulation.scenario import Scenario
 
 # ---------------------------------------------------------------------------- shared data
@@ -127,7 +127,7 @@ def test_a_file_that_is_not_mcap_gets_a_clear_error(tmp_path, content, why):
 def original(tmp_path_factory):
     """A brakelab log of several chunks, from the real writer."""
     result = analytic_stop(scenario=Scenario(gnss=True), duration_s=8.0)
-    return write_log(result, tmp_path_factory.mktemp("d") / "a.mcap")
+    return write_run_log(result, tmp_path_factory.mktemp("d") / "a.mcap")
 
 
 def _chunks(path: Path) -> list[tuple[int, int, int]]:
@@ -261,7 +261,7 @@ def variants(tmp_path_factory):
     """A short brakelab log as written, in small lz4 chunks, and unchunked."""
     folder = tmp_path_factory.mktemp("fuzz")
     result = analytic_stop(scenario=Scenario(gnss=True, initial_speed_kmh=30), duration_s=1.5)
-    base = write_log(result, folder / "a.mcap")
+    base = write_run_log(result, folder / "a.mcap")
     small = _copy(base, folder / "b.mcap", chunk_size=8 * 1024, compression=CompressionType.LZ4)
     flat = _copy(base, folder / "c.mcap", use_chunking=False)
     return [p.read_bytes() for p in (base, small, flat)]

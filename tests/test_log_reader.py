@@ -1,7 +1,7 @@
 """Reading logs: brakelab's own MCAP logs without configuration, foreign JSON logs through a
 mapping file, mapping-file errors, memory, and ``brakelab inspect``.
 
-brakelab logs are written by the real writer (:func:`brakelab.io.mcap_log.write_log`) from the
+brakelab logs are written by the real writer (:func:`brakelab.api.write_run_log`) from the
 closed-form stop of ``test_sensors.analytic_stop``; the expected values are the writer's sensor
 samples (:func:`sample_sensors`) converted to SI with the constants of ``brakelab.units``.
 """
@@ -22,13 +22,14 @@ from mcap.writer import CompressionType, Writer
 from test_sensors import analytic_stop
 from typer.testing import CliRunner
 
+from brakelab.api import write_run_log
 from brakelab.cli.inspect import register
 from brakelab.errors import BrakelabInputError
 from brakelab.io.log_data import QUANTITIES
 from brakelab.io.log_reader import quantity_status, read_log
 from brakelab.io.log_schema import SENSOR_TOPICS, TRUTH_TOPICS
 from brakelab.io.mapping import SI_UNIT_OF, Mapping, builtin_mapping, bundled_mappings, load_mapping
-from brakelab.io.mcap_log import read_log_metadata, write_log
+from brakelab.io.mcap_log import read_log_metadata
 from brakelab.simulation.scenario import Scenario
 from brakelab.simulation.sensors import sample_sensors, sample_truth
 from brakelab.units import PA_PER_BAR, RADPS_PER_RPM, UNIT_TO_SI
@@ -44,7 +45,7 @@ def stop():
 
 @pytest.fixture(scope="module")
 def log(stop, tmp_path_factory):
-    return write_log(stop, tmp_path_factory.mktemp("log") / "stop.mcap", seed=SEED)
+    return write_run_log(stop, tmp_path_factory.mktemp("log") / "stop.mcap", seed=SEED)
 
 
 @pytest.fixture(scope="module")
@@ -139,7 +140,7 @@ def test_progress_reports_bytes_up_to_the_total(log):
 
 
 def test_gnss_absent_is_simply_missing(tmp_path):
-    data = read_log(write_log(analytic_stop(scenario=Scenario(gnss=False), duration_s=2.0), tmp_path / "a.mcap"))
+    data = read_log(write_run_log(analytic_stop(scenario=Scenario(gnss=False), duration_s=2.0), tmp_path / "a.mcap"))
     assert not data.has("gnss_speed_mps") and data.has("wheel_speed_fl_radps")
     status = quantity_status(data)
     assert status["gnss_speed_mps"] == {

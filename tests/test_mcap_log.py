@@ -2,20 +2,29 @@
 
 from __future__ import annotations
 
+import ast
+import datetime
 import json
 import math
+import struct
+import zlib
 from pathlib import Path
 
 import jsonschema
 import numpy as np
 import pytest
 from mcap.reader import make_reader
+from mcap.stream_reader import CRCValidationError, StreamReader
 from test_sensors import analytic_stop, exact_vehicle
 
 import brakelab
+from brakelab.api import write_run_log
 from brakelab.errors import BrakelabDataError, BrakelabInputError
-from brakelab.io.log_schema import ALL_TOPICS, FORMAT_VERSION, METADATA_NAME, PROFILE, SENSOR_TOPICS, json_schema
-from brakelab.io.mcap_log import encode_topic, log_metadata, read_log_metadata, write_log
+from brakelab.io import mcap_log
+from brakelab.io.log_schema import (ALL_TOPICS, FORMAT_VERSION, LOG_EPOCH_ISO, LOG_EPOCH_NS, METADATA_NAME, PROFILE,
+                                    SENSOR_TOPICS, TRUTH_TOPICS, Field, Topic, json_schema, log_epoch_ns)
+from brakelab.io.mcap_log import encode_topic, log_bytes, read_log_metadata, write_log
+from brakelab.simulation.recording import log_contents, log_metadata
 from brakelab.simulation.scenario import Scenario
 from brakelab.simulation.sensors import sample_sensors, sample_truth
 from brakelab.vehicle.model import Vehicle
@@ -46,7 +55,7 @@ def stop():
 
 @pytest.fixture(scope="module")
 def log(stop, tmp_path_factory):
-    path = write_log(stop, tmp_path_factory.mktemp("log") / "stop.mcap")
+    path = write_run_log(stop, tmp_path_factory.mktemp("log") / "stop.mcap")
     return path, *read_all(path)
 
 
@@ -84,14 +93,22 @@ def test_counts_times_sequence_and_global_order(log, stop):
     previous = (-1, -1)
     for _schema, channel, message in messages:
         body = json.loads(message.data)
-        assert message.log_time == message.publish_time == round(body["t_s"] * 1e9)
+        assert message.log_time == message.publish_time == LOG_EPOCH_NS + round(body["t_s"] * 1e9)
         assert message.sequence == seen.get(channel.topic, 0)
         seen[channel.topic] = message.sequence + 1
         key = (message.log_time, TOPIC_ORDER[channel.topic])
         assert key > previous  # time order, equal times in topic order
         previous = key
-    assert stats.message_start_time == 0
-    assert stats.message_end_time == math.floor(stop.t_s[-1] * 200) * 5_000_000  # last 200 Hz sample
+    assert stats.message_start_time == LOG_EPOCH_NS
+    assert stats.message_end_time == LOG_EPOCH_NS + math.floor(stop.t_s[-1] * 200) * 5_000_000  # last 200 Hz sample
+
+
+def test_log_epoch_is_2026_01_01_utc(log):
+    _path, _header, summary, _messages = log
+    start = datetime.datetime.fromtimestamp(summary.statistics.message_start_time / 1e9, datetime.timezone.utc)
+    assert start == datetime.datetime(2026, 1, 1, tzinfo=datetime.timezone.utc)
+    assert LOG_EPOCH_ISO == "2026-01-01T00:00:00Z"
+    assert log_epoch_ns(FORMAT_VERSION) == LOG_EPOCH_NS and log_epoch_ns("1") == 0  # format 1 counted from 0
 
 
 def test_values_read_back(log, stop):
@@ -126,11 +143,15 @@ def test_quantised_sensor_values_print_short(log):
 
 def test_chunked_and_compressed(stop, tmp_path):
     long_run = analytic_stop(scenario=Scenario(initial_speed_kmh=30.0), decel_mps2=0.0, duration_s=20.0)
-    path = write_log(long_run, tmp_path / "long.mcap")
+    path = write_run_log(long_run, tmp_path / "long.mcap")
     _header, summary, _messages = read_all(path)
     assert len(summary.chunk_indexes) > 3
     assert {c.compression for c in summary.chunk_indexes} == {"zstd"}
-    assert all(c.uncompressed_size <= 256 * 1024 + 4096 for c in summary.chunk_indexes)
+    sizes = [c.uncompressed_size for c in summary.chunk_indexes]
+    # a chunk is closed by the first message that takes it past the chunk size (as mcap's Writer)
+    assert all(mcap_log.CHUNK_SIZE_BYTES < size <= mcap_log.CHUNK_SIZE_BYTES + 4096 for size in sizes[:-1])
+    assert sizes[-1] <= mcap_log.CHUNK_SIZE_BYTES + 4096
+    assert all(c.compressed_size < c.uncompressed_size / 3 for c in summary.chunk_indexes)
 
 
 def test_metadata_record(log, stop):
@@ -155,12 +176,12 @@ def test_metrics_are_rounded_to_a_stable_repr(tmp_path):
     result.metrics = {
         "a": 0.1 + 0.2, "n": np.int64(3), "nan": float("nan"), "list": [np.float64(1 / 3)], "ok": np.bool_(True),
     }
-    meta = read_log_metadata(write_log(result, tmp_path / "m.mcap"))
+    meta = read_log_metadata(write_run_log(result, tmp_path / "m.mcap"))
     assert meta["truth_metrics"] == {"a": 0.3, "n": 3, "nan": None, "list": [0.333333333333], "ok": True}
 
 
 def test_seed_argument_seeds_the_sensor_noise(stop, tmp_path):
-    meta = read_log_metadata(write_log(stop, tmp_path / "s.mcap", seed=123))
+    meta = read_log_metadata(write_run_log(stop, tmp_path / "s.mcap", seed=123))
     assert (meta["seed"], meta["simulation_seed"]) == (123, 4)
 
 
@@ -168,14 +189,14 @@ def test_seed_argument_seeds_the_sensor_noise(stop, tmp_path):
 
 
 def test_same_inputs_and_seed_give_byte_identical_files(stop, tmp_path):
-    a = write_log(stop, tmp_path / "a.mcap", seed=8)
-    b = write_log(analytic_stop(scenario=Scenario(gnss=True), seed=4), tmp_path / "b.mcap", seed=8)
+    a = write_run_log(stop, tmp_path / "a.mcap", seed=8)
+    b = write_run_log(analytic_stop(scenario=Scenario(gnss=True), seed=4), tmp_path / "b.mcap", seed=8)
     assert a.read_bytes() == b.read_bytes()
 
 
 def test_different_seed_changes_sensor_noise_not_truth(stop, tmp_path):
-    a = decoded(read_all(write_log(stop, tmp_path / "a.mcap", seed=1))[2])
-    b = decoded(read_all(write_log(stop, tmp_path / "b.mcap", seed=2))[2])
+    a = decoded(read_all(write_run_log(stop, tmp_path / "a.mcap", seed=1))[2])
+    b = decoded(read_all(write_run_log(stop, tmp_path / "b.mcap", seed=2))[2])
     for topic in ALL_TOPICS:
         if topic.truth or topic.name.startswith("/control/"):
             assert a[topic.name] == b[topic.name], topic.name
@@ -188,28 +209,49 @@ def test_different_seed_changes_sensor_noise_not_truth(stop, tmp_path):
 
 def test_gnss_channel_only_when_asked(tmp_path):
     for gnss in (False, True):
-        path = write_log(analytic_stop(scenario=Scenario(gnss=gnss), duration_s=1.0), tmp_path / f"g{gnss}.mcap")
+        path = write_run_log(analytic_stop(scenario=Scenario(gnss=gnss), duration_s=1.0), tmp_path / f"g{gnss}.mcap")
         topics = {c.topic for c in read_all(path)[1].channels.values()}
         assert ("/sensors/gnss" in topics) is gnss
         assert topics >= {t.name for t in SENSOR_TOPICS if t.name != "/sensors/gnss"}
 
 
-def test_nan_is_written_as_null(tmp_path):
+def test_nan_leaves_the_field_out(tmp_path):
     result = analytic_stop(exact_vehicle(), duration_s=1.0)
     result.channels["slip"] = result.channels["slip"].copy()
-    result.channels["slip"][:, 1] = np.nan
-    _header, _summary, messages = read_all(write_log(result, tmp_path / "nan.mcap"))
+    result.channels["slip"][:, 1] = np.nan  # one wheel: the whole array is left out
+    result.channels["v_mps"] = result.channels["v_mps"].copy()
+    result.channels["v_mps"][result.t_s > 0.5] = np.nan
+    _header, summary, messages = read_all(write_run_log(result, tmp_path / "nan.mcap"))
+    assert b"null" not in b"".join(m.data for _s, _c, m in messages)
     wheels = [json.loads(m.data) for _s, c, m in messages if c.topic == "/truth/wheels"]
-    assert all(body["slip"][1] is None and body["slip"][0] == 0 for body in wheels)
+    assert wheels and all("slip" not in body and len(body["omega_radps"]) == 4 for body in wheels)
+    vehicle = [json.loads(m.data) for _s, c, m in messages if c.topic == "/truth/vehicle"]
+    assert all(("v_mps" in body) == (body["t_s"] <= 0.5) for body in vehicle)
+    assert all("x_m" in body for body in vehicle)
+    validators = {cid: jsonschema.Draft202012Validator(json.loads(summary.schemas[c.schema_id].data))
+                  for cid, c in summary.channels.items()}
+    for _schema, channel, message in messages:
+        validators[channel.id].validate(json.loads(message.data))
 
 
-def test_schemas_allow_null_for_every_number():
-    """NaN is written as null (docs/log-format.md), so a message with null numbers must validate."""
+def test_schemas_have_one_type_per_field_and_refuse_null():
+    """A missing number is left out (docs/log-format.md): a message without it validates, null does not."""
     for topic in ALL_TOPICS:
+        schema = json_schema(topic)
+        for name, prop in schema["properties"].items():
+            assert isinstance(prop["type"], str), (topic.name, name)
+            if prop["type"] == "array":
+                assert isinstance(prop["items"]["type"], str), (topic.name, name)
         body = {"t_s": 0.0}
         for f in topic.fields:
-            body[f.name] = {"boolean": True, "string": "x", "array4": [None] * 4, "array2": [None] * 2}.get(f.kind)
-        jsonschema.validate(body, json_schema(topic))
+            if f.kind in ("boolean", "string"):
+                body[f.name] = {"boolean": True, "string": "x"}[f.kind]
+        jsonschema.validate(body, schema)  # every number absent
+        for f in topic.fields:
+            if f.kind not in ("boolean", "string"):
+                null = None if f.kind == "number" else [None] * (4 if f.kind == "array4" else 2)
+                with pytest.raises(jsonschema.ValidationError):
+                    jsonschema.validate(body | {f.name: null}, schema)
 
 
 def test_encode_topic_matches_json_dumps_on_edge_values():
@@ -221,7 +263,7 @@ def test_encode_topic_matches_json_dumps_on_edge_values():
         "pitch_rate_radps": np.array([np.nan, 1.0, -1.5]),
     }
     rows = [json.loads(m) for m in encode_topic(topic, data)]
-    assert rows[0] == {"t_s": 0, "ax_mps2": 0, "az_mps2": 9.81, "pitch_rate_radps": None}
+    assert rows[0] == {"t_s": 0, "ax_mps2": 0, "az_mps2": 9.81}  # NaN left out
     assert rows[1] == {"t_s": 0.005, "ax_mps2": 1e-7, "az_mps2": 0.3, "pitch_rate_radps": 1}
     assert rows[2] == {"t_s": 1234.565, "ax_mps2": -123456.5, "az_mps2": 2, "pitch_rate_radps": -1.5}
     assert encode_topic(topic, {k: v[:0] for k, v in data.items()}) == []
@@ -231,19 +273,133 @@ def test_infinite_value_is_an_error(tmp_path):
     result = analytic_stop(duration_s=1.0)
     result.channels["v_mps"] = np.full_like(result.channels["v_mps"], np.inf)
     with pytest.raises(ValueError, match="/truth/vehicle.v_mps: infinite"):
-        write_log(result, tmp_path / "inf.mcap")
+        write_run_log(result, tmp_path / "inf.mcap")
+
+
+def _edge_values(rng: np.random.Generator, n: int) -> np.ndarray:
+    """Values across magnitudes, with the cases %g treats specially and values near rounding ties."""
+    magnitudes = 10.0 ** rng.uniform(-29, 29, n) * rng.choice([-1.0, 1.0], n)
+    quantised = np.round(rng.normal(0, 300, n) / 0.01) * 0.01
+    ties = (np.floor(rng.uniform(1e11, 1e12, n)) + 0.5) * 10.0 ** rng.integers(-20, 8, n).astype(float)
+    special = np.array([
+        0.0, -0.0, 1.0, -1.0, 0.1, 0.1 + 0.2, 1e-4, 9.99999999999e-5, 1e-5, 0.00012345678901234, 123456789012.0,
+        999999999999.0, 999999999999.5, 1e12, 9.9999999999995, 9.9999999999994, 0.5, 2.5, 1e-7, 1e16, 1.5e-300,
+        5e-324, 1.7976931348623157e308, 100.0, 1234.565, 109.44, -123456.5, 2.0 ** -30, 3.0e15, 7e-30, 4.2e30,
+    ])
+    return np.concatenate([magnitudes, quantised, ties, np.nextafter(ties, np.inf), special])
+
+
+def test_numbers_print_exactly_as_printf_g12():
+    """The compiled printer gives the bytes of Python's correctly rounded ``"%.12g"`` for every value."""
+    rng = np.random.default_rng(20260101)
+    values = _edge_values(rng, 4000)
+    topic = Topic("/t", "test", tuple(Field(f"v{j}", "1", "value") for j in range(4)))
+    rows = values[: len(values) // 4 * 4].reshape(-1, 4)
+    t_s = np.arange(len(rows)) / 200
+    data = {"t_s": t_s} | {f"v{j}": rows[:, j] for j in range(4)}
+    got = encode_topic(topic, data)
+    for k, (message, row) in enumerate(zip(got, rows)):
+        t_text = "%.15g" % t_s[k]
+        expected = "{" + f'"t_s":{t_text}' + "".join(f',"v{j}":' + "%.12g" % (v + 0.0) for j, v in enumerate(row)) + "}"
+        assert message == expected.encode(), (k, row.tolist())
+
+
+def test_sample_times_are_the_log_time_in_seconds():
+    topic = next(t for t in SENSOR_TOPICS if t.name == "/sensors/gnss")
+    t_s = np.array([0.0, 1e-9, 0.1234567894, 2.5, 1234.000000001, 86400.25])
+    rows = [json.loads(m) for m in encode_topic(topic, {"t_s": t_s, "speed_mps": np.ones(6)})]
+    assert [r["t_s"] for r in rows] == [0, 1e-9, 0.123456789, 2.5, 1234.000000001, 86400.25]
+
+
+def test_writer_refuses_malformed_samples(tmp_path):
+    samples, metadata = log_contents(analytic_stop(duration_s=0.5), 0)
+    with pytest.raises(ValueError, match="not topics of the brakelab log format: /other"):
+        log_bytes(samples | {"/other": {"t_s": np.zeros(1)}}, metadata)
+    imu = dict(samples["/sensors/imu"])
+    del imu["az_mps2"]
+    with pytest.raises(ValueError, match="/sensors/imu.az_mps2: missing"):
+        log_bytes(samples | {"/sensors/imu": imu}, metadata)
+    imu = dict(samples["/sensors/imu"]) | {"ax_mps2": np.zeros(3)}
+    with pytest.raises(ValueError, match="/sensors/imu.ax_mps2: 3 values for"):
+        log_bytes(samples | {"/sensors/imu": imu}, metadata)
+    path = write_log(tmp_path / "a.mcap", samples, metadata)
+    assert path.read_bytes() == log_bytes(samples, metadata)
+
+
+def test_only_the_given_topics_are_written(tmp_path):
+    samples, metadata = log_contents(analytic_stop(duration_s=0.5), 0)
+    path = write_log(tmp_path / "truth.mcap", {t.name: samples[t.name] for t in TRUTH_TOPICS}, metadata)
+    _header, summary, messages = read_all(path)
+    assert sorted(c.topic for c in summary.channels.values()) == sorted(t.name for t in TRUTH_TOPICS)
+    assert len(messages) == sum(len(samples[t.name]["t_s"]) for t in TRUTH_TOPICS)
+
+
+def test_io_does_not_call_the_sensor_models():
+    """Sensor sampling belongs to the simulation: the log writer only writes what it is handed."""
+    source = Path(mcap_log.__file__).read_text()
+    imported = {node.module for node in ast.walk(ast.parse(source)) if isinstance(node, ast.ImportFrom)}
+    imported |= {a.name for node in ast.walk(ast.parse(source)) if isinstance(node, ast.Import) for a in node.names}
+    assert not [m for m in imported if m and m.startswith("brakelab.simulation")]
+
+
+# ---------------------------------------------------------------------------- integrity
+
+
+def _records(data: bytes, start: int, stop: int):
+    """(opcode, record start, body) of the records in ``data[start:stop]``, parsed from scratch."""
+    pos = start
+    while pos < stop:
+        op, length = struct.unpack_from("<BQ", data, pos)
+        yield op, pos, data[pos + 9: pos + 9 + length]
+        pos += 9 + length
+
+
+def test_data_section_and_summary_crcs_are_filled_and_correct(log):
+    data = log[0].read_bytes()
+    assert data[:8] == data[-8:] == b"\x89MCAP0\r\n"
+    footer_at = len(data) - 8 - 29
+    op, length, summary_start, summary_offset_start, summary_crc = struct.unpack_from("<BQQQI", data, footer_at)
+    assert (op, length) == (0x02, 20) and summary_start > 0 and summary_offset_start > summary_start
+    records = list(_records(data, 8, footer_at))
+    data_end = [(pos, body) for op, pos, body in records if op == 0x0F]
+    assert len(data_end) == 1
+    data_end_at, body = data_end[0]
+    assert data_end_at + 9 + len(body) == summary_start
+    data_crc = struct.unpack("<I", body)[0]
+    assert data_crc != 0 and data_crc == zlib.crc32(data[:data_end_at])  # magic through the last data record
+    assert summary_crc != 0 and summary_crc == zlib.crc32(data[summary_start:footer_at + 1 + 8 + 8 + 8])
+    chunks = [body for op, _pos, body in records if op == 0x06]
+    assert chunks
+    for chunk in chunks:  # chunk CRCs: of the uncompressed records
+        _t0, _t1, size, crc, n = struct.unpack_from("<QQQII", chunk)
+        assert chunk[32:32 + n] == b"zstd"
+        import zstandard
+        raw = zstandard.ZstdDecompressor().decompress(chunk[32 + n + 8:], max_output_size=size)
+        assert len(raw) == size and crc == zlib.crc32(raw) != 0
+
+
+def test_mcap_reader_checks_the_crcs_and_sees_damage(log, tmp_path):
+    data = log[0].read_bytes()
+    with open(log[0], "rb") as stream:
+        assert sum(1 for _ in StreamReader(stream, validate_crcs=True).records) > 10
+    at = data.index(b"rolling_radius")  # the vehicle, in the metadata record (outside the chunks)
+    damaged = tmp_path / "damaged.mcap"
+    damaged.write_bytes(data[:at] + b"R" + data[at + 1:])
+    with open(damaged, "rb") as stream, pytest.raises(CRCValidationError):
+        for _record in StreamReader(stream, validate_crcs=True).records:
+            pass
 
 
 # ---------------------------------------------------------------------------- files
 
 
 def test_failed_write_leaves_an_earlier_log_untouched(tmp_path):
-    path = write_log(analytic_stop(duration_s=1.0), tmp_path / "run.mcap")
+    path = write_run_log(analytic_stop(duration_s=1.0), tmp_path / "run.mcap")
     before = path.read_bytes()
     broken = analytic_stop(duration_s=1.5)
     broken.channels["soc"] = np.full_like(broken.channels["soc"], -np.inf)
     with pytest.raises(ValueError, match="infinite"):
-        write_log(broken, path)
+        write_run_log(broken, path)
     assert path.read_bytes() == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run.mcap"]  # no temporary file left
 
@@ -251,14 +407,14 @@ def test_failed_write_leaves_an_earlier_log_untouched(tmp_path):
 def test_successful_write_replaces_the_file_atomically(tmp_path):
     path = tmp_path / "run.mcap"
     path.write_bytes(b"old")
-    write_log(analytic_stop(duration_s=1.0), path)
+    write_run_log(analytic_stop(duration_s=1.0), path)
     assert path.read_bytes()[:8] == b"\x89MCAP0\r\n"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run.mcap"]
 
 
 def test_missing_directory_is_a_clear_input_error(tmp_path):
     with pytest.raises(BrakelabInputError, match="directory does not exist"):
-        write_log(analytic_stop(duration_s=0.5), tmp_path / "nope" / "run.mcap")
+        write_run_log(analytic_stop(duration_s=0.5), tmp_path / "nope" / "run.mcap")
 
 
 def test_read_metadata_errors(tmp_path):
@@ -331,7 +487,7 @@ def test_real_run_log_validates_and_is_reproducible(tmp_path):
     scenario = Scenario(gnss=True, strategy="series", initial_speed_kmh=60.0)
     run_a = simulate(load_vehicle("fenice"), scenario, seed=3)
     run_b = simulate(load_vehicle("fenice"), scenario, seed=3)
-    a, b = write_log(run_a, tmp_path / "a.mcap"), write_log(run_b, tmp_path / "b.mcap")
+    a, b = write_run_log(run_a, tmp_path / "a.mcap"), write_run_log(run_b, tmp_path / "b.mcap")
     assert a.read_bytes() == b.read_bytes()
     _header, summary, messages = read_all(a)
     validators = {cid: jsonschema.Draft202012Validator(json.loads(summary.schemas[c.schema_id].data))

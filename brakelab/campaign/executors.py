@@ -17,9 +17,9 @@ from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from typing import Any, Literal
 
+from brakelab.api import write_run_log
 from brakelab.errors import BrakelabInputError
 from brakelab.io.manifest import file_sha256
-from brakelab.io.mcap_log import write_log
 from brakelab.simulation.engine import simulate
 from brakelab.simulation.scenario import Scenario
 from brakelab.vehicle.model import Vehicle
@@ -48,7 +48,7 @@ def execute_run(task: RunTask) -> RunOutcome:
     """Simulate one run and write its log (temporary name, then renamed). Errors are returned."""
     try:
         result = simulate(task.vehicle, task.scenario, seed=task.seed)
-        path = write_log(result, task.log_path, seed=task.seed)
+        path = write_run_log(result, task.log_path, seed=task.seed)
         return RunOutcome(task.id, "done", log_sha256=file_sha256(path))
     except Exception as exc:  # a failed run is recorded, the campaign goes on
         return RunOutcome(task.id, "failed", error=f"{type(exc).__name__}: {exc}")

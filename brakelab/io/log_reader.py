@@ -50,7 +50,7 @@ from mcap_ros2.decoder import DecoderFactory
 
 from brakelab.errors import BrakelabDataError, BrakelabInputError, did_you_mean
 from brakelab.io.log_data import QUANTITIES, LogData, Signal
-from brakelab.io.log_schema import LOG_EPOCH_NS, METADATA_NAME, TRUTH_TOPICS
+from brakelab.io.log_schema import METADATA_NAME, TRUTH_TOPICS, log_epoch_ns
 from brakelab.io.mapping import Mapping, builtin_mapping
 from brakelab.units import to_si
 
@@ -371,6 +371,8 @@ class _Collector:
                     clocks["header"] = _numbers(_take(messages, plan.stamp_getter)[0], np.int64)
             times, time_ok = clocks[target.time]
             raw, missing = _take(messages, getter)
+            if self.builtin:
+                missing = 0  # brakelab's format leaves out a number that was not measured: absent = NaN
             values, ok = _numbers(raw, np.float64, target.width)
             ok &= time_ok
             kept = int(ok.sum())
@@ -387,7 +389,7 @@ class _Collector:
     def origin_ns(self) -> int:
         """Log epoch of relative times: brakelab's fixed epoch, else the earliest log time."""
         if self.metadata is not None:
-            return LOG_EPOCH_NS
+            return log_epoch_ns(self.metadata.get("format_version"))
         firsts = [s.first_ns for s in self.stats.values() if s.first_ns is not None]
         return min(firsts) if firsts else 0
 

@@ -4,18 +4,29 @@ This module is the single source of truth for ``docs/log-format.md``, the writer
 (:mod:`brakelab.io.mcap_log`) and the reader's built-in mapping. Messages are JSON, one per
 sample, each with ``t_s`` (the time the sample was logged, seconds from the log's fixed epoch; a
 sensor's value is the quantity at ``t_s`` minus its latency) next to the fields below. A
-number that could not be measured is ``null``. Sensor topics hold what
-a real car's logger records; ``/truth/...`` topics are ground truth for validation only.
+number that could not be measured (NaN) is left out of that message: every schema field has
+one JSON type (no ``["number", "null"]`` unions), so Foxglove and Lichtblick can plot the logs.
+Sensor topics hold what a real car's logger records; ``/truth/...`` topics are ground truth for
+validation only.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-LOG_EPOCH_NS = 0  # log times count from a fixed epoch: no wall clock in the data
+# Log times count from one fixed, documented epoch: 2026-01-01T00:00:00Z in Unix nanoseconds, so
+# that viewers show a meaningful date while the data hold no wall clock (byte-deterministic logs).
+LOG_EPOCH_NS = 1_767_225_600_000_000_000
+LOG_EPOCH_ISO = "2026-01-01T00:00:00Z"
 PROFILE = "brakelab"
 METADATA_NAME = "brakelab"
-FORMAT_VERSION = "1"
+FORMAT_VERSION = "2"
+_EPOCH_BY_FORMAT_VERSION = {"1": 0}  # format version 1 counted log times from 0 (1970-01-01)
+
+
+def log_epoch_ns(format_version: str | None) -> int:
+    """The log epoch [Unix ns] of a brakelab log of ``format_version`` (this version's if unknown)."""
+    return _EPOCH_BY_FORMAT_VERSION.get(str(format_version), LOG_EPOCH_NS)
 
 
 @dataclass(frozen=True)
@@ -127,27 +138,36 @@ ALL_TOPICS = SENSOR_TOPICS + TRUTH_TOPICS
 
 
 def json_schema(topic: Topic) -> dict:
-    """JSON Schema (draft 2020-12) of one topic's messages."""
+    """JSON Schema (draft 2020-12) of one topic's messages.
+
+    One JSON type per field, as Foxglove's and Lichtblick's ``parseJsonSchema`` require: numbers
+    ``number``, arrays of ``number``. A number that was not measured is absent from that message
+    (an array with a missing element is absent as a whole), so only ``t_s`` and the boolean and
+    string fields are required.
+    """
     props: dict = {"t_s": {"type": "number", "description": "time of validity from the log epoch [s]"}}
+    required = ["t_s"]
     for f in topic.fields:
         desc = f"{f.description} [{f.unit}]"
         if f.kind == "number":
-            props[f.name] = {"type": ["number", "null"], "description": desc}
+            props[f.name] = {"type": "number", "description": desc}
         elif f.kind == "boolean":
             props[f.name] = {"type": "boolean", "description": f.description}
+            required.append(f.name)
         elif f.kind == "string":
             props[f.name] = {"type": "string", "description": f.description}
+            required.append(f.name)
         else:
             n = 4 if f.kind == "array4" else 2
             props[f.name] = {
-                "type": "array", "items": {"type": ["number", "null"]}, "minItems": n, "maxItems": n, "description": desc,
+                "type": "array", "items": {"type": "number"}, "minItems": n, "maxItems": n, "description": desc,
             }
     return {
         "$schema": "https://json-schema.org/draft/2020-12/schema",
         "title": topic.name,
-        "description": topic.description,
+        "description": f"{topic.description} (a number that was not measured is absent from that message)",
         "type": "object",
         "properties": props,
-        "required": list(props),
+        "required": required,
         "additionalProperties": False,
     }

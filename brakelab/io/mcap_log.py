@@ -1,47 +1,64 @@
-"""Write a simulated run as a brakelab MCAP log, and read its metadata record.
+"""Write a brakelab MCAP log from logged samples, and read its metadata record.
 
 The format is the contract of :mod:`brakelab.io.log_schema` and ``docs/log-format.md``:
-profile ``brakelab``, one channel per topic, JSON messages (compact, deterministic, NaN as
-``null``) described by JSON Schema, log time = publish time = ``LOG_EPOCH_NS + round(t_s * 1e9)``,
-messages in global time order (equal times in topic order), zstd chunks of 256 KiB.
+profile ``brakelab``, one channel per topic, JSON messages (compact, deterministic) described by
+JSON Schema with one type per field, a number that was not measured (NaN) left out of its
+message, log time = publish time = ``LOG_EPOCH_NS + round(t_s * 1e9)``, messages in global
+time order (equal times in topic order), zstd chunks of at most ``CHUNK_SIZE_BYTES`` (a chunk
+is closed once it holds more), message indexes, a summary, and both CRCs filled in: each
+chunk's, the data section's (Data End record) and the summary's (Footer record).
+
+This module only writes what it is given: the caller samples the sensors (the simulation's
+:mod:`brakelab.simulation.recording`, or a converter) and hands over ``samples`` (topic ->
+``{"t_s": times [s], field: values}``, fields of :data:`~brakelab.io.log_schema.ALL_TOPICS`)
+and the metadata record (string values).
+
+Speed: the JSON of all messages is printed by one compiled pass over the rows (numbers with 12
+significant digits, identical to ``"%.12g" % x``: digits are computed in floating point and the
+few values too close to a rounding tie for that to be exact are printed by Python), and the
+MCAP records are laid out with numpy, not one ``Writer.add_message`` call per message.
 """
 
 from __future__ import annotations
 
+import functools
 import json
+import math
 import os
 import struct
-from itertools import chain
+import zlib
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+import numba
 import numpy as np
+import zstandard
+from mcap.data_stream import RecordBuilder
 from mcap.exceptions import McapError
+from mcap.opcode import Opcode
 from mcap.reader import make_reader
-from mcap.writer import CompressionType, Writer
+from mcap.records import (
+    Channel, ChunkIndex, DataEnd, Footer, Header, Metadata, MetadataIndex, Schema, Statistics, SummaryOffset,
+)
+from mcap.writer import MCAP0_MAGIC
 
 from brakelab import __version__
 from brakelab.errors import BrakelabDataError, BrakelabInputError
-from brakelab.io.files import plain
-from brakelab.io.log_schema import ALL_TOPICS, FORMAT_VERSION, LOG_EPOCH_NS, METADATA_NAME, PROFILE, Topic, json_schema
-from brakelab.simulation.result import SimResult
-from brakelab.simulation.sensors import sample_sensors, sample_truth
+from brakelab.io.log_schema import ALL_TOPICS, LOG_EPOCH_NS, METADATA_NAME, PROFILE, Topic, json_schema
 
-CHUNK_SIZE_BYTES = 256 * 1024
+CHUNK_SIZE_BYTES = 256 * 1024  # uncompressed; a chunk is closed as soon as it holds more
+ZSTD_LEVEL = 1  # measured by benchmarks/bench_log_write.py: see docs/log-format.md
 MESSAGE_ENCODING = "json"
 SCHEMA_ENCODING = "jsonschema"
-NUMBER_FORMAT = "%.12g"  # numbers in messages: 12 significant digits
-TIME_FORMAT = "%.15g"  # t_s: 15 significant digits, the log time to the nanosecond
-METRIC_DIGITS = 12  # significant digits of floats in the events / truth_metrics metadata
+SIGNIFICANT_DIGITS = 12  # numbers in messages: "%.12g"
 
 # metadata values that are JSON documents, and those that are integers / floats
 _JSON_KEYS = ("vehicle", "scenario", "events", "truth_metrics")
 _INT_KEYS = ("seed", "simulation_seed")
 _FLOAT_KEYS = ("record_dt_s",)
 
-
-def _dumps(obj: Any) -> str:
-    return json.dumps(obj, separators=(",", ":"), allow_nan=False)
+Samples = Mapping[str, Mapping[str, np.ndarray]]
 
 
 def schema_name(topic: Topic) -> str:
@@ -49,96 +66,493 @@ def schema_name(topic: Topic) -> str:
     return "brakelab" + topic.name.replace("/", ".")
 
 
-def _numbers(values: np.ndarray, where: str) -> tuple[list, str]:
-    """A numeric column as (values, printf slot): ``%.12g``, or pre-rendered text if it has NaN."""
-    values = np.asarray(values, dtype=float) + 0.0  # -0.0 -> 0.0
-    if np.isinf(values).any():
-        raise ValueError(f"{where}: infinite value, a log cannot hold it")
-    if np.isnan(values).any():
-        return ["null" if v != v else NUMBER_FORMAT % v for v in values.tolist()], "%s"
-    return values.tolist(), NUMBER_FORMAT
+# ---------------------------------------------------------------------------- JSON of the rows
+
+_P10 = np.array([10.0**k for k in range(23)])  # exact in binary64
+_TENS = np.arange(100, dtype=np.int64) // 10  # digit pairs 00..99
+_UNITS = np.arange(100, dtype=np.int64) % 10
+_KIND_NUMBER, _KIND_ARRAY, _KIND_TOKEN = 0, 1, 2
 
 
-def encode_topic(topic: Topic, data: dict[str, np.ndarray]) -> list[bytes]:
+@numba.njit(cache=True)
+def _decimal12(values, p10):  # pragma: no cover - compiled
+    """12 significant decimal digits of each value: mantissa m in [1e11, 1e12) and exponent.
+
+    m = -1 for NaN, m = 0 for zero. ``exact`` is False where the product of the value and a
+    power of ten lies within 1e-3 of a rounding tie (or out of the handled range): there the
+    float product might round the other way than the exact decimal value, and the caller
+    formats the value with Python.
+    """
+    n = values.size
+    m = np.zeros(n, np.int64)
+    e = np.zeros(n, np.int64)
+    exact = np.ones(n, np.bool_)
+    lo, hi = 100_000_000_000, 1_000_000_000_000
+    for i in range(n):
+        v = values[i]
+        if v != v:
+            m[i] = -1
+            continue
+        a = abs(v)
+        if a == 0.0:
+            continue
+        if a < 1e-30 or a > 1e30:
+            exact[i] = False
+            continue
+        x = int(math.floor((math.frexp(a)[1] - 1) * 0.3010299956639812))  # log10(a), maybe 1 low
+        done = False
+        for _ in range(5):
+            s = 11 - x
+            if s >= 0:
+                p = a * p10[s] if s <= 22 else (a * p10[22]) * p10[s - 22]
+            else:
+                p = a / p10[-s]
+            frac = p - math.floor(p)
+            if abs(frac - 0.5) < 1e-3:
+                break
+            r = int(math.floor(p + 0.5))
+            if r >= hi:
+                x += 1
+            elif r < lo:
+                x -= 1
+            else:
+                m[i] = r
+                e[i] = x
+                done = True
+                break
+        if not done:
+            exact[i] = False
+    return m, e, exact
+
+
+@numba.njit(cache=True, inline="always")
+def _put_digits(out, pos, value, scratch):  # pragma: no cover - compiled
+    """Decimal digits of a non-negative integer (divisions by the constant 10 only)."""
+    nd = 0
+    while True:
+        scratch[nd] = value % 10
+        value //= 10
+        nd += 1
+        if value == 0:
+            break
+    for k in range(nd - 1, -1, -1):
+        out[pos] = 48 + scratch[k]
+        pos += 1
+    return pos
+
+
+@numba.njit(cache=True, inline="always")
+def _put_number(out, pos, neg, m, e, scratch):  # pragma: no cover - compiled
+    """``"%.12g"`` of the value with 12-digit mantissa ``m`` and decimal exponent ``e``."""
+    if m == 0:
+        out[pos] = 48  # "0"
+        return pos + 1
+    if neg:
+        out[pos] = 45  # "-"
+        pos += 1
+    for k in range(10, -1, -2):  # 12 digits, two at a time; scratch[0] the leading digit
+        q = m % 100
+        m //= 100
+        scratch[k] = _TENS[q]
+        scratch[k + 1] = _UNITS[q]
+    nd = 12
+    while scratch[nd - 1] == 0:
+        nd -= 1
+    if e < -4 or e >= 12:  # d.ddde+XX
+        out[pos] = 48 + scratch[0]
+        pos += 1
+        if nd > 1:
+            out[pos] = 46
+            pos += 1
+            for k in range(1, nd):
+                out[pos] = 48 + scratch[k]
+                pos += 1
+        out[pos] = 101  # "e"
+        out[pos + 1] = 45 if e < 0 else 43
+        pos += 2
+        x = -e if e < 0 else e
+        if x < 10:
+            out[pos] = 48
+            pos += 1
+        return _put_digits(out, pos, x, scratch)
+    if e >= 0:  # integer part: e + 1 digits
+        for k in range(e + 1):
+            out[pos] = 48 + scratch[k] if k < nd else 48
+            pos += 1
+        if nd > e + 1:
+            out[pos] = 46
+            pos += 1
+            for k in range(e + 1, nd):
+                out[pos] = 48 + scratch[k]
+                pos += 1
+        return pos
+    out[pos] = 48  # 0.000ddd
+    out[pos + 1] = 46
+    pos += 2
+    for _ in range(-e - 1):
+        out[pos] = 48
+        pos += 1
+    for k in range(nd):
+        out[pos] = 48 + scratch[k]
+        pos += 1
+    return pos
+
+
+@numba.njit(cache=True)
+def _encode(msg_topic, msg_row, header, epoch, t_ns, t_base, neg, mant, expo, num_base, num_cols, tokens, tok_base,
+            tok_cols, kinds, cols, widths, f_start, keys, key_off, toks, tok_off, bound):  # pragma: no cover
+    """Messages ``(msg_topic[k], msg_row[k])`` back to back: their JSON, each behind an MCAP
+    Message record header (opcode 0x05, length, channel = topic + 1, sequence = row, log time =
+    publish time = ``epoch + t_ns``) if ``header``; and the start of each (``starts[n]`` = end).
+
+    Per topic p: row i's values are at ``num_base[p] + i * num_cols[p] + col`` of ``neg`` /
+    ``mant`` / ``expo`` (mantissa -1: NaN, the field is left out, an array with any NaN
+    element too) and ``tok_base[p] + i * tok_cols[p] + col`` of ``tokens`` (indexes into the
+    ``toks`` table); its fields are ``f_start[p]`` .. ``f_start[p + 1]``, each with its key
+    ``,"<name>":`` in ``keys``.
+    """
+    n = msg_topic.size
+    out = np.empty(bound, np.uint8)
+    starts = np.empty(n + 1, np.int64)
+    scratch = np.empty(24, np.int64)
+    pos = 0
+    for k in range(n):
+        p, i = msg_topic[k], msg_row[k]
+        starts[k] = pos
+        begin = pos
+        if header:
+            pos += 31
+        body = pos
+        for b, byte in enumerate((123, 34, 116, 95, 115, 34, 58)):  # {"t_s":
+            out[pos + b] = byte
+        pos += 7
+        t = t_ns[t_base[p] + i]
+        if t < 0:
+            out[pos] = 45
+            pos += 1
+            t = -t
+        pos = _put_digits(out, pos, t // 1_000_000_000, scratch)
+        frac = t % 1_000_000_000
+        if frac:
+            out[pos] = 46
+            pos += 1
+            nd = 9
+            while frac % 10 == 0:
+                frac //= 10
+                nd -= 1
+            for d in range(nd - 1, -1, -1):
+                scratch[d] = frac % 10
+                frac //= 10
+            for d in range(nd):
+                out[pos] = 48 + scratch[d]
+                pos += 1
+        row = num_base[p] + i * num_cols[p]
+        trow = tok_base[p] + i * tok_cols[p]
+        for f in range(f_start[p], f_start[p + 1]):
+            kind, c, w = kinds[f], cols[f], widths[f]
+            if kind != 2:
+                skip = False
+                for j in range(row + c, row + c + w):
+                    if mant[j] < 0:
+                        skip = True
+                if skip:
+                    continue
+            for b in range(key_off[f], key_off[f + 1]):
+                out[pos] = keys[b]
+                pos += 1
+            if kind == 2:
+                tk = tokens[trow + c]
+                for b in range(tok_off[tk], tok_off[tk + 1]):
+                    out[pos] = toks[b]
+                    pos += 1
+            elif kind == 0:
+                j = row + c
+                pos = _put_number(out, pos, neg[j], mant[j], expo[j], scratch)
+            else:
+                out[pos] = 91  # "["
+                pos += 1
+                for j in range(row + c, row + c + w):
+                    if j > row + c:
+                        out[pos] = 44
+                        pos += 1
+                    pos = _put_number(out, pos, neg[j], mant[j], expo[j], scratch)
+                out[pos] = 93
+                pos += 1
+        out[pos] = 125  # "}"
+        pos += 1
+        if header:
+            out[begin] = 5
+            length = pos - body + 22
+            for b in range(8):
+                out[begin + 1 + b] = (length >> (8 * b)) & 0xFF
+            ch = p + 1
+            out[begin + 9] = ch & 0xFF
+            out[begin + 10] = (ch >> 8) & 0xFF
+            for b in range(4):
+                out[begin + 11 + b] = (i >> (8 * b)) & 0xFF
+            lt = epoch + t_ns[t_base[p] + i]
+            for b in range(8):
+                byte = (lt >> (8 * b)) & 0xFF
+                out[begin + 15 + b] = byte  # log time
+                out[begin + 23 + b] = byte  # publish time
+    starts[n] = pos
+    return out[:pos], starts
+
+
+def _digits(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(mantissa, exponent) of 12 significant digits of each value, exactly as ``%.12g`` rounds."""
+    m, e, exact = _decimal12(values, _P10)
+    for i in np.flatnonzero(~exact).tolist():  # near a rounding tie: Python's correctly rounded printf
+        mantissa, _, exponent = f"{abs(values[i]):.{SIGNIFICANT_DIGITS - 1}e}".partition("e")
+        m[i], e[i] = int(mantissa.replace(".", "")), int(exponent)
+    return m, e
+
+
+class _Rows:
+    """The rows of several topics, flattened for :func:`_encode`."""
+
+    def __init__(self, topics: list[Topic], samples: Samples) -> None:
+        t_parts, num_parts, tok_parts = [], [], []
+        keys: list[bytes] = []
+        token_table: list[bytes] = []
+        kinds, cols, widths, f_start = [], [], [], [0]
+        self.counts: list[int] = []
+        num_base, num_cols, tok_base, tok_cols = [], [], [], []
+        n_num = n_tok = 0
+        bound = 0
+        for topic in topics:
+            data = samples[topic.name]
+            t_s = np.asarray(data["t_s"], dtype=np.float64)
+            n = len(t_s)
+            if t_s.ndim != 1 or not np.isfinite(t_s).all():
+                raise ValueError(f"{topic.name}.t_s: sample times must be finite, one per sample")
+            numbers, tokens = [], []
+            for f in topic.fields:
+                where = f"{topic.name}.{f.name}"
+                if f.name not in data:
+                    raise ValueError(f"{where}: missing from the samples")
+                values = np.asarray(data[f.name])
+                if len(values) != n:
+                    raise ValueError(f"{where}: {len(values)} values for {n} sample times")
+                keys.append(b"," + json.dumps(f.name).encode() + b":")
+                if f.kind in ("boolean", "string"):
+                    if f.kind == "boolean":
+                        texts, index = ["false", "true"], values.astype(bool).astype(np.int64)
+                    else:
+                        unique, index = np.unique(values.astype(str), return_inverse=True)
+                        texts = [json.dumps(u) for u in unique.tolist()]
+                    kinds.append(_KIND_TOKEN)
+                    cols.append(len(tokens))
+                    widths.append(1)
+                    tokens.append(index.reshape(n).astype(np.int64) + len(token_table))
+                    token_table.extend(t.encode() for t in texts)
+                    bound += n * (len(keys[-1]) + max(map(len, texts), default=0))
+                    continue
+                values = values.astype(np.float64).reshape(n, values.shape[1] if values.ndim == 2 else 1)
+                if np.isinf(values).any():
+                    raise ValueError(f"{where}: infinite value, a log cannot hold it")
+                kinds.append(_KIND_ARRAY if f.kind.startswith("array") else _KIND_NUMBER)
+                cols.append(sum(v.shape[1] for v in numbers))
+                widths.append(values.shape[1])
+                numbers.append(values)
+                bound += n * (len(keys[-1]) + 2 + 25 * values.shape[1])
+            f_start.append(len(kinds))
+            matrix = np.hstack(numbers) if numbers else np.zeros((n, 0))
+            num_base.append(n_num)
+            num_cols.append(matrix.shape[1])
+            num_parts.append(matrix.reshape(-1))
+            n_num += matrix.size
+            tok = np.column_stack(tokens) if tokens else np.zeros((n, 0), np.int64)
+            tok_base.append(n_tok)
+            tok_cols.append(tok.shape[1])
+            tok_parts.append(tok.reshape(-1))
+            n_tok += tok.size
+            t_parts.append(np.rint(t_s * 1e9).astype(np.int64))
+            self.counts.append(n)
+            bound += n * (31 + 7 + 30 + 1)
+        values = np.concatenate(num_parts) if num_parts else np.zeros(0)
+        self.mant, self.expo = _digits(values)
+        self.neg = values < 0
+        self.t_ns = np.concatenate(t_parts) if t_parts else np.zeros(0, np.int64)
+        self.t_base = np.cumsum([0] + self.counts).astype(np.int64)
+        self.num_base, self.num_cols = np.array(num_base, np.int64), np.array(num_cols, np.int64)
+        self.tokens = np.concatenate(tok_parts).astype(np.int64) if tok_parts else np.zeros(0, np.int64)
+        self.tok_base, self.tok_cols = np.array(tok_base, np.int64), np.array(tok_cols, np.int64)
+        self.kinds, self.cols = np.array(kinds, np.int64), np.array(cols, np.int64)
+        self.widths, self.f_start = np.array(widths, np.int64), np.array(f_start, np.int64)
+        self.keys = np.frombuffer(b"".join(keys) or b"\0", np.uint8)
+        self.key_off = np.cumsum([0] + [len(k) for k in keys]).astype(np.int64)
+        self.toks = np.frombuffer(b"".join(token_table) or b"\0", np.uint8)
+        self.tok_off = np.cumsum([0] + [len(t) for t in token_table]).astype(np.int64)
+        self.bound = max(bound, 1)
+
+    def encode(self, msg_topic: np.ndarray, msg_row: np.ndarray, header: bool) -> tuple[np.ndarray, np.ndarray]:
+        return _encode(
+            msg_topic, msg_row, header, LOG_EPOCH_NS, self.t_ns, self.t_base, self.neg, self.mant, self.expo,
+            self.num_base, self.num_cols, self.tokens, self.tok_base, self.tok_cols, self.kinds, self.cols,
+            self.widths, self.f_start, self.keys, self.key_off, self.toks, self.tok_off, self.bound,
+        )
+
+
+def encode_topic(topic: Topic, data: Mapping[str, np.ndarray]) -> list[bytes]:
     """The JSON messages of one topic, one per sample, keys in schema order.
 
-    Compact JSON (no spaces), numbers ``%.12g`` (``t_s`` ``%.15g``: the log time to the ns),
-    NaN as null, arrays as JSON arrays. Built by one printf over all rows for speed.
+    Compact JSON (no spaces); numbers as ``"%.12g"``; ``t_s`` as the log time to the
+    nanosecond; a NaN number left out (an array with a NaN element left out as a whole);
+    booleans and strings as JSON. Infinite values raise ValueError.
     """
-    columns = [np.asarray(data["t_s"], dtype=float).tolist()]
-    parts = [f'{json.dumps("t_s")}:{TIME_FORMAT}']
-    for f in topic.fields:
-        where = f"{topic.name}.{f.name}"
-        values = data[f.name]
-        key = json.dumps(f.name)
-        if f.kind == "number":
-            column, slot = _numbers(values, where)
-            columns.append(column)
-            parts.append(f"{key}:{slot}")
-        elif f.kind == "boolean":
-            columns.append(["true" if v else "false" for v in np.asarray(values, dtype=bool).tolist()])
-            parts.append(f"{key}:%s")
-        elif f.kind == "string":
-            columns.append(list(map(json.dumps, np.asarray(values, dtype=str).tolist())))
-            parts.append(f"{key}:%s")
-        else:
-            slots = []
-            for j in range(values.shape[1]):
-                column, slot = _numbers(values[:, j], where)
-                columns.append(column)
-                slots.append(slot)
-            parts.append(f"{key}:[{','.join(slots)}]")
-    rows = list(zip(*columns))
-    text = "\n".join(["{" + ",".join(parts) + "}"] * len(rows)) % tuple(chain.from_iterable(rows))
-    return text.encode().split(b"\n") if rows else []
+    rows = _Rows([topic], {topic.name: data})
+    n = rows.counts[0]
+    text, starts = rows.encode(np.zeros(n, np.int64), np.arange(n, dtype=np.int64), False)
+    raw = text.tobytes()
+    bounds = starts.tolist()
+    return [raw[a:b] for a, b in zip(bounds[:-1], bounds[1:])]
 
 
-def log_metadata(result: SimResult, seed: int) -> dict[str, str]:
-    """The metadata record of a log (all values strings, JSON documents where structured)."""
-    return {
-        "brakelab_version": __version__,
-        "format_version": FORMAT_VERSION,
-        "vehicle": _dumps(result.vehicle.model_dump(mode="json")),
-        "scenario": _dumps(result.scenario.model_dump(mode="json")),
-        "seed": str(seed),
-        "simulation_seed": str(result.seed),
-        "record_dt_s": repr(float(result.record_dt_s)),
-        "events": _dumps(plain(result.events, METRIC_DIGITS)),
-        "truth_metrics": _dumps(plain(result.metrics, METRIC_DIGITS)),
-    }
+# ---------------------------------------------------------------------------- MCAP records
 
 
-def _write(stream, result: SimResult, seed: int) -> None:
-    samples = sample_sensors(result, seed) | sample_truth(result)
+def _record(record) -> bytes:
+    builder = RecordBuilder()
+    record.write(builder)
+    return builder.end()
+
+
+@functools.lru_cache(maxsize=None)
+def _schema_record(topic: Topic, schema_id: int) -> bytes:
+    data = json.dumps(json_schema(topic), separators=(",", ":"), allow_nan=False).encode()
+    return _record(Schema(id=schema_id, name=schema_name(topic), encoding=SCHEMA_ENCODING, data=data))
+
+
+@functools.lru_cache(maxsize=None)
+def _channel_record(topic: Topic, channel_id: int) -> bytes:
+    return _record(Channel(id=channel_id, topic=topic.name, message_encoding=MESSAGE_ENCODING, schema_id=channel_id,
+                           metadata={}))
+
+
+def _message_indexes(channels: np.ndarray, times: np.ndarray, offsets: np.ndarray) -> list[tuple[int, bytes]]:
+    """MessageIndex records of one chunk (by channel id): (log time, offset in the chunk) pairs."""
+    order = np.argsort(channels, kind="stable")
+    ids = channels[order]
+    pairs = np.empty((len(order), 2), dtype="<u8")
+    pairs[:, 0] = times[order]
+    pairs[:, 1] = offsets[order]
+    body = pairs.tobytes()
+    edges = [0, *(np.flatnonzero(np.diff(ids)) + 1).tolist(), len(ids)]
+    out = []
+    for a, b in zip(edges[:-1], edges[1:]):
+        cid, part = int(ids[a]), body[16 * a:16 * b]
+        out.append((cid, struct.pack("<BQHI", Opcode.MESSAGE_INDEX, 2 + 4 + len(part), cid, len(part)) + part))
+    return out
+
+
+def log_bytes(samples: Samples, metadata: Mapping[str, str]) -> bytes:
+    """The complete MCAP file of a brakelab log, as bytes.
+
+    ``samples``: topic -> {"t_s": times [s], field: values}, for topics of ``ALL_TOPICS``
+    (written in that order; missing topics are left out); ``metadata``: the ``brakelab``
+    metadata record (string values). Raises ValueError for an unknown topic, a missing field,
+    columns of different lengths or an infinite value.
+    """
+    known = {t.name for t in ALL_TOPICS}
+    unknown = sorted(set(samples) - known)
+    if unknown:
+        raise ValueError(f"not topics of the brakelab log format: {', '.join(unknown)}")
     topics = [t for t in ALL_TOPICS if t.name in samples]
-    writer = Writer(stream, chunk_size=CHUNK_SIZE_BYTES, compression=CompressionType.ZSTD)
-    writer.start(profile=PROFILE, library=f"brakelab/{__version__}")
-    channel_ids = []
-    for topic in topics:
-        schema_id = writer.register_schema(
-            name=schema_name(topic), encoding=SCHEMA_ENCODING, data=_dumps(json_schema(topic)).encode()
-        )
-        channel_ids.append(writer.register_channel(topic.name, MESSAGE_ENCODING, schema_id))
-    writer.add_metadata(METADATA_NAME, log_metadata(result, seed))
+    parts: list[bytes] = [MCAP0_MAGIC, _record(Header(profile=PROFILE, library=f"brakelab/{__version__}"))]
+    schemas = [_schema_record(topic, i) for i, topic in enumerate(topics, start=1)]
+    channels = [_channel_record(topic, i) for i, topic in enumerate(topics, start=1)]
+    parts += schemas + channels
+    offset = sum(map(len, parts))
+    meta = _record(Metadata(name=METADATA_NAME, metadata={str(k): str(v) for k, v in metadata.items()}))
+    metadata_index = MetadataIndex(offset=offset, length=len(meta), name=METADATA_NAME)
+    parts.append(meta)
+    offset += len(meta)
 
-    payloads = [encode_topic(topic, samples[topic.name]) for topic in topics]
-    times = [LOG_EPOCH_NS + np.rint(samples[topic.name]["t_s"] * 1e9).astype(np.int64) for topic in topics]
-    all_times = np.concatenate(times)
-    which = np.concatenate([np.full(len(t), i) for i, t in enumerate(times)])
-    index = np.concatenate([np.arange(len(t)) for t in times])
-    order = np.argsort(all_times, kind="stable")  # topics were concatenated in topic order
-    add = writer.add_message
-    for t_ns, i, k in zip(all_times[order].tolist(), which[order].tolist(), index[order].tolist()):
-        add(channel_ids[i], t_ns, payloads[i][k], t_ns, k)
-    writer.finish()
+    # all messages in one global time order (equal times in topic order), as Message records
+    rows = _Rows(topics, samples)
+    n = len(rows.t_ns)
+    times = LOG_EPOCH_NS + rows.t_ns
+    msg_topic = np.repeat(np.arange(len(topics), dtype=np.int64), rows.counts)
+    order = np.argsort(times, kind="stable")  # topics are concatenated in topic order
+    msg_row = np.arange(n, dtype=np.int64) - rows.t_base[msg_topic]
+    records, record_off = rows.encode(msg_topic[order], msg_row[order], True)
+    ordered_times, ordered_channels = times[order], msg_topic[order] + 1
+    counts = rows.counts
+
+    chunk_indexes = []
+    compressor = zstandard.ZstdCompressor(level=ZSTD_LEVEL)
+    raw = memoryview(records)
+    a = 0
+    while a < n:
+        b = min(int(np.searchsorted(record_off, record_off[a] + CHUNK_SIZE_BYTES, side="right")), n)
+        chunk = raw[record_off[a]:record_off[b]]
+        compressed = compressor.compress(chunk)
+        t0, t1 = int(ordered_times[a:b].min()), int(ordered_times[a:b].max())
+        head = struct.pack("<BQQQQI", Opcode.CHUNK, 8 + 8 + 8 + 4 + 4 + 4 + 8 + len(compressed), t0, t1,
+                           len(chunk), zlib.crc32(chunk))
+        head += struct.pack("<I", 4) + b"zstd" + struct.pack("<Q", len(compressed))
+        chunk_start = offset
+        parts += [head, compressed]
+        offset += len(head) + len(compressed)
+        index_offsets = {}
+        index_start = offset
+        for cid, index in _message_indexes(ordered_channels[a:b], ordered_times[a:b],
+                                           record_off[a:b] - record_off[a]):
+            index_offsets[cid] = offset
+            parts.append(index)
+            offset += len(index)
+        chunk_indexes.append(ChunkIndex(
+            message_start_time=t0, message_end_time=t1, chunk_start_offset=chunk_start,
+            chunk_length=len(head) + len(compressed), message_index_offsets=index_offsets,
+            message_index_length=offset - index_start, compression="zstd", compressed_size=len(compressed),
+            uncompressed_size=len(chunk),
+        ))
+        a = b
+
+    data_crc = 0
+    for part in parts:
+        data_crc = zlib.crc32(part, data_crc)
+    parts.append(_record(DataEnd(data_section_crc=data_crc)))
+    summary_start = offset + len(parts[-1])
+
+    statistics = Statistics(
+        message_count=n, schema_count=len(topics), channel_count=len(topics), attachment_count=0,
+        metadata_count=1, chunk_count=len(chunk_indexes),
+        message_start_time=int(times.min()) if n else 0, message_end_time=int(times.max()) if n else 0,
+        channel_message_counts={i: c for i, c in enumerate(counts, start=1) if c},
+    )
+    groups = [
+        (Opcode.SCHEMA, schemas),
+        (Opcode.CHANNEL, channels),
+        (Opcode.STATISTICS, [_record(statistics)]),
+        (Opcode.CHUNK_INDEX, [_record(r) for r in chunk_indexes]),
+        (Opcode.METADATA_INDEX, [_record(metadata_index)]),
+    ]
+    summary: list[bytes] = []
+    position = summary_start
+    offsets = []
+    for opcode, group in groups:
+        length = sum(map(len, group))
+        offsets.append(SummaryOffset(group_opcode=opcode, group_start=position, group_length=length))
+        summary += group
+        position += length
+    summary_offset_start = position
+    summary += [_record(r) for r in offsets]
+    summary_crc = 0
+    for part in summary:
+        summary_crc = zlib.crc32(part, summary_crc)
+    summary_crc = zlib.crc32(struct.pack("<BQQQ", Opcode.FOOTER, 20, summary_start, summary_offset_start), summary_crc)
+    footer = Footer(summary_start=summary_start, summary_offset_start=summary_offset_start, summary_crc=summary_crc)
+    return b"".join(parts + summary + [_record(footer), MCAP0_MAGIC])
 
 
-def write_log(result: SimResult, path: str | Path, seed: int | None = None) -> Path:
-    """Write ``result`` as an MCAP log at ``path`` and return the path.
+def write_log(path: str | Path, samples: Samples, metadata: Mapping[str, str]) -> Path:
+    """Write the log of ``samples`` and ``metadata`` (see :func:`log_bytes`) at ``path``.
 
-    ``seed`` seeds the sensor noise (default: the simulation's seed). The file is written to
-    ``.<name>.tmp-<pid>`` beside ``path`` and renamed over it only after a complete write, so
-    a failure leaves any earlier file at ``path`` untouched (the temporary file is removed).
+    The file is written to ``.<name>.tmp-<pid>`` beside ``path`` and renamed over it only after
+    a complete write, so a failure leaves any earlier file at ``path`` untouched (the temporary
+    file is removed). Returns the path.
     """
     path = Path(path)
     if not path.parent.is_dir():
@@ -146,11 +560,11 @@ def write_log(result: SimResult, path: str | Path, seed: int | None = None) -> P
             "the log's directory does not exist", file=str(path), expected="an existing directory",
             found=str(path.parent),
         )
-    seed = result.seed if seed is None else seed
+    data = log_bytes(samples, metadata)
     tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
     try:
         with open(tmp, "wb") as stream:
-            _write(stream, result, seed)
+            stream.write(data)
         os.replace(tmp, path)
     except BaseException:
         tmp.unlink(missing_ok=True)
