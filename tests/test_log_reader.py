@@ -130,7 +130,8 @@ def test_builtin_mapping_follows_the_log_contract():
         assert source.time == "t_s"
 
 
-def test_progress_reports_bytes_up_to_the_total(log):
+def test_progress_reports_bytes_up_to_the_total(tmp_path):
+    log = write_run_log(analytic_stop(scenario=Scenario(gnss=True), duration_s=40.0), tmp_path / "long.mcap")
     calls = []
     read_log(log, progress=lambda done, total: calls.append((done, total)))
     size = log.stat().st_size
