@@ -125,7 +125,7 @@ def _decimal12(values, p10):  # pragma: no cover - compiled
     return m, e, exact
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _put_digits(out, pos, value, scratch):  # pragma: no cover - compiled
     """Decimal digits of a non-negative integer (divisions by the constant 10 only)."""
     nd = 0
@@ -141,7 +141,7 @@ def _put_digits(out, pos, value, scratch):  # pragma: no cover - compiled
     return pos
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _put_number(out, pos, neg, m, e, scratch):  # pragma: no cover - compiled
     """``"%.12g"`` of the value with 12-digit mantissa ``m`` and decimal exponent ``e``."""
     if m == 0:
