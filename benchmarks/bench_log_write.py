@@ -141,15 +141,18 @@ def old_write_log(result, path: Path, seed: int) -> Path:
 # ---------------------------------------------------------------------------- timing
 
 
-def timed(cases: dict, repeat: int) -> dict[str, tuple[float, float]]:
-    """(best, median) wall time [ms] of each case, the cases interleaved round by round."""
-    times: dict[str, list[float]] = {name: [] for name in cases}
+def timed(cases: dict, repeat: int) -> dict[str, tuple[float, float, float]]:
+    """(best, median) wall time and best CPU time of this process [ms] of each case, the cases
+    interleaved round by round (the CPU time is the steadier figure on a shared machine)."""
+    wall: dict[str, list[float]] = {name: [] for name in cases}
+    cpu: dict[str, list[float]] = {name: [] for name in cases}
     for _ in range(repeat):
         for name, fn in cases.items():
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             fn()
-            times[name].append((time.perf_counter() - t0) * 1e3)
-    return {name: (min(t), statistics.median(t)) for name, t in times.items()}
+            cpu[name].append((time.process_time() - c0) * 1e3)
+            wall[name].append((time.perf_counter() - t0) * 1e3)
+    return {name: (min(wall[name]), statistics.median(wall[name]), min(cpu[name])) for name in cases}
 
 
 def main() -> None:
@@ -185,14 +188,15 @@ def main() -> None:
 
     print(f"FENICE stop from {args.speed_kmh:g} km/h: {duration:.3f} s simulated, {len(topics)} topics, "
           f"{messages} messages; zstd level {mcap_log.ZSTD_LEVEL}, {mcap_log.CHUNK_SIZE_BYTES // 1024} KiB chunks")
-    print(f"{'stage':<32}{'best ms':>10}{'median ms':>11}")
+    print(f"{'stage':<32}{'best ms':>10}{'median ms':>11}{'best CPU ms':>13}")
     for rows in (whole, writer_only, stages):
-        for name, (best, median) in rows.items():
-            print(f"{name:<32}{best:>10.1f}{median:>11.1f}")
-    (ob, om), (nb, nm) = whole.values()
-    (wob, wom), (wnb, wnm) = writer_only.values()
-    print(f"speed-up, with sampling: {ob / nb:.1f}x (best), {om / nm:.1f}x (median); "
-          f"writer alone: {wob / wnb:.1f}x (best), {wom / wnm:.1f}x (median)  [target >= 3x]")
+        for name, (best, median, cpu) in rows.items():
+            print(f"{name:<32}{best:>10.1f}{median:>11.1f}{cpu:>13.1f}")
+    (ob, om, oc), (nb, nm, nc) = whole.values()
+    (wob, wom, woc), (wnb, wnm, wnc) = writer_only.values()
+    print(f"speed-up old/new, with sampling: {ob / nb:.1f}x (best wall), {om / nm:.1f}x (median wall), "
+          f"{oc / nc:.1f}x (best CPU); writer alone: {wob / wnb:.1f}x, {wom / wnm:.1f}x, {woc / wnc:.1f}x  "
+          "[target >= 3x]")
     print(f"bytes per log: old {old_size:,} ({old_size / 1024:.0f} KiB), new {new_size:,} ({new_size / 1024:.0f} KiB)")
     print(f"new: {messages / nb * 1e3:,.0f} messages/s (best), {nm / duration:.1f} ms per simulated s, "
           f"100-run campaign {nm * 100 / 1e3:.2f} s (old {om * 100 / 1e3:.2f} s, median)")

@@ -320,7 +320,7 @@ def test_writer_refuses_malformed_samples(tmp_path):
     with pytest.raises(ValueError, match="/sensors/imu.az_mps2: missing"):
         log_bytes(samples | {"/sensors/imu": imu}, metadata)
     imu = dict(samples["/sensors/imu"]) | {"ax_mps2": np.zeros(3)}
-    with pytest.raises(ValueError, match="/sensors/imu.ax_mps2: 3 values for"):
+    with pytest.raises(ValueError, match=r"/sensors/imu.ax_mps2: shape \(3,\) for \d+ sample times"):
         log_bytes(samples | {"/sensors/imu": imu}, metadata)
     path = write_log(tmp_path / "a.mcap", samples, metadata)
     assert path.read_bytes() == log_bytes(samples, metadata)

@@ -28,6 +28,7 @@ import os
 import struct
 import zlib
 from collections.abc import Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -308,78 +309,104 @@ def _digits(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return m, e
 
 
+_WIDTH = {"number": 1, "array4": 4, "array2": 2}
+
+
+@dataclass(frozen=True)
+class _Layout:
+    """What :func:`_encode` needs of a topic that does not depend on the data."""
+
+    keys: tuple[bytes, ...]  # ,"<field>": per field
+    kinds: tuple[int, ...]
+    cols: tuple[int, ...]  # first column in the topic's numbers or tokens
+    widths: tuple[int, ...]
+    numeric: tuple[tuple[str, int, int], ...]  # (field, first column, width)
+    tokens: tuple[tuple[str, str], ...]  # (field, kind)
+    columns: int  # numeric columns
+
+
+@functools.lru_cache(maxsize=None)
+def _layout(topic: Topic) -> _Layout:
+    keys, kinds, cols, widths, numeric, tokens = [], [], [], [], [], []
+    columns = 0
+    for f in topic.fields:
+        keys.append(b"," + json.dumps(f.name).encode() + b":")
+        if f.kind in ("boolean", "string"):
+            kinds.append(_KIND_TOKEN)
+            cols.append(len(tokens))
+            widths.append(1)
+            tokens.append((f.name, f.kind))
+        else:
+            width = _WIDTH[f.kind]
+            kinds.append(_KIND_NUMBER if f.kind == "number" else _KIND_ARRAY)
+            cols.append(columns)
+            widths.append(width)
+            numeric.append((f.name, columns, width))
+            columns += width
+    return _Layout(tuple(keys), tuple(kinds), tuple(cols), tuple(widths), tuple(numeric), tuple(tokens), columns)
+
+
 class _Rows:
     """The rows of several topics, flattened for :func:`_encode`."""
 
     def __init__(self, topics: list[Topic], samples: Samples) -> None:
-        t_parts, num_parts, tok_parts = [], [], []
-        keys: list[bytes] = []
-        token_table: list[bytes] = []
-        kinds, cols, widths, f_start = [], [], [], [0]
-        self.counts: list[int] = []
-        num_base, num_cols, tok_base, tok_cols = [], [], [], []
-        n_num = n_tok = 0
-        bound = 0
+        layouts = [_layout(t) for t in topics]
+        self.counts = []
         for topic in topics:
             data = samples[topic.name]
+            missing = [f.name for f in topic.fields if f.name not in data]
+            if missing:
+                raise ValueError(f"{topic.name}.{missing[0]}: missing from the samples")
+            self.counts.append(len(data["t_s"]))
+        num_base = np.cumsum([0] + [n * lay.columns for n, lay in zip(self.counts, layouts)])
+        values = np.empty(int(num_base[-1]))
+        t_parts, tok_parts, token_table = [], [], []
+        bound = 0
+        for topic, lay, n, base in zip(topics, layouts, self.counts, num_base.tolist()):
+            data = samples[topic.name]
             t_s = np.asarray(data["t_s"], dtype=np.float64)
-            n = len(t_s)
             if t_s.ndim != 1 or not np.isfinite(t_s).all():
                 raise ValueError(f"{topic.name}.t_s: sample times must be finite, one per sample")
-            numbers, tokens = [], []
-            for f in topic.fields:
-                where = f"{topic.name}.{f.name}"
-                if f.name not in data:
-                    raise ValueError(f"{where}: missing from the samples")
-                values = np.asarray(data[f.name])
-                if len(values) != n:
-                    raise ValueError(f"{where}: {len(values)} values for {n} sample times")
-                keys.append(b"," + json.dumps(f.name).encode() + b":")
-                if f.kind in ("boolean", "string"):
-                    if f.kind == "boolean":
-                        texts, index = ["false", "true"], values.astype(bool).astype(np.int64)
-                    else:
-                        unique, index = np.unique(values.astype(str), return_inverse=True)
-                        texts = [json.dumps(u) for u in unique.tolist()]
-                    kinds.append(_KIND_TOKEN)
-                    cols.append(len(tokens))
-                    widths.append(1)
-                    tokens.append(index.reshape(n).astype(np.int64) + len(token_table))
-                    token_table.extend(t.encode() for t in texts)
-                    bound += n * (len(keys[-1]) + max(map(len, texts), default=0))
-                    continue
-                values = values.astype(np.float64).reshape(n, values.shape[1] if values.ndim == 2 else 1)
-                if np.isinf(values).any():
-                    raise ValueError(f"{where}: infinite value, a log cannot hold it")
-                kinds.append(_KIND_ARRAY if f.kind.startswith("array") else _KIND_NUMBER)
-                cols.append(sum(v.shape[1] for v in numbers))
-                widths.append(values.shape[1])
-                numbers.append(values)
-                bound += n * (len(keys[-1]) + 2 + 25 * values.shape[1])
-            f_start.append(len(kinds))
-            matrix = np.hstack(numbers) if numbers else np.zeros((n, 0))
-            num_base.append(n_num)
-            num_cols.append(matrix.shape[1])
-            num_parts.append(matrix.reshape(-1))
-            n_num += matrix.size
-            tok = np.column_stack(tokens) if tokens else np.zeros((n, 0), np.int64)
-            tok_base.append(n_tok)
-            tok_cols.append(tok.shape[1])
-            tok_parts.append(tok.reshape(-1))
-            n_tok += tok.size
             t_parts.append(np.rint(t_s * 1e9).astype(np.int64))
-            self.counts.append(n)
-            bound += n * (31 + 7 + 30 + 1)
-        values = np.concatenate(num_parts) if num_parts else np.zeros(0)
+            matrix = values[base:base + n * lay.columns].reshape(n, lay.columns)
+            for name, col, width in lay.numeric:
+                column = np.asarray(data[name])
+                if column.shape != ((n,) if width == 1 else (n, width)):
+                    raise ValueError(f"{topic.name}.{name}: shape {column.shape} for {n} sample times")
+                matrix[:, col:col + width] = column.reshape(n, width)
+            if not np.isfinite(matrix).all() and np.isinf(matrix).any():
+                name = next(name for name, col, width in lay.numeric if np.isinf(matrix[:, col:col + width]).any())
+                raise ValueError(f"{topic.name}.{name}: infinite value, a log cannot hold it")
+            tok = np.empty((n, len(lay.tokens)), np.int64)
+            longest = 0
+            for j, (name, kind) in enumerate(lay.tokens):
+                column = np.asarray(data[name])
+                if column.shape != (n,):
+                    raise ValueError(f"{topic.name}.{name}: shape {column.shape} for {n} sample times")
+                if kind == "boolean":
+                    texts, index = ["false", "true"], column.astype(bool)
+                else:
+                    unique, index = np.unique(column.astype(str), return_inverse=True)
+                    texts = [json.dumps(u) for u in unique.tolist()]
+                tok[:, j] = index.reshape(n) + len(token_table)
+                token_table.extend(t.encode() for t in texts)
+                longest += max(map(len, texts), default=0)
+            tok_parts.append(tok.reshape(-1))
+            bound += n * (31 + 8 + 30 + sum(map(len, lay.keys)) + 26 * lay.columns + 2 * len(lay.keys) + longest)
         self.mant, self.expo = _digits(values)
         self.neg = values < 0
         self.t_ns = np.concatenate(t_parts) if t_parts else np.zeros(0, np.int64)
         self.t_base = np.cumsum([0] + self.counts).astype(np.int64)
-        self.num_base, self.num_cols = np.array(num_base, np.int64), np.array(num_cols, np.int64)
-        self.tokens = np.concatenate(tok_parts).astype(np.int64) if tok_parts else np.zeros(0, np.int64)
-        self.tok_base, self.tok_cols = np.array(tok_base, np.int64), np.array(tok_cols, np.int64)
-        self.kinds, self.cols = np.array(kinds, np.int64), np.array(cols, np.int64)
-        self.widths, self.f_start = np.array(widths, np.int64), np.array(f_start, np.int64)
+        self.num_base = num_base[:-1].astype(np.int64)
+        self.num_cols = np.array([lay.columns for lay in layouts], np.int64)
+        self.tokens = np.concatenate(tok_parts) if tok_parts else np.zeros(0, np.int64)
+        self.tok_base = np.cumsum([0] + [len(t) for t in tok_parts])[:-1].astype(np.int64)
+        self.tok_cols = np.array([len(lay.tokens) for lay in layouts], np.int64)
+        self.kinds = np.array([k for lay in layouts for k in lay.kinds], np.int64)
+        self.cols = np.array([c for lay in layouts for c in lay.cols], np.int64)
+        self.widths = np.array([w for lay in layouts for w in lay.widths], np.int64)
+        self.f_start = np.cumsum([0] + [len(lay.kinds) for lay in layouts]).astype(np.int64)
+        keys = [k for lay in layouts for k in lay.keys]
         self.keys = np.frombuffer(b"".join(keys) or b"\0", np.uint8)
         self.key_off = np.cumsum([0] + [len(k) for k in keys]).astype(np.int64)
         self.toks = np.frombuffer(b"".join(token_table) or b"\0", np.uint8)
