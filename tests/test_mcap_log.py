@@ -234,6 +234,20 @@ def test_nan_leaves_the_field_out(tmp_path):
         validators[channel.id].validate(json.loads(message.data))
 
 
+def test_reader_takes_an_absent_number_as_nan(tmp_path):
+    from brakelab.io.log_reader import read_log
+
+    result = analytic_stop(exact_vehicle(), duration_s=1.0)
+    result.channels["v_mps"] = result.channels["v_mps"].copy()
+    result.channels["v_mps"][result.t_s > 0.5] = np.nan
+    log = read_log(write_run_log(result, tmp_path / "nan.mcap"))
+    speed = log.truth["/truth/vehicle.v_mps"]
+    assert speed.t_s.max() == pytest.approx(0.5) and np.isfinite(speed.values).all()
+    assert len(log.truth["/truth/vehicle.x_m"]) == 201  # the other fields of the same messages are all there
+    drops = [w for w in log.warnings if "/truth/vehicle.v_mps" in w]
+    assert len(drops) == 1 and "100 of 201 samples" in drops[0] and "without field" not in drops[0]
+
+
 def test_schemas_have_one_type_per_field_and_refuse_null():
     """A missing number is left out (docs/log-format.md): a message without it validates, null does not."""
     for topic in ALL_TOPICS:
