@@ -13,6 +13,7 @@ from pathlib import Path
 import jsonschema
 import numpy as np
 import pytest
+import zstandard
 from mcap.reader import make_reader
 from mcap.stream_reader import CRCValidationError, StreamReader
 from test_sensors import analytic_stop, exact_vehicle
@@ -21,6 +22,7 @@ import brakelab
 from brakelab.api import write_run_log
 from brakelab.errors import BrakelabDataError, BrakelabInputError
 from brakelab.io import mcap_log
+from brakelab.io.log_reader import read_log
 from brakelab.io.log_schema import (ALL_TOPICS, FORMAT_VERSION, LOG_EPOCH_ISO, LOG_EPOCH_NS, METADATA_NAME, PROFILE,
                                     SENSOR_TOPICS, TRUTH_TOPICS, Field, Topic, json_schema, log_epoch_ns)
 from brakelab.io.mcap_log import encode_topic, log_bytes, read_log_metadata, write_log
@@ -235,8 +237,6 @@ def test_nan_leaves_the_field_out(tmp_path):
 
 
 def test_reader_takes_an_absent_number_as_nan(tmp_path):
-    from brakelab.io.log_reader import read_log
-
     result = analytic_stop(exact_vehicle(), duration_s=1.0)
     result.channels["v_mps"] = result.channels["v_mps"].copy()
     result.channels["v_mps"][result.t_s > 0.5] = np.nan
@@ -387,7 +387,6 @@ def test_data_section_and_summary_crcs_are_filled_and_correct(log):
     for chunk in chunks:  # chunk CRCs: of the uncompressed records
         _t0, _t1, size, crc, n = struct.unpack_from("<QQQII", chunk)
         assert chunk[32:32 + n] == b"zstd"
-        import zstandard
         raw = zstandard.ZstdDecompressor().decompress(chunk[32 + n + 8:], max_output_size=size)
         assert len(raw) == size and crc == zlib.crc32(raw) != 0
 
