@@ -216,6 +216,11 @@ def _encode(msg_topic, msg_row, header, epoch, t_ns, t_base, neg, mant, expo, nu
     out = np.empty(bound, np.uint8)
     starts = np.empty(n + 1, np.int64)
     scratch = np.empty(24, np.int64)
+    any_nan = False
+    for j in range(mant.size):
+        if mant[j] < 0:
+            any_nan = True
+            break
     pos = 0
     for k in range(n):
         p, i = msg_topic[k], msg_row[k]
@@ -251,7 +256,7 @@ def _encode(msg_topic, msg_row, header, epoch, t_ns, t_base, neg, mant, expo, nu
         trow = tok_base[p] + i * tok_cols[p]
         for f in range(f_start[p], f_start[p + 1]):
             kind, c, w = kinds[f], cols[f], widths[f]
-            if kind != 2:
+            if kind != 2 and any_nan:
                 skip = False
                 for j in range(row + c, row + c + w):
                     if mant[j] < 0:
