@@ -336,6 +336,11 @@ def test_writer_refuses_malformed_samples(tmp_path):
     imu = dict(samples["/sensors/imu"]) | {"ax_mps2": np.zeros(3)}
     with pytest.raises(ValueError, match=r"/sensors/imu.ax_mps2: shape \(3,\) for \d+ sample times"):
         log_bytes(samples | {"/sensors/imu": imu}, metadata)
+    for bad in (np.nan, 2e9):
+        imu = dict(samples["/sensors/imu"])
+        imu["t_s"] = np.where(np.arange(len(imu["t_s"])) == 3, bad, imu["t_s"])
+        with pytest.raises(ValueError, match="/sensors/imu.t_s: sample times must be finite, within 1e"):
+            log_bytes(samples | {"/sensors/imu": imu}, metadata)
     path = write_log(tmp_path / "a.mcap", samples, metadata)
     assert path.read_bytes() == log_bytes(samples, metadata)
 

@@ -53,6 +53,7 @@ ZSTD_LEVEL = 1  # measured by benchmarks/bench_log_write.py: see docs/log-format
 MESSAGE_ENCODING = "json"
 SCHEMA_ENCODING = "jsonschema"
 SIGNIFICANT_DIGITS = 12  # numbers in messages: "%.12g"
+_MAX_T_S = 1e9  # sample times [s from the epoch]: log times stay far inside int64 / uint64 ns
 
 # metadata values that are JSON documents, and those that are integers / floats
 _JSON_KEYS = ("vehicle", "scenario", "events", "truth_metrics")
@@ -370,8 +371,9 @@ class _Rows:
         for topic, lay, n, base in zip(topics, layouts, self.counts, num_base.tolist()):
             data = samples[topic.name]
             t_s = np.asarray(data["t_s"], dtype=np.float64)
-            if t_s.ndim != 1 or not np.isfinite(t_s).all():
-                raise ValueError(f"{topic.name}.t_s: sample times must be finite, one per sample")
+            if t_s.ndim != 1 or not np.isfinite(t_s).all() or (n and np.abs(t_s).max() > _MAX_T_S):
+                raise ValueError(f"{topic.name}.t_s: sample times must be finite, within {_MAX_T_S:g} s of the "
+                                 "epoch, one per sample")
             t_parts.append(np.rint(t_s * 1e9).astype(np.int64))
             matrix = values[base:base + n * lay.columns].reshape(n, lay.columns)
             for name, col, width in lay.numeric:
