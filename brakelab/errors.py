@@ -22,6 +22,7 @@ class BrakelabInputError(Exception):
         found: object = None,
         suggestion: str | None = None,
         line: int | None = None,
+        column: int | None = None,
     ) -> None:
         self.message = message
         self.file = file
@@ -30,6 +31,7 @@ class BrakelabInputError(Exception):
         self.found = found
         self.suggestion = suggestion
         self.line = line
+        self.column = column
         super().__init__(self.render())
 
     def render(self) -> str:
@@ -38,6 +40,8 @@ class BrakelabInputError(Exception):
             where = f"{self.file}"
             if self.line is not None:
                 where += f":{self.line}"
+                if self.column is not None:
+                    where += f":{self.column}"
             where += ": "
         text = where
         if self.field:

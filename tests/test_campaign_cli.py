@@ -42,7 +42,7 @@ def test_validate_a_bad_file_exits_2_with_file_line_and_no_traceback(tmp_path):
     path.write_text("name: t\ncases:\n  - name: a\n    surfce: wet\n")
     result = runner.invoke(app, ["campaign", "validate", str(path)])
     assert result.exit_code == 2
-    assert f"{path}:4: cases.0.surfce: unknown key; did you mean 'surface'?" in result.output
+    assert f"{path}:4:5: cases.0.surfce: unknown key; did you mean 'surface'?" in result.output
     assert "Traceback" not in result.output
 
 

@@ -22,9 +22,11 @@ def write(tmp_path: Path, text: str, name: str = "c.yaml") -> Path:
     return path
 
 
-def raises_at(path: Path, line: int, rest: str):
-    """pytest.raises pinned to the whole message: '<file>:<line>: <rest>'."""
-    return pytest.raises(BrakelabInputError, match="^" + re.escape(f"{path}:{line}: {rest}") + "$")
+def raises_at(path: Path, line: int, rest: str, column: int | None = None):
+    """pytest.raises pinned to the whole message: '<file>:<line>:<column>: <rest>' (any column
+    unless given)."""
+    col = r"\d+" if column is None else str(column)
+    return pytest.raises(BrakelabInputError, match="^" + re.escape(f"{path}:{line}:") + col + re.escape(f": {rest}") + "$")
 
 
 def test_misspelt_key_names_file_line_and_suggests(tmp_path):
@@ -124,7 +126,7 @@ def test_unknown_surface_in_a_surface_change(tmp_path):
             surface_changes:
               - {from_x_m: 20, surface: wett}
         """)
-    where = f"{path}:5: cases.0.surface_changes.0.surface: unknown surface"
+    where = f"{path}:5:24: cases.0.surface_changes.0.surface: unknown surface"
     with pytest.raises(BrakelabInputError, match=re.escape(where) + r".*did you mean 'wet'\?"):
         plan_campaign(path)
 
@@ -241,7 +243,7 @@ def test_identical_runs_are_rejected(tmp_path):
 
 def test_not_yaml_and_not_a_mapping(tmp_path):
     bad = write(tmp_path, "name: t\ncases: [\n", "bad.yaml")
-    with pytest.raises(BrakelabInputError, match=re.escape(f"{bad}:3: not valid YAML")):
+    with pytest.raises(BrakelabInputError, match=re.escape(f"{bad}:3:1: not valid YAML")):
         read_campaign_file(bad)
     seq = write(tmp_path, "- a\n- b\n", "seq.yaml")
     with pytest.raises(BrakelabInputError, match="a campaign file must be a mapping"):
@@ -258,7 +260,7 @@ def test_missing_vehicle_file(tmp_path):
         vehicle: fenise
         cases: [{name: a}]
         """)
-    where = f"{path}:2: vehicle: no such vehicle file or built-in vehicle"
+    where = f"{path}:2:1: vehicle: no such vehicle file or built-in vehicle"
     with pytest.raises(BrakelabInputError, match=re.escape(where) + r".*did you mean 'fenice'\?"):
         plan_campaign(path)
 

@@ -22,9 +22,10 @@ from pydantic import BaseModel, ValidationError
 
 from brakelab import __version__
 from brakelab.criteria import KNOWN_METRICS, Criterion
-from brakelab.campaign.schema import SCENARIO_FIELDS, Campaign, Case, scenario_values
+from brakelab.campaign.schema import MAX_RUNS, SCENARIO_FIELDS, Campaign, Case, scenario_values
 from brakelab.errors import BrakelabInputError, did_you_mean
 from brakelab.io.campaign_file import CampaignSource, read_campaign_file
+from brakelab.io.safe_yaml import finite_problem, read_yaml_file
 from brakelab.io.validation import raise_for_validation
 from brakelab.io.vehicle_file import apply_overrides, read_vehicle_raw
 from brakelab.physics.tyre import resolve_surface
@@ -96,7 +97,7 @@ def load_campaign(path: str | Path) -> tuple[Campaign, CampaignSource]:
     try:
         campaign = Campaign.model_validate(source.data)
     except ValidationError as err:
-        raise_for_validation(err, Campaign, file=source.label, line_of=source.line_of)
+        raise_for_validation(err, Campaign, file=source.label, line_of=source.position_of)
     _check_names(campaign, source)
     return campaign, source
 
@@ -144,7 +145,46 @@ def _vehicle_ref(campaign: Campaign, source: CampaignSource) -> str:
             found=campaign.vehicle,
             suggestion=did_you_mean(campaign.vehicle, BUILTIN_VEHICLES),
         )
+    try:  # the guarded reader: an alias bomb, NUL byte, .nan or bad encoding in the vehicle file
+        read_yaml_file(path, "vehicle file")
+    except BrakelabInputError as exc:
+        raise _vehicle_error(source, exc) from None
     return str(path)
+
+
+def _vehicle_error(source: CampaignSource, exc: BrakelabInputError) -> BrakelabInputError:
+    """An error of the vehicle (its file, or its values after overrides), placed at the
+    campaign's ``vehicle:`` line, the vehicle file's own position kept in the message."""
+    return source.error(str(exc), ("vehicle",))
+
+
+def case_run_count(case: Case) -> int:
+    """The number of runs ``case`` expands to (sweep points times repeats), without expanding it."""
+    points = 1
+    if case.sweep is not None:
+        lengths = [len(values) for values in case.sweep.parameters.values()]
+        if case.sweep.mode == "product":
+            for n in lengths:
+                points *= n
+        else:
+            points = min(lengths)
+    return points * case.repeats
+
+
+def count_runs(campaign: Campaign) -> int:
+    """The number of runs ``campaign`` expands to, counted without expanding it."""
+    return sum(case_run_count(case) for case in campaign.cases)
+
+
+def _check_size(campaign: Campaign, source: CampaignSource, max_runs: int) -> None:
+    n = count_runs(campaign)
+    if n > max_runs:
+        per_case = ", ".join(f"{c.name}: {case_run_count(c):,}" for c in campaign.cases)
+        raise source.error(
+            f"the campaign expands to {n:,} runs, more than the limit of {max_runs:,} ({per_case}); "
+            "shrink the sweeps or repeats, or raise the limit with --max-runs",
+            ("cases",),
+        )
 
 
 def _sweep_points(case: Case, i: int) -> list[list[tuple[str, Any, Loc]]]:
@@ -172,12 +212,27 @@ class _Expander:
     def __init__(self, campaign: Campaign, source: CampaignSource) -> None:
         self.campaign = campaign
         self.source = source
-        self.vehicle_values, _, self.vehicle_label = read_vehicle_raw(_vehicle_ref(campaign, source))
-        try:  # the vehicle file itself: its errors name that file
-            base = Vehicle.model_validate(self.vehicle_values)
-        except ValidationError as err:
-            raise_for_validation(err, Vehicle, file=self.vehicle_label)
+        try:  # the vehicle file itself: its errors name that file, placed at the campaign's vehicle line
+            self.vehicle_values, _, self.vehicle_label = read_vehicle_raw(_vehicle_ref(campaign, source))
+            self._check_finite(self.vehicle_values)
+            try:
+                base = Vehicle.model_validate(self.vehicle_values)
+            except ValidationError as err:
+                raise_for_validation(err, Vehicle, file=self.vehicle_label)
+        except BrakelabInputError as exc:
+            if exc.file == source.label:
+                raise
+            raise _vehicle_error(source, exc) from None
         self._vehicles: dict[str, Vehicle] = {"{}": base}
+
+    def _check_finite(self, values: dict, origins: dict[str, Loc] | None = None, case_loc: Loc = ()) -> None:
+        bad = finite_problem(values)
+        if bad is None:
+            return
+        key, value = bad
+        if origins is not None and key in origins:
+            raise self.source.error(f"not a finite number: {value} (vehicle parameter {key})", origins[key])
+        raise BrakelabInputError(f"not a finite number: {value}", file=self.vehicle_label, field=key)
 
     def vehicle(self, overrides: dict[str, Any], origins: dict[str, Loc], case_loc: Loc) -> tuple[Vehicle, dict]:
         """The validated vehicle and its values after ``overrides`` (cached per set of overrides)."""
@@ -187,6 +242,7 @@ class _Expander:
             raise _relocate(self.source, exc, origins.get(exc.field or "", case_loc)) from None
         key = json.dumps(overrides, sort_keys=True, default=str)
         if key not in self._vehicles:
+            self._check_finite(values, origins, case_loc)
             try:
                 self._vehicles[key] = Vehicle.model_validate(values)
             except ValidationError as err:
@@ -286,8 +342,12 @@ class _Expander:
         return scenario
 
 
-def expand(campaign: Campaign, source: CampaignSource) -> CampaignPlan:
-    """All runs of ``campaign``, validated, with seeds and ids. Identical runs are an error."""
+def expand(campaign: Campaign, source: CampaignSource, max_runs: int = MAX_RUNS) -> CampaignPlan:
+    """All runs of ``campaign``, validated, with seeds and ids. Identical runs are an error.
+
+    The number of runs is counted first: more than ``max_runs`` is refused before anything is built.
+    """
+    _check_size(campaign, source, max_runs)
     expander = _Expander(campaign, source)
     runs: list[RunSpec] = []
     seen: dict[str, tuple[str, int]] = {}
@@ -306,7 +366,7 @@ def expand(campaign: Campaign, source: CampaignSource) -> CampaignPlan:
     return CampaignPlan(campaign=campaign, source=source, runs=tuple(runs))
 
 
-def plan_campaign(path: str | Path) -> CampaignPlan:
-    """Read, validate and expand a campaign file."""
-    return expand(*load_campaign(path))
+def plan_campaign(path: str | Path, max_runs: int = MAX_RUNS) -> CampaignPlan:
+    """Read, validate and expand a campaign file (at most ``max_runs`` runs)."""
+    return expand(*load_campaign(path), max_runs=max_runs)
 

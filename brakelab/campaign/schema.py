@@ -17,6 +17,7 @@ from brakelab.criteria import Criterion
 from brakelab.simulation.scenario import Scenario
 
 SCENARIO_FIELDS: tuple[str, ...] = tuple(Scenario.model_fields)
+MAX_RUNS = 100_000  # a campaign expanding to more runs is refused unless the limit is raised (--max-runs)
 
 
 class _Strict(BaseModel):

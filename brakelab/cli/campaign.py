@@ -10,6 +10,7 @@ import typer
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 from rich.table import Table
 
+from brakelab.campaign.schema import MAX_RUNS
 from brakelab.cli.common import EXIT_FAILED, console, err_console, handle_errors
 
 campaign_app = typer.Typer(help="Check and list campaign files without running them.", no_args_is_help=True)
@@ -26,6 +27,8 @@ def run_command(
     quiet: bool = typer.Option(False, "--quiet", help="No progress bar (CI)."),
     report: bool = typer.Option(True, "--report/--no-report", help="Analyse the logs and write OUT/report/ at the end."),
     ci: bool = typer.Option(False, "--ci", help="CI mode (also when $CI is set): plain output, summary to $GITHUB_STEP_SUMMARY."),
+    max_runs: int = typer.Option(MAX_RUNS, "--max-runs", min=1,
+                                 help="Refuse a campaign that expands to more runs than this."),
 ) -> None:
     """Expand CAMPAIGN, simulate every run, record its log, analyse and report; exit 1 if a run or a criterion failed."""
     from brakelab.cli.common import is_ci
@@ -38,7 +41,7 @@ def run_command(
 
     if jobs is not None and scheduler is not None:
         raise typer.BadParameter("give --jobs or --scheduler, not both")
-    plan = plan_campaign(campaign)
+    plan = plan_campaign(campaign, max_runs=max_runs)
     bar = None if quiet else Progress(
         TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
         TextColumn("{task.fields[done]} done, {task.fields[failed]} failed, {task.fields[remaining]} to go"),
@@ -73,11 +76,15 @@ def run_command(
 
 @campaign_app.command("validate")
 @handle_errors
-def validate_command(file: Path = typer.Argument(..., help="Campaign file (YAML).")) -> None:
+def validate_command(
+    file: Path = typer.Argument(..., help="Campaign file (YAML)."),
+    max_runs: int = typer.Option(MAX_RUNS, "--max-runs", min=1,
+                                 help="Refuse a campaign that expands to more runs than this."),
+) -> None:
     """Check FILE (schema, names, every run) without running it; print the run count."""
     from brakelab.campaign.expand import plan_campaign
 
-    plan = plan_campaign(file)
+    plan = plan_campaign(file, max_runs=max_runs)
     per_case: dict[str, int] = {}
     for run in plan.runs:
         per_case[run.case] = per_case.get(run.case, 0) + 1
@@ -88,11 +95,15 @@ def validate_command(file: Path = typer.Argument(..., help="Campaign file (YAML)
 
 @campaign_app.command("show")
 @handle_errors
-def show_command(file: Path = typer.Argument(..., help="Campaign file (YAML).")) -> None:
+def show_command(
+    file: Path = typer.Argument(..., help="Campaign file (YAML)."),
+    max_runs: int = typer.Option(MAX_RUNS, "--max-runs", min=1,
+                                 help="Refuse a campaign that expands to more runs than this."),
+) -> None:
     """List the expanded runs of FILE: id, case, seed, scenario and swept or drawn parameters."""
     from brakelab.campaign.expand import plan_campaign
 
-    plan = plan_campaign(file)
+    plan = plan_campaign(file, max_runs=max_runs)
     table = Table(title=f"{plan.campaign.name}: {len(plan.runs)} runs")
     table.add_column("run id", no_wrap=True)
     for column in ("case", "seed", "scenario"):

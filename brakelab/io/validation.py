@@ -34,23 +34,26 @@ def raise_for_validation(
 
     An unknown key comes first: a misspelt key is also reported by pydantic as its correct
     name missing, and the unknown key is the one that can say "did you mean". Then wrong values,
-    then missing keys. ``line_of`` is an optional callable mapping a location tuple to a line number.
+    then missing keys. ``line_of`` is an optional callable mapping a location tuple to a line
+    number or to a (line, column) pair.
     """
     rank = {"extra_forbidden": 0, "missing": 2}
     first = min(err.errors(), key=lambda e: rank.get(e.get("type", ""), 1))
     loc = tuple(first.get("loc", ()))
     field = ".".join(str(p) for p in loc) or "(top level)"
     kind = first.get("type", "")
-    line = line_of(loc) if line_of else None
+    where = line_of(loc) if line_of else None
+    line, column = where if isinstance(where, tuple) else (where, None)
     if kind == "extra_forbidden":
         owner = _model_at(model, loc)
         choices = list(owner.model_fields) if owner else []
         suggestion = did_you_mean(str(loc[-1]), choices)
         if not suggestion and choices:
             suggestion = "valid keys: " + ", ".join(choices)
-        raise BrakelabInputError("unknown key", file=file, field=field, suggestion=suggestion, line=line) from None
+        raise BrakelabInputError("unknown key", file=file, field=field, suggestion=suggestion, line=line,
+                                 column=column) from None
     if kind == "missing":
-        raise BrakelabInputError("required key is missing", file=file, field=field, line=line) from None
+        raise BrakelabInputError("required key is missing", file=file, field=field, line=line, column=column) from None
     msg = first.get("msg", "invalid value")
     ctx = first.get("ctx") or {}
     expected = None
@@ -62,4 +65,5 @@ def raise_for_validation(
         found = None
     if kind.startswith("value_error"):
         msg = msg.removeprefix("Value error, ")
-    raise BrakelabInputError(msg, file=file, field=field, expected=expected, found=found, line=line) from None
+    raise BrakelabInputError(msg, file=file, field=field, expected=expected, found=found, line=line,
+                             column=column) from None
