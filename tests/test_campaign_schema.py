@@ -131,7 +131,7 @@ def test_unknown_surface_in_a_surface_change(tmp_path):
         plan_campaign(path)
 
 
-def test_scenario_consistency_error_points_at_the_case(tmp_path):
+def test_scenario_consistency_error_points_at_the_field_it_names(tmp_path):
     path = write(tmp_path, """\
         name: t
         cases:
@@ -139,7 +139,7 @@ def test_scenario_consistency_error_points_at_the_case(tmp_path):
             initial_speed_kmh: 40
             release_speed_kmh: 45
         """)
-    with raises_at(path, 3, "cases.0: release_speed_kmh must be below initial_speed_kmh"):
+    with raises_at(path, 5, "cases.0.release_speed_kmh: release_speed_kmh must be below initial_speed_kmh"):
         plan_campaign(path)
 
 
@@ -275,7 +275,7 @@ def test_line_of_falls_back_to_the_enclosing_key(tmp_path):
     source = read_campaign_file(path)
     assert source.line_of(("cases", 0, "demand_profile", 0, "t_s")) == 4
     assert source.line_of(("cases", 0, "no_such_key")) == 3
-    assert source.line_of(("nothing",)) is None
+    assert source.line_of(("nothing",)) == 1  # the document itself
 
 
 @pytest.mark.parametrize("name", BUNDLED)

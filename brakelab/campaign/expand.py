@@ -86,9 +86,8 @@ def _input_error(err: ValidationError, model: type[BaseModel]) -> BrakelabInputE
 
 
 def _relocate(source: CampaignSource, exc: BrakelabInputError, loc: Loc, note: str = "") -> BrakelabInputError:
-    return source.error(
-        exc.message + note, loc, expected=exc.expected, found=exc.found, suggestion=exc.suggestion
-    )
+    found = exc.found.item() if isinstance(exc.found, np.generic) else exc.found
+    return source.error(exc.message + note, loc, expected=exc.expected, found=found, suggestion=exc.suggestion)
 
 
 def load_campaign(path: str | Path) -> tuple[Campaign, CampaignSource]:
@@ -133,9 +132,10 @@ def _check_names(campaign: Campaign, source: CampaignSource) -> None:
             check_parameter(key, ("cases", i, "spread", key))
 
 
-def _vehicle_ref(campaign: Campaign, source: CampaignSource) -> str:
+def _vehicle_ref(campaign: Campaign, source: CampaignSource):
+    """(built-in name or file path, position_of for the file's key paths or None)."""
     if campaign.vehicle in BUILTIN_VEHICLES:
-        return campaign.vehicle
+        return campaign.vehicle, None
     path = source.path.parent / campaign.vehicle
     if not path.is_file():
         raise source.error(
@@ -146,10 +146,10 @@ def _vehicle_ref(campaign: Campaign, source: CampaignSource) -> str:
             suggestion=did_you_mean(campaign.vehicle, BUILTIN_VEHICLES),
         )
     try:  # the guarded reader: an alias bomb, NUL byte, .nan or bad encoding in the vehicle file
-        read_yaml_file(path, "vehicle file")
+        vehicle_file = read_yaml_file(path, "vehicle file")
     except BrakelabInputError as exc:
         raise _vehicle_error(source, exc) from None
-    return str(path)
+    return str(path), vehicle_file.position_of
 
 
 def _vehicle_error(source: CampaignSource, exc: BrakelabInputError) -> BrakelabInputError:
@@ -213,12 +213,13 @@ class _Expander:
         self.campaign = campaign
         self.source = source
         try:  # the vehicle file itself: its errors name that file, placed at the campaign's vehicle line
-            self.vehicle_values, _, self.vehicle_label = read_vehicle_raw(_vehicle_ref(campaign, source))
+            ref, position_of = _vehicle_ref(campaign, source)
+            self.vehicle_values, _, self.vehicle_label = read_vehicle_raw(ref)
             self._check_finite(self.vehicle_values)
             try:
                 base = Vehicle.model_validate(self.vehicle_values)
             except ValidationError as err:
-                raise_for_validation(err, Vehicle, file=self.vehicle_label)
+                raise_for_validation(err, Vehicle, file=self.vehicle_label, line_of=position_of)
         except BrakelabInputError as exc:
             if exc.file == source.label:
                 raise
@@ -326,8 +327,14 @@ class _Expander:
         try:
             scenario = Scenario.model_validate(values)
         except ValidationError as err:
-            loc = tuple(err.errors()[0].get("loc", ()))
-            where = origins.get(str(loc[0]), ("cases", i, loc[0])) + loc[1:] if loc else ("cases", i)
+            first = err.errors()[0]
+            loc = tuple(first.get("loc", ()))
+            if loc:
+                where = origins.get(str(loc[0]), ("cases", i, loc[0])) + loc[1:]
+            else:  # a check across fields: point at the first field the message names that the file set
+                named = sorted((first.get("msg", "").find(f), f) for f in SCENARIO_FIELDS
+                               if f in first.get("msg", "") and f in origins)
+                where = origins[named[0][1]] if named else ("cases", i)
             raise _relocate(self.source, _input_error(err, Scenario), where, note) from None
         surfaces = [(scenario.surface, origins.get("surface", ("cases", i)))]
         surfaces += [

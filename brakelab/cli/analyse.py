@@ -17,7 +17,8 @@ from rich.table import Table
 from brakelab.analysis.metrics import METRIC_NAMES
 from brakelab.analysis.pipeline import AnalysisResult, analyse_log
 from brakelab.criteria import Criterion
-from brakelab.cli.common import EXIT_BAD_INPUT, EXIT_FAILED, console, err_console, handle_errors
+from brakelab.cli.common import (EXIT_BAD_INPUT, EXIT_FAILED, console, err_console, escape, handle_errors,
+                                 print_error, print_warning, say)
 from brakelab.cli.inspect import _progress
 from brakelab.errors import BrakelabDataError, BrakelabInputError, did_you_mean
 from brakelab.io.analysis_output import analysis_document, event_record, metrics_csv, write_analysis
@@ -73,12 +74,12 @@ def _fmt(value: Any) -> str:
 
 
 def _print_table(result: AnalysisResult) -> None:
-    console.print(f"log: {result.path}  sha256: {result.sha256[:16]}...  vehicle: {result.vehicle.name} "
-                  f"({result.vehicle_source})", highlight=False)
+    say(f"log: {result.path}  sha256: {result.sha256[:16]}...  vehicle: {result.vehicle.name} "
+        f"({result.vehicle_source})")
     for warning in result.warnings:
-        console.print(f"[yellow]warning:[/yellow] {warning}", highlight=False, soft_wrap=True)
+        print_warning(warning, console)
     for ev in result.rejected:
-        console.print(f"[yellow]rejected[/yellow] braking at {ev.t_start_s:.3f} s ({ev.trigger}): {ev.reason}",
+        console.print(f"[yellow]rejected[/yellow] {escape(f'braking at {ev.t_start_s:.3f} s ({ev.trigger}): {ev.reason}')}",
                       highlight=False, soft_wrap=True)
     if not result.events:
         return
@@ -92,12 +93,12 @@ def _print_table(result: AnalysisResult) -> None:
     console.print(table)
     for rec in records:
         for note in rec["notes"]:
-            console.print(f"event {rec['event']}: {note}", highlight=False, soft_wrap=True)
+            say(f"event {rec['event']}: {note}")
         for v in rec.get("criteria", []):
             colour = "green" if v["status"] == "pass" else "red"
             src = f" ({v['source']})" if v["source"] else ""
-            console.print(f"event {rec['event']}: [{colour}]{v['status']}[/{colour}] {v['metric']} {v['limit']}{src}: "
-                          f"{v['message']}", highlight=False, soft_wrap=True)
+            console.print(f"event {rec['event']}: [{colour}]{v['status']}[/{colour}] "
+                          + escape(f"{v['metric']} {v['limit']}{src}: {v['message']}"), highlight=False, soft_wrap=True)
 
 
 def register(app: typer.Typer) -> None:
@@ -133,7 +134,7 @@ def register(app: typer.Typer) -> None:
                 veh = given if (given is not None or log.metadata.get("vehicle")) else fallback
                 result = analyse_log(log, veh, criteria)
             except (BrakelabDataError, BrakelabInputError) as exc:
-                err_console.print(f"[bold red]error:[/bold red] {exc}", highlight=False, soft_wrap=True)
+                print_error(exc)
                 bad = True
                 continue
             results.append(result)
@@ -145,7 +146,7 @@ def register(app: typer.Typer) -> None:
             typer.echo(metrics_csv(results), nl=False)
         if out is not None and results:
             for written in write_analysis(results, out, overwrite=force):
-                err_console.print(f"wrote {written}", highlight=False)
+                say(f"wrote {written}", err_console)
         if bad:
             raise typer.Exit(EXIT_BAD_INPUT)
         if criteria and not all(r.passed and r.events for r in results):

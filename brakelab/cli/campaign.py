@@ -9,9 +9,10 @@ from pathlib import Path
 import typer
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 from rich.table import Table
+from rich.text import Text
 
 from brakelab.campaign.schema import MAX_RUNS
-from brakelab.cli.common import EXIT_FAILED, console, err_console, handle_errors
+from brakelab.cli.common import EXIT_FAILED, console, err_console, escape, handle_errors, say
 
 campaign_app = typer.Typer(help="Check and list campaign files without running them.", no_args_is_help=True)
 
@@ -50,8 +51,8 @@ def run_command(
     with make_backend(jobs, scheduler) as backend, bar or contextlib.nullcontext():
         show = None
         if bar is not None:
-            err_console.print(f"{plan.campaign.name}: {len(plan.runs)} runs on {backend.description}", highlight=False)
-            task = bar.add_task(plan.campaign.name, total=len(plan.runs), done=0, failed=0, remaining=len(plan.runs))
+            say(f"{plan.campaign.name}: {len(plan.runs)} runs on {backend.description}", err_console)
+            task = bar.add_task(escape(plan.campaign.name), total=len(plan.runs), done=0, failed=0, remaining=len(plan.runs))
 
             def show(p) -> None:
                 bar.update(task, completed=p.done + p.failed, done=p.done, failed=p.failed, remaining=p.remaining)
@@ -59,17 +60,13 @@ def run_command(
         outcome = run_campaign(plan, out, executor=backend.executor, max_in_flight=backend.max_in_flight,
                                resume=resume, force=force, progress=show, report=report, ci=ci)
     counts = outcome.manifest["counts"]
-    console.print(
-        f"{plan.campaign.name}: {counts['done']} done, {counts['failed']} failed "
-        f"({outcome.simulated} simulated, {outcome.skipped} kept from before); manifest {out / 'manifest.json'}",
-        highlight=False, soft_wrap=True,
-    )
+    say(f"{plan.campaign.name}: {counts['done']} done, {counts['failed']} failed "
+        f"({outcome.simulated} simulated, {outcome.skipped} kept from before); manifest {out / 'manifest.json'}")
     for run in outcome.manifest["runs"]:
         if run["status"] == "failed":
-            err_console.print(f"failed {run['id']} ({run['case']}): {run['error']}", highlight=False, soft_wrap=True)
+            say(f"failed {run['id']} ({run['case']}): {run['error']}", err_console)
     if report:
-        console.print(f"report {out / 'report' / 'report.html'}: "
-                      f"{outcome.post.failed_criteria} criteria failed or unavailable", highlight=False, soft_wrap=True)
+        say(f"report {out / 'report' / 'report.html'}: {outcome.post.failed_criteria} criteria failed or unavailable")
     if not outcome.ok:
         raise typer.Exit(EXIT_FAILED)
 
@@ -88,9 +85,9 @@ def validate_command(
     per_case: dict[str, int] = {}
     for run in plan.runs:
         per_case[run.case] = per_case.get(run.case, 0) + 1
-    console.print(f"{file}: valid, {len(plan.runs)} runs", highlight=False)
+    say(f"{file}: valid, {len(plan.runs)} runs")
     for case, count in per_case.items():
-        console.print(f"  {case}: {count}", highlight=False)
+        say(f"  {case}: {count}")
 
 
 @campaign_app.command("show")
@@ -104,7 +101,7 @@ def show_command(
     from brakelab.campaign.expand import plan_campaign
 
     plan = plan_campaign(file, max_runs=max_runs)
-    table = Table(title=f"{plan.campaign.name}: {len(plan.runs)} runs")
+    table = Table(title=escape(f"{plan.campaign.name}: {len(plan.runs)} runs"))
     table.add_column("run id", no_wrap=True)
     for column in ("case", "seed", "scenario"):
         table.add_column(column)
@@ -113,7 +110,7 @@ def show_command(
         s = run.scenario
         scenario = f"{s.manoeuvre} {s.initial_speed_kmh:g} km/h {s.surface} {s.strategy}" + (" abs" if s.abs else "")
         parameters = ", ".join(f"{k}={v if isinstance(v, str) else json.dumps(v)}" for k, v in run.parameters.items())
-        table.add_row(run.id, run.case, str(run.seed), scenario, parameters)
+        table.add_row(*(Text(cell) for cell in (run.id, run.case, str(run.seed), scenario, parameters)))
     console.print(table)
 
 

@@ -1,6 +1,11 @@
-"""Shared CLI helpers: error handling and exit codes.
+"""Shared CLI helpers: error handling, exit codes and printing user text safely.
 
 Exit codes: 0 success, 1 criteria or regressions failed, 2 bad input or usage.
+
+Rich reads ``[...]`` as markup: a file ``run[red].mcap`` would print as ``run.mcap`` and
+"uniform needs [low, high]" would lose its words. Every message that echoes user input (file
+names, keys, values, error texts) goes through :func:`escape` or the helpers below
+(:func:`print_error`, :func:`print_warning`, :func:`say`), which style only the prefix.
 """
 
 from __future__ import annotations
@@ -9,6 +14,7 @@ import functools
 
 import typer
 from rich.console import Console
+from rich.markup import escape
 
 from brakelab.errors import BrakelabDataError, BrakelabInputError
 
@@ -18,6 +24,24 @@ EXIT_BAD_INPUT = 2
 
 console = Console()
 err_console = Console(stderr=True)
+
+__all__ = ["EXIT_OK", "EXIT_FAILED", "EXIT_BAD_INPUT", "console", "err_console", "escape", "print_error",
+           "print_warning", "say", "handle_errors", "fail", "parse_overrides", "is_ci"]
+
+
+def print_error(message: object, out: Console | None = None) -> None:
+    """``error: <message>`` on stderr; the message is printed as it is (no markup read in it)."""
+    (out or err_console).print(f"[bold red]error:[/bold red] {escape(str(message))}", highlight=False, soft_wrap=True)
+
+
+def print_warning(message: object, out: Console | None = None) -> None:
+    """``warning: <message>`` on stderr; the message is printed as it is."""
+    (out or err_console).print(f"[yellow]warning:[/yellow] {escape(str(message))}", highlight=False, soft_wrap=True)
+
+
+def say(text: object, out: Console | None = None) -> None:
+    """Print ``text`` as it is (no markup, no highlighting, no wrapping) on stdout or ``out``."""
+    (out or console).print(str(text), markup=False, highlight=False, soft_wrap=True)
 
 
 def parse_overrides(items: list[str] | None) -> dict[str, str]:
@@ -41,7 +65,7 @@ def handle_errors(func):
         try:
             return func(*args, **kwargs)
         except (BrakelabInputError, BrakelabDataError) as exc:
-            err_console.print(f"[bold red]error:[/bold red] {exc}", highlight=False, soft_wrap=True)
+            print_error(exc)
             raise typer.Exit(EXIT_BAD_INPUT) from None
         except KeyboardInterrupt:
             err_console.print("interrupted", highlight=False)
@@ -51,7 +75,7 @@ def handle_errors(func):
 
 
 def fail(message: str, code: int = EXIT_BAD_INPUT) -> None:
-    err_console.print(f"[bold red]error:[/bold red] {message}", highlight=False, soft_wrap=True)
+    print_error(message)
     raise typer.Exit(code)
 
 

@@ -7,14 +7,14 @@ from pathlib import Path
 import typer
 from rich.table import Table
 
-from brakelab.cli.common import console, handle_errors, parse_overrides
+from brakelab.cli.common import console, escape, handle_errors, parse_overrides, say
 from brakelab.errors import BrakelabInputError
 
 
 def _truth_table(result) -> Table:
     m = result.metrics
-    table = Table(title=f"{result.scenario.manoeuvre} from {result.scenario.initial_speed_kmh:g} km/h on "
-                        f"{result.scenario.surface} ({result.scenario.strategy}) — ground truth")
+    table = Table(title=escape(f"{result.scenario.manoeuvre} from {result.scenario.initial_speed_kmh:g} km/h on "
+                        f"{result.scenario.surface} ({result.scenario.strategy}) — ground truth"))
     table.add_column("metric")
     table.add_column("value", justify="right")
     table.add_column("unit")
@@ -75,4 +75,4 @@ def register(app: typer.Typer) -> None:
             scenario["demand_profile"] = [{"t_s": 0.0, "value": 0.0}, {"t_s": 0.2, "value": decel_mps2}]
         result, path = simulate_to_log(vehicle, scenario, seed=seed, out=out, overrides=parse_overrides(set_))
         console.print(_truth_table(result))
-        console.print(f"log written: {path}")
+        say(f"log written: {path}")

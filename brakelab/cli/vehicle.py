@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import typer
 from rich.table import Table
+from rich.text import Text
 
-from brakelab.cli.common import console, handle_errors, parse_overrides
+from brakelab.cli.common import console, escape, handle_errors, parse_overrides
 
 _UNIT_SUFFIXES = (
     ("_kgm2", "kg m^2"), ("_kgpm3", "kg/m^3"), ("_m2", "m^2"), ("_kg", "kg"), ("_m", "m"), ("_s", "s"),
@@ -50,7 +51,7 @@ def register(app: typer.Typer) -> None:
 
         vehicle = load_vehicle(name, parse_overrides(set_))
         sources = vehicle_sources(name)
-        table = Table(title=f"vehicle {vehicle.name}: {vehicle.description}")
+        table = Table(title=escape(f"vehicle {vehicle.name}: {vehicle.description}"))
         table.add_column("parameter")
         table.add_column("value", justify="right")
         table.add_column("unit")
@@ -66,7 +67,7 @@ def register(app: typer.Typer) -> None:
             else:
                 text = str(value)
                 unit = unit_of(key)
-            table.add_row(dotted, text, unit, sources.get(dotted, ""))
+            table.add_row(*(Text(cell) for cell in (dotted, text, unit, sources.get(dotted, ""))))
         console.print(table)
 
     app.add_typer(vehicle_app, name="vehicle")

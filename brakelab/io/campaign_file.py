@@ -41,7 +41,7 @@ class CampaignSource:
     def position_of(self, loc: Sequence[Any]) -> Position | None:
         """(line, column) of the longest prefix of ``loc`` that is in the file, or None."""
         parts = tuple(loc)
-        for end in range(len(parts), 0, -1):
+        for end in range(len(parts), -1, -1):  # () is the document itself
             pos = self.positions.get(parts[:end])
             if pos is not None:
                 return pos
@@ -66,7 +66,7 @@ def read_campaign_file(path: str | Path, what: str = "campaign file") -> Campaig
     source = read_yaml_file(path, what)
     data = source.data
     if data is None:
-        raise BrakelabInputError(f"the {what} is empty", file=source.label, expected="name, vehicle, cases, ...")
+        raise BrakelabInputError(f"the {what} is empty", file=source.label, line=1, column=1, expected="name, vehicle, cases, ...")
     if not isinstance(data, dict):
         raise BrakelabInputError(
             f"a {what} must be a mapping of keys (name, vehicle, cases, ...)",

@@ -32,7 +32,7 @@ from brakelab.errors import BrakelabInputError
 
 MAX_FILE_BYTES = 2 * 1024 * 1024
 MAX_DEPTH = 100
-MAX_EXPANDED_NODES = 100_000  # values in the document, aliases expanded
+MAX_EXPANDED_NODES = 50_000  # values in the document, aliases expanded
 MAX_INT_DIGITS = 18
 
 KeyPath = tuple[str | int, ...]
@@ -62,7 +62,7 @@ class _Loader(yaml.SafeLoader):
     """SafeLoader with YAML 1.2 numbers and a nesting limit."""
 
     yaml_implicit_resolvers = {
-        first: [(tag, regexp) for tag, regexp in resolvers if tag not in (_FLOAT, _INT)]
+        first: [(tag, regexp) for tag, regexp in resolvers if tag not in (_FLOAT, _INT, _TIMESTAMP)]
         for first, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()
     }
     _depth = 0
@@ -122,7 +122,7 @@ class YamlSource:
     def position_of(self, loc: Sequence[Any]) -> Position | None:
         """(line, column) of the longest prefix of ``loc`` that is in the file, or None."""
         parts = tuple(loc)
-        for end in range(len(parts), 0, -1):
+        for end in range(len(parts), -1, -1):
             pos = self.positions.get(parts[:end])
             if pos is not None:
                 return pos
@@ -191,11 +191,14 @@ def _check_tree(root: yaml.Node, label: str) -> dict[KeyPath, Position]:
             try:
                 value = float(node.value.replace("_", "").lower().replace(".nan", "nan").replace(".inf", "inf"))
             except ValueError:
-                value = 0.0
+                raise _Refused(f"not a number: {node.value!r}", node.start_mark) from None
             if not math.isfinite(value):
                 raise _Refused(f"not a finite number: {node.value} (every number must be finite)", node.start_mark)
-        elif node.tag == _INT and len(node.value.lstrip("+-")) > MAX_INT_DIGITS:
-            raise _Refused(f"number too large: {node.value[:24]}...", node.start_mark)
+        elif node.tag == _INT:
+            if len(node.value.lstrip("+-")) > MAX_INT_DIGITS:
+                raise _Refused(f"number too large: {node.value[:24]}...", node.start_mark)
+            if not _INT_RE.match(node.value):
+                raise _Refused(f"not an integer: {node.value!r}", node.start_mark)
         active.discard(key)
         if total > MAX_EXPANDED_NODES:
             raise _Refused(
@@ -207,7 +210,7 @@ def _check_tree(root: yaml.Node, label: str) -> dict[KeyPath, Position]:
 
     size(root)
 
-    positions: dict[KeyPath, Position] = {}
+    positions: dict[KeyPath, Position] = {(): _mark_pos(root.start_mark)}
     seen_nodes: set[int] = set()
 
     def walk(node: yaml.Node, prefix: KeyPath) -> None:
@@ -257,7 +260,8 @@ def read_yaml_file(path: str | Path, what: str = "YAML file") -> YamlSource:
     except OSError as exc:
         raise BrakelabInputError(f"cannot read the {what}: {exc.strerror}", file=label) from None
     if len(raw) > MAX_FILE_BYTES:
-        raise BrakelabInputError(f"the {what} is larger than {MAX_FILE_BYTES // (1024 * 1024)} MB", file=label)
+        raise _error(label, f"the {what} is larger than {MAX_FILE_BYTES // (1024 * 1024)} MB (reading stopped here)",
+                     _position(raw, MAX_FILE_BYTES))
     return parse_yaml_text(raw, label)
 
 
