@@ -66,15 +66,23 @@ def derive_seed(*parts: Any) -> int:
     return int.from_bytes(digest[:4], "big")
 
 
-def run_id(vehicle: Vehicle, scenario: Scenario, seed: int) -> str:
-    """12 hex digits of the sha256 of vehicle values, scenario, seed and brakelab version."""
-    payload = {
-        "brakelab_version": __version__,
-        "vehicle": vehicle.model_dump(mode="json"),
-        "scenario": scenario.model_dump(mode="json"),
-        "seed": seed,
-    }
-    return hashlib.sha256(json.dumps(payload, sort_keys=True, separators=(",", ":")).encode()).hexdigest()[:12]
+def run_id(vehicle: Vehicle, scenario: Scenario, seed: int, *, vehicle_json: str | None = None) -> str:
+    """12 hex digits of the sha256 of vehicle values, scenario, seed and brakelab version.
+
+    ``vehicle_json``: :func:`vehicle_json` of ``vehicle``, when the caller has it (a campaign's
+    runs share few vehicles); the digest is the same.
+    """
+    def dumps(value: Any) -> str:
+        return json.dumps(value, sort_keys=True, separators=(",", ":"))
+
+    # the sorted-keys JSON of {"brakelab_version", "scenario", "seed", "vehicle"}, composed
+    text = (f'{{"brakelab_version":{dumps(__version__)},"scenario":{dumps(scenario.model_dump(mode="json"))},'
+            f'"seed":{dumps(seed)},"vehicle":{vehicle_json if vehicle_json is not None else _vehicle_json(vehicle)}}}')
+    return hashlib.sha256(text.encode()).hexdigest()[:12]
+
+
+def _vehicle_json(vehicle: Vehicle) -> str:
+    return json.dumps(vehicle.model_dump(mode="json"), sort_keys=True, separators=(",", ":"))
 
 
 def _input_error(err: ValidationError, model: type[BaseModel]) -> BrakelabInputError:
@@ -224,7 +232,7 @@ class _Expander:
             if exc.file == source.label:
                 raise
             raise _vehicle_error(source, exc) from None
-        self._vehicles: dict[str, Vehicle] = {"{}": base}
+        self._vehicles: dict[str, tuple[Vehicle, dict]] = {"{}": (base, self.vehicle_values)}
 
     def _check_finite(self, values: dict, origins: dict[str, Loc] | None = None, case_loc: Loc = ()) -> None:
         bad = finite_problem(values)
@@ -236,21 +244,25 @@ class _Expander:
         raise BrakelabInputError(f"not a finite number: {value}", file=self.vehicle_label, field=key)
 
     def vehicle(self, overrides: dict[str, Any], origins: dict[str, Loc], case_loc: Loc) -> tuple[Vehicle, dict]:
-        """The validated vehicle and its values after ``overrides`` (cached per set of overrides)."""
+        """The validated vehicle and its values after ``overrides`` (cached per set of overrides:
+        the points of a sweep over scenario fields share one vehicle)."""
+        key = json.dumps(overrides, sort_keys=True, default=str)
+        cached = self._vehicles.get(key)
+        if cached is not None:
+            return cached
         try:
             values = apply_overrides(self.vehicle_values, overrides, self.vehicle_label)
         except BrakelabInputError as exc:
             raise _relocate(self.source, exc, origins.get(exc.field or "", case_loc)) from None
-        key = json.dumps(overrides, sort_keys=True, default=str)
-        if key not in self._vehicles:
-            self._check_finite(values, origins, case_loc)
-            try:
-                self._vehicles[key] = Vehicle.model_validate(values)
-            except ValidationError as err:
-                exc = _input_error(err, Vehicle)
-                loc = origins.get(exc.field or "", case_loc + ("vehicle_overrides",))
-                raise _relocate(self.source, exc, loc, f" (vehicle parameter {exc.field})") from None
-        return self._vehicles[key], values
+        self._check_finite(values, origins, case_loc)
+        try:
+            vehicle = Vehicle.model_validate(values)
+        except ValidationError as err:
+            exc = _input_error(err, Vehicle)
+            loc = origins.get(exc.field or "", case_loc + ("vehicle_overrides",))
+            raise _relocate(self.source, exc, loc, f" (vehicle parameter {exc.field})") from None
+        self._vehicles[key] = (vehicle, values)
+        return vehicle, values
 
     def draw(self, case: Case, i: int, seed: int, scenario: dict, overrides: dict, origins: dict[str, Loc]) -> dict:
         """Draw each spread parameter from its own stream of the run's seed; set it in place."""
@@ -358,9 +370,13 @@ def expand(campaign: Campaign, source: CampaignSource, max_runs: int = MAX_RUNS)
     expander = _Expander(campaign, source)
     runs: list[RunSpec] = []
     seen: dict[str, tuple[str, int]] = {}
+    vehicle_json: dict[int, str] = {}  # by id() of the cached Vehicle objects, alive in the expander
     for i, case in enumerate(campaign.cases):
         for k, run in enumerate(expander.case_runs(case, i)):
-            rid = run_id(run.vehicle, run.scenario, run.seed)
+            key = id(run.vehicle)
+            if key not in vehicle_json:
+                vehicle_json[key] = _vehicle_json(run.vehicle)
+            rid = run_id(run.vehicle, run.scenario, run.seed, vehicle_json=vehicle_json[key])
             if rid in seen:
                 other, n = seen[rid]
                 raise source.error(

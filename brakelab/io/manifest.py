@@ -98,7 +98,9 @@ def read_manifest(out_dir: str | Path) -> dict[str, Any] | None:
         found = manifest.get("format") if isinstance(manifest, dict) else type(manifest).__name__
         raise BrakelabInputError("not a brakelab campaign manifest", file=str(path), field="format",
                                  expected=MANIFEST_FORMAT, found=found)
-    return manifest
+    from brakelab.io.manifest_check import check_manifest  # schema, paths inside DIR, unique ids
+
+    return check_manifest(manifest, path)
 
 
 def _temporaries(log: Path) -> list[Path]:

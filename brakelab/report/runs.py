@@ -7,7 +7,8 @@ run-level metrics are those of the run's first braking event; ``events`` holds t
 
 A log that is missing or cannot be read or analysed (or on which the analysis raises) gives
 a run in error, never an exception: the report still gets written, and says so.
-A log that changed since the campaign wrote it is analysed with a warning.
+A log whose sha256 differs from the manifest's is a run in error (not the log of this run),
+and a log path outside DIR is refused (:mod:`brakelab.io.manifest_check`).
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ from brakelab.criteria import Criterion, evaluate_criteria
 from brakelab.errors import BrakelabDataError, BrakelabInputError
 from brakelab.io.log_data import LogData
 from brakelab.io.log_reader import read_log
+from brakelab.io.manifest_check import log_hash_problem, run_log_path
 from brakelab.report.results import CriterionResult, RunResult, plain
 from brakelab.vehicle.model import Vehicle
 
@@ -72,7 +74,11 @@ def load_run(out_dir: Path, entry: dict[str, Any]) -> RunData:
     if not result.log:
         result.error = "the manifest records no log for this run"
         return RunData(result)
-    path = out_dir / result.log
+    try:  # a relative path inside DIR (brakelab.io.manifest_check)
+        path = run_log_path(out_dir, result.log)
+    except BrakelabInputError as exc:
+        result.error = f"log path refused: {exc}"
+        return RunData(result)
     if not path.is_file():
         result.error = f"log missing: {result.log}"
         return RunData(result)
@@ -81,10 +87,9 @@ def load_run(out_dir: Path, entry: dict[str, Any]) -> RunData:
     except (BrakelabDataError, BrakelabInputError) as exc:
         result.error = f"log not readable: {exc}"
         return RunData(result)
-    if result.log_sha256 and log.sha256 != result.log_sha256:
-        result.warnings.append(
-            f"the log changed since the campaign wrote it (sha256 {log.sha256[:12]}, manifest {result.log_sha256[:12]})"
-        )
+    if (problem := log_hash_problem(log.sha256, result.log_sha256)) is not None:
+        result.error = problem  # another file than the campaign wrote: not judged against this run's criteria
+        return RunData(result)
     result.scenario = plain(log.metadata.get("scenario") or {})
     try:
         analysis = analyse_log(log, None, criteria)
