@@ -162,7 +162,7 @@ def test_criterion_needs_a_number(tmp_path):
           mean_decel_mps2: {min: ten}
         cases: [{name: a}]
         """)
-    with raises_at(path, 3, "criteria.mean_decel_mps2.min: Input should be a valid number"):
+    with raises_at(path, 3, "criteria.mean_decel_mps2.min: Input should be a valid number (found 'ten')"):
         load_campaign(path)
 
 

@@ -65,5 +65,7 @@ def raise_for_validation(
         found = None
     if kind.startswith("value_error"):
         msg = msg.removeprefix("Value error, ")
+    if expected is None and found is not None and kind.endswith("_type"):  # "a valid string (found 123)"
+        msg += f" (found {found!r})"
     raise BrakelabInputError(msg, file=file, field=field, expected=expected, found=found, line=line,
                              column=column) from None
