@@ -114,8 +114,11 @@ def test_bad_input_exits_2_without_traceback(logs, tmp_path):
     assert result.exit_code == 2 and "did you mean 'fenice'" in result.output
 
 
-def test_a_log_without_braking_says_there_is_nothing_to_analyse(shared_data):
+def test_a_log_with_no_quantity_exits_2_and_says_what_is_missing(shared_data):
+    """Nothing of the mapping in the log: exit 2 (an empty list of events would read as a pass
+    in CI), naming the mapping and the log's topics."""
     path = next((shared_data / "mcap-conformance").rglob("*.mcap"))
     result = runner.invoke(app, ["analyse", str(path)])
-    assert result.exit_code == 0
-    assert "nothing to analyse" in result.output
+    assert result.exit_code == 2, result.output
+    assert "no quantity found to analyse with the mapping <built-in brakelab>" in result.output
+    assert "Traceback" not in result.output

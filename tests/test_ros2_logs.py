@@ -341,3 +341,147 @@ def test_inspect_a_ros2_bag_with_the_bundled_mapping(bag_dir):
     }
     assert list(summary["quantities"]["missing"]) == ["pedal_travel"]
     assert summary["duration_s"] == pytest.approx(DURATION_S - 1 / max(RATES_HZ.values()))
+
+
+# --- foreign-log mappings: JointState wheels by name, numeric units, latency per entry ---------
+JOINT_STATE_MSGDEF = (
+    "std_msgs/Header header\nstring[] name\nfloat64[] position\nfloat64[] velocity\nfloat64[] effort\n"
+    + SEP + "MSG: std_msgs/Header\nbuiltin_interfaces/Time stamp\nstring frame_id\n"
+    + SEP + "MSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec\n"
+)
+JOINTS = {"fl": "wheel_front_left_joint", "fr": "wheel_front_right_joint", "rl": "wheel_rear_left_joint",
+          "rr": "wheel_rear_right_joint"}
+JOINT_ORDER = ("rr", "fl", "steering", "rl", "fr")  # not FL FR RL RR, and one joint that is no wheel
+WHEEL_RAD_S = {"fl": 10.0, "fr": 20.0, "rl": 30.0, "rr": 40.0}  # distinct, so a swap shows
+
+
+def _write_joint_bag(path, n: int = 100, rate_hz: float = 200.0, drop_name: str | None = None,
+                     pressure_hundredths: float = 5000.0) -> np.ndarray:
+    """A bag of sensor_msgs/msg/JointState wheel speeds (joints in JOINT_ORDER, stamped 1 ms
+    before their log time) and a Float32 pressure in hundredths of a bar. Returns the stamps [ns]."""
+    stamps = START_NS + np.rint(np.arange(n) * 1e9 / rate_hz).astype(np.int64)
+    with open(path, "wb") as stream:
+        writer = Ros2Writer(stream, chunk_size=16 * 1024)
+        joint = writer.register_msgdef("sensor_msgs/msg/JointState", JOINT_STATE_MSGDEF)
+        f32 = writer.register_msgdef("std_msgs/msg/Float32", FLOAT32_MSGDEF)
+        for k, stamp in enumerate(stamps):
+            order = [j for j in JOINT_ORDER if JOINTS.get(j) != drop_name and j != drop_name]
+            names = [JOINTS.get(j, "steering_joint") for j in order]
+            speeds = [WHEEL_RAD_S.get(j, -1.0) + 0.01 * k for j in order]
+            msg = {"header": {"stamp": {"sec": int(stamp) // 10**9, "nanosec": int(stamp) % 10**9},
+                              "frame_id": "base_link"},
+                   "name": names, "position": [0.0] * len(names), "velocity": speeds, "effort": [0.0] * len(names)}
+            log_time = int(stamp) + 1_000_000
+            writer.write_message("/joint_states", joint, msg, log_time=log_time, publish_time=log_time, sequence=k)
+            writer.write_message("/brakes/front", f32, {"data": pressure_hundredths}, log_time=log_time,
+                                 publish_time=log_time, sequence=k)
+        writer.finish()
+    return stamps
+
+
+JOINT_MAPPING = """\
+description: JointState wheels by name, in block style (no quoting needed)
+quantities:
+  wheel_speed_fl_radps:
+    topic: /joint_states
+    field: velocity[name=wheel_front_left_joint]
+    unit: rad/s
+    time: header
+  wheel_speed_fr_radps:
+    topic: /joint_states
+    field: velocity[name=wheel_front_right_joint]
+    unit: rad/s
+    time: header
+    latency_s: 0.004
+  wheel_speed_rl_radps: {topic: /joint_states, field: "velocity[name=wheel_rear_left_joint]", unit: rad/s, time: header}
+  wheel_speed_rr_radps: {topic: /joint_states, field: "velocity[name=wheel_rear_right_joint]", unit: rad/s, time: header}
+  brake_pressure_front_pa: {topic: /brakes/front, field: data, unit: 1e3}
+"""
+
+
+def test_joint_state_wheels_are_picked_by_name_not_position(tmp_path):
+    path = tmp_path / "joints.mcap"
+    stamps = _write_joint_bag(path)
+    (tmp_path / "map.yaml").write_text(JOINT_MAPPING)
+    data = read_log(path, load_mapping(tmp_path / "map.yaml"))
+    t0 = stamps[0]  # the earliest log time is 1 ms after it: times count from there
+    for w, base in WHEEL_RAD_S.items():
+        sig = data.signals[f"wheel_speed_{w}_radps"]
+        np.testing.assert_allclose(sig.values, base + 0.01 * np.arange(len(stamps)))
+        latency = 0.004 if w == "fr" else 0.0
+        np.testing.assert_allclose(sig.t_s, (stamps - t0 - 1_000_000) / 1e9 - latency, atol=1e-9)
+    # unit: 1e3 -> 5000 * 1000 Pa (a number is the factor to the quantity's SI unit)
+    np.testing.assert_allclose(data.signals["brake_pressure_front_pa"].values, 5e6)
+
+
+def test_a_joint_name_absent_from_the_messages_is_said(tmp_path):
+    path = tmp_path / "joints.mcap"
+    _write_joint_bag(path, drop_name="fl")
+    (tmp_path / "map.yaml").write_text(JOINT_MAPPING)
+    data = read_log(path, load_mapping(tmp_path / "map.yaml"))
+    assert "wheel_speed_fl_radps" not in data.signals
+    assert "wheel_speed_fr_radps" in data.signals
+    warning = next(w for w in data.warnings if w.startswith("wheel_speed_fl_radps"))
+    assert "100 of 100 samples from /joint_states dropped" in warning
+    assert "no entry named 'wheel_front_left_joint' in 'name'" in warning
+
+
+def test_selection_by_a_field_of_the_elements():
+    from brakelab.io.log_reader import _path_getter
+    from brakelab.io.mapping import parse_field_path
+
+    getter = _path_getter(parse_field_path("wheels[id=rl].speed"), attributes=False)
+    message = {"wheels": [{"id": "fl", "speed": 1.0}, {"id": "rl", "speed": 3.0}]}
+    assert getter(message) == 3.0
+    with pytest.raises(KeyError, match="no entry named 'rl' in 'id'"):
+        getter({"wheels": [{"id": "fl", "speed": 1.0}]})
+
+
+@pytest.mark.parametrize(("unit", "factor"), [(1, 1.0), (0.01, 0.01), ("1e5", 1e5)])
+def test_unit_may_be_a_number(tmp_path, unit, factor):
+    path = tmp_path / "m.yaml"
+    path.write_text(f"quantities:\n  brake_pressure_front_pa: {{topic: /p, field: data, unit: {unit}}}\n")
+    source = load_mapping(path).quantities["brake_pressure_front_pa"]
+    assert source.unit == factor and source.linear() == ("1", factor, 0.0)
+
+
+@pytest.mark.parametrize(("text", "words"), [
+    ("unit: 0", "finite, non-zero factor"),
+    ("unit: true", "a unit is a name"),
+    ("unit: rad/s, latency_s: -0.1", "greater than or equal to 0"),
+    ("unit: rad/s, latency_s: .inf", "not a finite number"),
+])
+def test_bad_units_and_latencies(tmp_path, text, words):
+    from brakelab.errors import BrakelabInputError
+
+    path = tmp_path / "m.yaml"
+    path.write_text(f"quantities:\n  wheel_speed_fl_radps: {{topic: /w, field: data, {text}}}\n")
+    with pytest.raises(BrakelabInputError, match=words) as info:
+        load_mapping(path)
+    assert str(info.value).startswith(f"{path}:2:")
+
+
+def test_the_docs_examples_are_valid_mappings(tmp_path):
+    """Every ```yaml block of docs/mappings.md that has 'quantities:' loads."""
+    import re
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "docs" / "mappings.md").read_text()
+    blocks = [b for b in re.findall(r"```yaml\n(.*?)```", text, re.S) if "quantities:" in b]
+    assert blocks
+    for k, block in enumerate(blocks):
+        path = tmp_path / f"doc{k}.yaml"
+        path.write_text(block)
+        assert load_mapping(path).quantities
+
+
+def test_analyse_a_bag_with_nothing_mapped_exits_2_and_inspect_says_no_quantity(bag_file, tmp_path):
+    from brakelab.cli.main import app as main_app
+
+    (tmp_path / "map.yaml").write_text(JOINT_MAPPING)
+    result = CliRunner().invoke(main_app, ["analyse", str(bag_file), "--mapping", str(tmp_path / "map.yaml")])
+    assert result.exit_code == 2, result.output
+    assert "no quantity found to analyse" in result.output
+    assert "wheel_speed_fl_radps (topic /joint_states not in the log)" in result.output
+    shown = CliRunner().invoke(main_app, ["inspect", str(bag_file), "--mapping", str(tmp_path / "map.yaml")])
+    assert "source: no quantity found" in shown.output and "source: mapped" not in shown.output

@@ -288,7 +288,9 @@ def analyse_log(log: LogData, vehicle: Vehicle | None = None, criteria: Mapping[
     """
     veh, source, warnings = vehicle_for(log, vehicle)
     warnings = list(log.warnings) + warnings
-    signals = align_latency({k: s for k, s in log.signals.items() if len(s)}, veh)
+    signals = {k: s for k, s in log.signals.items() if len(s)}
+    if log.source == "brakelab":  # a mapped log's latencies are its mapping's (latency_s), applied by the reader
+        signals = align_latency(signals, veh)
     found = find_events(signals, veh, events) if signals else []
     results: list[EventResult] = []
     rejected = [e for e in found if not e.accepted]

@@ -23,8 +23,8 @@ from brakelab.cli.inspect import _progress
 from brakelab.errors import BrakelabDataError, BrakelabInputError, did_you_mean
 from brakelab.io.analysis_output import analysis_document, event_record, metrics_csv, write_analysis
 from brakelab.io.campaign_file import read_campaign_file
-from brakelab.io.log_reader import read_log
-from brakelab.io.mapping import load_mapping
+from brakelab.io.log_reader import quantity_status, read_log
+from brakelab.io.mapping import Mapping, builtin_mapping, load_mapping
 from brakelab.io.validation import raise_for_validation
 from brakelab.io.vehicle_file import load_vehicle
 
@@ -59,6 +59,22 @@ def load_criteria(path: str | Path) -> dict[str, Criterion]:
                 raise BrakelabInputError(exc.message, file=exc.file, field=field, expected=exc.expected,
                                          found=exc.found, suggestion=exc.suggestion, line=exc.line) from None
     return out
+
+
+def nothing_found(log, mapping: Mapping | None) -> str:
+    """Why a log without any quantity cannot be analysed: what its mapping looked for and why
+    each was not found."""
+    status = quantity_status(log, mapping)
+    mapped = [f"{name} ({s['reason']})" for name, s in status.items() if not s["found"] and s.get("topic")]
+    unmapped = [name for name, s in status.items() if not s["found"] and not s.get("topic")]
+    label = (mapping or builtin_mapping()).label
+    text = f"{log.path}: no quantity found to analyse with the mapping {label}"
+    if mapped:
+        text += "; missing: " + ", ".join(mapped)
+    if unmapped and not mapped:
+        text += "; the mapping names none of " + ", ".join(unmapped)
+    topics = ", ".join(t["name"] for t in log.topics[:12]) + (", ..." if len(log.topics) > 12 else "")
+    return text + f"; the log's topics: {topics or '(none)'} (see brakelab inspect; give --mapping FILE)"
 
 
 def _fmt(value: Any) -> str:
@@ -130,6 +146,8 @@ def register(app: typer.Typer) -> None:
             try:
                 with _progress(path, fmt == "table" and err_console.is_terminal) as progress:
                     log = read_log(path, chosen, progress=progress)
+                if not log.signals:  # nothing mapped is in it: exit 2, not an empty pass
+                    raise BrakelabDataError(nothing_found(log, chosen))
                 # a brakelab log records its vehicle: the default is only for logs that do not
                 veh = given if (given is not None or log.metadata.get("vehicle")) else fallback
                 result = analyse_log(log, veh, criteria)

@@ -74,7 +74,8 @@ def _heading(summary: dict[str, Any]) -> list[str]:
     lines = [
         f"log: {log['path']}",
         f"sha256: {log['sha256']}",
-        f"source: {log['source']}   duration: {_num(summary['duration_s'])} s   messages: {summary['messages']}",
+        f"source: {log['source'] if summary['quantities']['found'] else 'no quantity found'}   "
+        f"duration: {_num(summary['duration_s'])} s   messages: {summary['messages']}",
     ]
     meta = {k: v for k, v in summary["metadata"].items() if isinstance(v, (str, int, float))}
     if meta:

@@ -51,7 +51,7 @@ from mcap_ros2.decoder import DecoderFactory
 from brakelab.errors import BrakelabDataError, BrakelabInputError, did_you_mean
 from brakelab.io.log_data import QUANTITIES, LogData, Signal
 from brakelab.io.log_schema import LOG_EPOCH_NS, METADATA_NAME, TRUTH_TOPICS
-from brakelab.io.mapping import Mapping, builtin_mapping
+from brakelab.io.mapping import Mapping, Select, builtin_mapping, format_field_path
 from brakelab.units import to_si
 
 Progress = Callable[[int, int], None]  # (bytes read, total bytes)
@@ -108,6 +108,7 @@ class _Target:
     offset: float = 0.0
     width: int | None = None  # arrays (truth): 4 wheels or 2 axles
     truth: bool = False
+    latency_s: float = 0.0  # the mapping's: the sample is the quantity this long before its stamp
     samples: int = 0
     missing: int = 0
     dropped: int = 0
@@ -166,7 +167,12 @@ def _path_getter(path: tuple[str | int, ...], attributes: bool) -> Callable:
             return itemgetter(path[0])
 
     def get(message):
+        parent = None
         for part in path:
+            if isinstance(part, Select):  # [name=value]: by the sibling list or the elements' field
+                message = part.pick(parent, message, attributes)
+                continue
+            parent = message
             message = getattr(message, part) if attributes and isinstance(part, str) else message[part]
         return message
 
@@ -275,8 +281,10 @@ def _truth_targets() -> list[_Target]:
 
 def _mapping_targets(mapping: Mapping) -> list[_Target]:
     return [
-        _Target(key=name, topic=s.topic, path=s.path, time=s.time, unit=s.unit, scale=s.scale, offset=s.offset)
+        _Target(key=name, topic=s.topic, path=s.path, time=s.time, unit=unit, scale=scale, offset=offset,
+                latency_s=s.latency_s)
         for name, s in mapping.quantities.items()
+        for unit, scale, offset in [s.linear()]  # a numeric unit folded into scale and offset
     ]
 
 
@@ -400,6 +408,8 @@ class _Collector:
             if not len(t):
                 continue
             t_s = t if target.time == "t_s" else (t - origin) / 1e9
+            if target.latency_s:
+                t_s = t_s - target.latency_s
             values = target.v.array()
             if np.any(np.diff(t_s) < 0):
                 order = np.argsort(t_s, kind="stable")
@@ -436,8 +446,11 @@ class _Collector:
                 self.warnings.append(f"{topic}: {issues.failed} messages could not be decoded ({issues.first_error})")
         for target in self.targets:
             if target.dropped:
-                field_path = ".".join(str(p) for p in target.path)
+                field_path = format_field_path(target.path)
+                selects = [p for p in target.path if isinstance(p, Select)]
                 detail = f"{target.missing} without field '{field_path}'" if target.missing else ""
+                if target.missing and selects:
+                    detail += " (" + "; ".join(p.absent() for p in selects) + " of the message, or lists of unequal length)"
                 other = target.dropped - target.missing
                 if other:
                     detail += (", " if detail else "") + f"{other} not decodable, not finite or without a valid time"

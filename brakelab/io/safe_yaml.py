@@ -164,6 +164,27 @@ def _decode(raw: bytes, label: str) -> str:
 _KIND = {"tag:yaml.org,2002:null": "null", _INT: "a number", _FLOAT: "a number", "tag:yaml.org,2002:bool": "a boolean"}
 
 
+def _dotted(prefix: KeyPath) -> str | None:
+    return ".".join(str(p) for p in prefix) or None
+
+
+def _number_problem(node: yaml.Node) -> str | None:
+    """Why a scalar tagged as a number is not one brakelab takes (not finite, too long), or None."""
+    if node.tag == _FLOAT:
+        try:
+            value = float(node.value.replace("_", "").lower().replace(".nan", "nan").replace(".inf", "inf"))
+        except ValueError:
+            return f"not a number: {node.value!r}"
+        if not math.isfinite(value):
+            return f"not a finite number: {node.value} (every number must be finite)"
+    elif node.tag == _INT:
+        if len(node.value.lstrip("+-")) > MAX_INT_DIGITS:
+            return f"number too large: {node.value[:24]}..."
+        if not _INT_RE.match(node.value):
+            return f"not an integer: {node.value!r}"
+    return None
+
+
 def _check_tree(root: yaml.Node, label: str) -> dict[KeyPath, Position]:
     """Size with aliases expanded, cycles, keys, finite numbers; the positions of key paths."""
     sizes: dict[int, int] = {}
@@ -187,18 +208,6 @@ def _check_tree(root: yaml.Node, label: str) -> dict[KeyPath, Position]:
                 total += size(k) + size(v)
                 if total > MAX_EXPANDED_NODES:
                     break
-        elif node.tag == _FLOAT:
-            try:
-                value = float(node.value.replace("_", "").lower().replace(".nan", "nan").replace(".inf", "inf"))
-            except ValueError:
-                raise _Refused(f"not a number: {node.value!r}", node.start_mark) from None
-            if not math.isfinite(value):
-                raise _Refused(f"not a finite number: {node.value} (every number must be finite)", node.start_mark)
-        elif node.tag == _INT:
-            if len(node.value.lstrip("+-")) > MAX_INT_DIGITS:
-                raise _Refused(f"number too large: {node.value[:24]}...", node.start_mark)
-            if not _INT_RE.match(node.value):
-                raise _Refused(f"not an integer: {node.value!r}", node.start_mark)
         active.discard(key)
         if total > MAX_EXPANDED_NODES:
             raise _Refused(
@@ -221,7 +230,8 @@ def _check_tree(root: yaml.Node, label: str) -> dict[KeyPath, Position]:
         if isinstance(node, yaml.MappingNode):
             seen: dict[str, int] = {}
             for key_node, value_node in node.value:
-                if key_node.tag == _MERGE:
+                if key_node.tag == _MERGE:  # its values are checked; their keys are the merged mapping's
+                    walk(value_node, prefix)
                     continue
                 pos = _mark_pos(key_node.start_mark)
                 if not isinstance(key_node, yaml.ScalarNode) or key_node.tag != _STR:
@@ -234,7 +244,7 @@ def _check_tree(root: yaml.Node, label: str) -> dict[KeyPath, Position]:
                 if name in seen:
                     raise BrakelabInputError(
                         f"key '{name}' given twice (first on line {seen[name]})", file=label,
-                        field=".".join(str(p) for p in prefix + (name,)), line=pos[0], column=pos[1],
+                        field=_dotted(prefix + (name,)), line=pos[0], column=pos[1],
                     )
                 seen[name] = pos[0]
                 positions.setdefault(prefix + (name,), pos)
@@ -243,6 +253,11 @@ def _check_tree(root: yaml.Node, label: str) -> dict[KeyPath, Position]:
             for index, item in enumerate(node.value):
                 positions.setdefault(prefix + (index,), _mark_pos(item.start_mark))
                 walk(item, prefix + (index,))
+        else:
+            problem = _number_problem(node)
+            if problem:
+                pos = _mark_pos(node.start_mark)
+                raise BrakelabInputError(problem, file=label, field=_dotted(prefix), line=pos[0], column=pos[1])
 
     walk(root, ())
     return positions
