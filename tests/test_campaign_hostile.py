@@ -163,7 +163,7 @@ CASES: list[tuple[str, object, int, str]] = [
     # --- the vehicle file: named at the campaign's vehicle: line, with the vehicle file's own position
     ("vehicle-missing", "name: t\nvehicle: nowhere.yaml\ncases: [{name: a}]\n", 2, "no such vehicle file"),
     ("vehicle-inf-mass", vehicle_case(("mass_kg: {value: 277.0", "mass_kg: {value: .inf")), 2,
-     "veh.yaml:13:20: not a finite number: .inf"),
+     "veh.yaml:13:20: chassis.mass_kg.value: not a finite number: .inf"),
     ("vehicle-nan-radius", vehicle_case(("rolling_radius_front_m: {value: 0.203", "rolling_radius_front_m: {value: .nan")),
      2, "not a finite number: .nan"),
     ("vehicle-negative-mass", vehicle_case(("mass_kg: {value: 277.0", "mass_kg: {value: -5")), 2,
@@ -289,3 +289,19 @@ def test_a_ten_million_run_product_is_refused_at_once(tmp_path):
     with pytest.raises(BrakelabInputError, match="12,960,000 runs"):
         plan_campaign(path)
     assert time.perf_counter() - start < 2.0
+
+
+def test_an_infinite_mass_is_said_as_such_on_the_command_line(tmp_path):
+    """``--set chassis.mass_kg=inf`` (text pydantic would read as a number) and a vehicle file
+    with ``.inf``: "not a finite number", not a symptom further down (wheel inertia too small)."""
+    for value in ("inf", ".inf", "nan", "-Infinity"):
+        result = runner.invoke(app, ["simulate", "--set", f"chassis.mass_kg={value}", "--out", str(tmp_path / "x.mcap")])
+        assert result.exit_code == 2, result.output
+        assert "chassis.mass_kg: not a finite number" in result.output, result.output
+    vehicle = tmp_path / "car.yaml"
+    vehicle.write_text(FENICE.replace("mass_kg: {value: 277.0", "mass_kg: {value: .inf"))
+    result = runner.invoke(app, ["simulate", "--vehicle", str(vehicle), "--out", str(tmp_path / "x.mcap")])
+    assert result.exit_code == 2
+    assert f"{vehicle}:13:20: chassis.mass_kg.value: not a finite number" in result.output
+    assert "inertia" not in result.output
+    assert not (tmp_path / "x.mcap").exists()

@@ -7,14 +7,15 @@ Single values can be overridden with dotted keys (``brakes.balance_front=0.7``).
 from __future__ import annotations
 
 import copy
+import math
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
-import yaml
 from pydantic import ValidationError
 
 from brakelab.errors import BrakelabInputError, did_you_mean
+from brakelab.io.safe_yaml import finite_problem, parse_yaml_text, read_yaml_file
 from brakelab.io.validation import raise_for_validation
 from brakelab.vehicle import BUILTIN_VEHICLES
 from brakelab.vehicle.model import Vehicle
@@ -31,12 +32,11 @@ def _strip_sources(node: Any, prefix: str, sources: dict[str, str]) -> Any:
 
 def read_vehicle_raw(name_or_path: str | Path) -> tuple[dict, dict[str, str], str]:
     """Return (plain dict of values, sources by dotted key, display name of the file)."""
-    text: str
-    label: str
     key = str(name_or_path)
     if key in BUILTIN_VEHICLES:
-        text = resources.files("brakelab.vehicle").joinpath("data", f"{key}.yaml").read_text()
         label = f"<builtin {key}>"
+        source = parse_yaml_text(resources.files("brakelab.vehicle").joinpath("data", f"{key}.yaml").read_bytes(),
+                                 label)
     else:
         path = Path(key)
         if not path.exists():
@@ -48,12 +48,10 @@ def read_vehicle_raw(name_or_path: str | Path) -> tuple[dict, dict[str, str], st
                 found=key,
                 suggestion=hint,
             )
-        text = path.read_text()
         label = str(path)
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise BrakelabInputError(f"not valid YAML: {exc}", file=label) from None
+        # the guarded reader: file:line:column errors, YAML 1.2 numbers, every number finite
+        source = read_yaml_file(path, "vehicle file")
+    data = source.data
     if not isinstance(data, dict):
         raise BrakelabInputError("a vehicle file must be a mapping", file=label, expected="mapping")
     sources: dict[str, str] = {}
@@ -61,18 +59,32 @@ def read_vehicle_raw(name_or_path: str | Path) -> tuple[dict, dict[str, str], st
     return values, sources, label
 
 
-def _parse_scalar(text: str) -> Any:
+def _parse_scalar(text: str, field: str = "") -> Any:
+    """An override's text as YAML 1.2 (``1e-3`` a number); a non-finite number is refused,
+    also as text (``inf``, ``nan``, which pydantic would read as numbers)."""
     try:
-        return yaml.safe_load(text)
-    except yaml.YAMLError:
+        value = parse_yaml_text(text.encode(), "--set").data
+    except BrakelabInputError as exc:
+        if "finite" in exc.message:
+            raise BrakelabInputError("not a finite number", field=field or None, expected="a finite number",
+                                     found=text) from None
         return text
+    if isinstance(value, str):
+        try:
+            number = float(value)
+        except ValueError:
+            return value
+        if not math.isfinite(number):
+            raise BrakelabInputError("not a finite number", field=field or None, expected="a finite number",
+                                     found=text)
+    return value
 
 
 def apply_overrides(values: dict, overrides: dict[str, Any], label: str) -> dict:
     """Set dotted keys in a copy of ``values``. Unknown paths are rejected with a suggestion."""
     out = copy.deepcopy(values)
     for dotted, raw in overrides.items():
-        value = _parse_scalar(raw) if isinstance(raw, str) else raw
+        value = _parse_scalar(raw, dotted) if isinstance(raw, str) else raw
         parts = dotted.split(".")
         node = out
         for i, part in enumerate(parts):
@@ -97,6 +109,10 @@ def load_vehicle(name_or_path: str | Path = "fenice", overrides: dict[str, Any] 
     values, _sources, label = read_vehicle_raw(name_or_path)
     if overrides:
         values = apply_overrides(values, overrides, label)
+    bad = finite_problem(values)  # e.g. --set chassis.mass_kg=inf: said as such, not as a later symptom
+    if bad is not None:
+        raise BrakelabInputError("not a finite number", file=label, field=bad[0], expected="a finite number",
+                                 found=bad[1])
     try:
         return Vehicle.model_validate(values)
     except ValidationError as err:
