@@ -305,3 +305,17 @@ def test_an_infinite_mass_is_said_as_such_on_the_command_line(tmp_path):
     assert f"{vehicle}:13:20: chassis.mass_kg.value: not a finite number" in result.output
     assert "inertia" not in result.output
     assert not (tmp_path / "x.mcap").exists()
+
+
+def test_validate_applies_the_simulators_envelope_check(tmp_path):
+    """The simulator's vehicle-envelope check (initial speed above the car's top speed, in
+    ``build_params``) is run by ``validate`` for every run, at the key the value came from."""
+    from brakelab.simulation import params
+
+    if not hasattr(params, "check_envelope"):
+        pytest.skip("the simulator's envelope check is not on this branch yet")
+    path = _materialise(tmp_path, HEAD + "    sweep: {mode: zip, parameters: {initial_speed_kmh: [40, 125]}}\n")
+    result = runner.invoke(app, ["campaign", "validate", str(path)])
+    assert result.exit_code == 2, result.output
+    assert f"{path}:4:" in result.output and "top speed" in result.output
+    assert '(in the run with {"initial_speed_kmh": 125})' in result.output
