@@ -34,7 +34,7 @@ FORMATS = ("table", "json", "csv")
 def load_criteria(path: str | Path) -> dict[str, Criterion]:
     """Criteria from a YAML file: ``{metric: {max: x, min: y, equals: v, source: "..."}}``, at
     the top level or under a ``criteria:`` key (the form of a campaign's criteria)."""
-    source = read_campaign_file(path)
+    source = read_campaign_file(path, "criteria file")
     data = source.data
     prefix: tuple = ()
     if isinstance(data, dict) and set(data) == {"criteria"}:
