@@ -9,8 +9,10 @@ from pathlib import Path
 import typer
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 from rich.table import Table
+from rich.text import Text
 
-from brakelab.cli.common import EXIT_FAILED, console, err_console, handle_errors
+from brakelab.campaign.schema import MAX_RUNS
+from brakelab.cli.common import EXIT_FAILED, console, err_console, escape, handle_errors, say
 
 campaign_app = typer.Typer(help="Check and list campaign files without running them.", no_args_is_help=True)
 
@@ -26,6 +28,8 @@ def run_command(
     quiet: bool = typer.Option(False, "--quiet", help="No progress bar (CI)."),
     report: bool = typer.Option(True, "--report/--no-report", help="Analyse the logs and write OUT/report/ at the end."),
     ci: bool = typer.Option(False, "--ci", help="CI mode (also when $CI is set): plain output, summary to $GITHUB_STEP_SUMMARY."),
+    max_runs: int = typer.Option(MAX_RUNS, "--max-runs", min=1,
+                                 help="Refuse a campaign that expands to more runs than this."),
 ) -> None:
     """Expand CAMPAIGN, simulate every run, record its log, analyse and report; exit 1 if a run or a criterion failed."""
     from brakelab.cli.common import is_ci
@@ -38,7 +42,7 @@ def run_command(
 
     if jobs is not None and scheduler is not None:
         raise typer.BadParameter("give --jobs or --scheduler, not both")
-    plan = plan_campaign(campaign)
+    plan = plan_campaign(campaign, max_runs=max_runs)
     bar = None if quiet else Progress(
         TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
         TextColumn("{task.fields[done]} done, {task.fields[failed]} failed, {task.fields[remaining]} to go"),
@@ -47,8 +51,8 @@ def run_command(
     with make_backend(jobs, scheduler) as backend, bar or contextlib.nullcontext():
         show = None
         if bar is not None:
-            err_console.print(f"{plan.campaign.name}: {len(plan.runs)} runs on {backend.description}", highlight=False)
-            task = bar.add_task(plan.campaign.name, total=len(plan.runs), done=0, failed=0, remaining=len(plan.runs))
+            say(f"{plan.campaign.name}: {len(plan.runs)} runs on {backend.description}", err_console)
+            task = bar.add_task(escape(plan.campaign.name), total=len(plan.runs), done=0, failed=0, remaining=len(plan.runs))
 
             def show(p) -> None:
                 bar.update(task, completed=p.done + p.failed, done=p.done, failed=p.failed, remaining=p.remaining)
@@ -56,44 +60,48 @@ def run_command(
         outcome = run_campaign(plan, out, executor=backend.executor, max_in_flight=backend.max_in_flight,
                                resume=resume, force=force, progress=show, report=report, ci=ci)
     counts = outcome.manifest["counts"]
-    console.print(
-        f"{plan.campaign.name}: {counts['done']} done, {counts['failed']} failed "
-        f"({outcome.simulated} simulated, {outcome.skipped} kept from before); manifest {out / 'manifest.json'}",
-        highlight=False, soft_wrap=True,
-    )
+    say(f"{plan.campaign.name}: {counts['done']} done, {counts['failed']} failed "
+        f"({outcome.simulated} simulated, {outcome.skipped} kept from before); manifest {out / 'manifest.json'}")
     for run in outcome.manifest["runs"]:
         if run["status"] == "failed":
-            err_console.print(f"failed {run['id']} ({run['case']}): {run['error']}", highlight=False, soft_wrap=True)
+            say(f"failed {run['id']} ({run['case']}): {run['error']}", err_console)
     if report:
-        console.print(f"report {out / 'report' / 'report.html'}: "
-                      f"{outcome.post.failed_criteria} criteria failed or unavailable", highlight=False, soft_wrap=True)
+        say(f"report {out / 'report' / 'report.html'}: {outcome.post.failed_criteria} criteria failed or unavailable")
     if not outcome.ok:
         raise typer.Exit(EXIT_FAILED)
 
 
 @campaign_app.command("validate")
 @handle_errors
-def validate_command(file: Path = typer.Argument(..., help="Campaign file (YAML).")) -> None:
+def validate_command(
+    file: Path = typer.Argument(..., help="Campaign file (YAML)."),
+    max_runs: int = typer.Option(MAX_RUNS, "--max-runs", min=1,
+                                 help="Refuse a campaign that expands to more runs than this."),
+) -> None:
     """Check FILE (schema, names, every run) without running it; print the run count."""
     from brakelab.campaign.expand import plan_campaign
 
-    plan = plan_campaign(file)
+    plan = plan_campaign(file, max_runs=max_runs)
     per_case: dict[str, int] = {}
     for run in plan.runs:
         per_case[run.case] = per_case.get(run.case, 0) + 1
-    console.print(f"{file}: valid, {len(plan.runs)} runs", highlight=False)
+    say(f"{file}: valid, {len(plan.runs)} runs")
     for case, count in per_case.items():
-        console.print(f"  {case}: {count}", highlight=False)
+        say(f"  {case}: {count}")
 
 
 @campaign_app.command("show")
 @handle_errors
-def show_command(file: Path = typer.Argument(..., help="Campaign file (YAML).")) -> None:
+def show_command(
+    file: Path = typer.Argument(..., help="Campaign file (YAML)."),
+    max_runs: int = typer.Option(MAX_RUNS, "--max-runs", min=1,
+                                 help="Refuse a campaign that expands to more runs than this."),
+) -> None:
     """List the expanded runs of FILE: id, case, seed, scenario and swept or drawn parameters."""
     from brakelab.campaign.expand import plan_campaign
 
-    plan = plan_campaign(file)
-    table = Table(title=f"{plan.campaign.name}: {len(plan.runs)} runs")
+    plan = plan_campaign(file, max_runs=max_runs)
+    table = Table(title=escape(f"{plan.campaign.name}: {len(plan.runs)} runs"))
     table.add_column("run id", no_wrap=True)
     for column in ("case", "seed", "scenario"):
         table.add_column(column)
@@ -102,7 +110,7 @@ def show_command(file: Path = typer.Argument(..., help="Campaign file (YAML)."))
         s = run.scenario
         scenario = f"{s.manoeuvre} {s.initial_speed_kmh:g} km/h {s.surface} {s.strategy}" + (" abs" if s.abs else "")
         parameters = ", ".join(f"{k}={v if isinstance(v, str) else json.dumps(v)}" for k, v in run.parameters.items())
-        table.add_row(run.id, run.case, str(run.seed), scenario, parameters)
+        table.add_row(*(Text(cell) for cell in (run.id, run.case, str(run.seed), scenario, parameters)))
     console.print(table)
 
 
