@@ -49,7 +49,8 @@ from mcap.writer import MCAP0_MAGIC
 from mcap_ros2.decoder import DecoderFactory
 
 from brakelab.errors import BrakelabDataError, BrakelabInputError, did_you_mean
-from brakelab.io.log_data import QUANTITIES, LogData, Signal
+from brakelab.io.log_data import (CHUNK_LOST, CRC, DROPOUT, DUPLICATE, GAP, METADATA, OUT_OF_ORDER,
+                                   QUANTITIES, RECORD, SUMMARY, TRUNCATED, Damage, LogData, Signal)
 from brakelab.io.log_schema import LOG_EPOCH_NS, METADATA_NAME, TRUTH_TOPICS
 from brakelab.io.mapping import Mapping, builtin_mapping
 from brakelab.units import to_si
@@ -57,7 +58,7 @@ from brakelab.units import to_si
 Progress = Callable[[int, int], None]  # (bytes read, total bytes)
 
 _HEAD = struct.Struct("<BQ")  # record opcode, length
-_MESSAGE = struct.Struct("<H4xQ")  # channel id, (sequence), log time; the payload starts at +22
+_MESSAGE = struct.Struct("<HIQ")  # channel id, sequence, log time; the payload starts at +22
 _MESSAGE_FIXED_BYTES = 22
 _FOOTER_BYTES = 9 + 20  # footer record: opcode, length, summary start, summary offset start, crc
 _MAX_CHUNK_BYTES = 1 << 30  # an uncompressed chunk claiming more is damaged
@@ -68,6 +69,13 @@ _RECORD_ERRORS = (McapError, struct.error, UnicodeDecodeError, ValueError, Overf
 _LOOKUP_ERRORS = (KeyError, IndexError, TypeError, AttributeError)
 _MAX_LISTED_DAMAGE = 10
 _KNOWN_OPCODES = {int(op) for op in Opcode}
+# gap detection (docs/log-format.md, "Damaged input"): an interval between two messages of a
+# channel longer than GAP_PERIODS sample periods plus JITTER_MADS median absolute deviations of
+# its intervals (the jitter allowance) is a gap; where the channel's sequence numbers count up
+# by one, only an interval that also skips sequence numbers is
+GAP_PERIODS = 3.0
+JITTER_MADS = 5.0
+_MAX_LISTED_GAPS = 20  # per topic; further gaps are merged into one span
 
 
 class _Damage(Exception):
@@ -133,6 +141,24 @@ class _TopicStats:
     count: int = 0
     first_ns: int | None = None
     last_ns: int | None = None
+    # messages of a channel the analysis reads, in file order (for duplicates, order and gaps)
+    quantities: tuple[str, ...] = ()
+    times: _Growable | None = None  # log time [ns]
+    seqs: _Growable | None = None  # sequence number
+    crcs: _Growable | None = None  # CRC-32 of the payload
+    duplicates: int = 0
+    out_of_order: int = 0
+    gaps: int = 0
+
+    def track(self, quantities: tuple[str, ...]) -> None:
+        if self.times is None:
+            self.quantities = quantities
+            self.times, self.seqs, self.crcs = (_Growable(np.int64) for _ in range(3))
+
+    def record(self, log_times: list[int], seqs: list[int], payloads: list[bytes]) -> None:
+        self.times.extend(np.array(log_times, dtype=np.int64))
+        self.seqs.extend(np.array(seqs, dtype=np.int64))
+        self.crcs.extend(np.fromiter(map(zlib.crc32, payloads), dtype=np.int64, count=len(payloads)))
 
 
 @dataclass
@@ -295,7 +321,8 @@ class _Collector:
         self.warnings: list[str] = []
         self.metadata: dict[str, Any] | None = None
         self.profiles: set[str] = set()
-        self.damage: list[tuple[str, str, tuple[int, int] | None]] = []  # file, text, lost log-time span [ns]
+        # file, kind (None: a note), text, lost log-time span [ns] (by a chunk's header), last log time [ns]
+        self.damage: list[tuple[str, str | None, str, tuple[int, int] | None, int | None]] = []
         self._warned: set[str] = set()
 
     def warn_once(self, text: str) -> None:
@@ -331,6 +358,9 @@ class _Collector:
             )
             return plan
         plan.getters = [(t, _path_getter(t.path, attributes)) for t in targets]
+        quantities = tuple(t.key for t in targets if not t.truth)
+        if quantities:
+            stats.track(quantities)
         plan.t_getter = attrgetter("t_s") if attributes else itemgetter("t_s")
         plan.stamp_getter = _stamp_getter(attributes)
         return plan
@@ -350,7 +380,8 @@ class _Collector:
             )
             return None
 
-    def flush(self, plan: _Channel, log_times: list[int], payloads: list[bytes] | None) -> None:
+    def flush(self, plan: _Channel, log_times: list[int], payloads: list[bytes] | None,
+              seqs: list[int] | None) -> None:
         """Decode one batch of a channel's messages and append the mapped fields."""
         stats = plan.stats
         stats.count += len(log_times)
@@ -359,6 +390,8 @@ class _Collector:
         stats.last_ns = hi if stats.last_ns is None else max(stats.last_ns, hi)
         if plan.decode is None or payloads is None:
             return
+        if stats.times is not None and seqs is not None:
+            stats.record(log_times, seqs, payloads)
         messages = plan.decode(payloads)
         clocks: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         for target, getter in plan.getters:
@@ -395,6 +428,21 @@ class _Collector:
         origin = self.origin_ns()
         signals: dict[str, Signal] = {}
         truth: dict[str, Signal] = {}
+        damage: list[Damage] = []
+        for label, kind, text, span, last_ns in self.damage:
+            t0 = t1 = None
+            if span is not None and 0 <= span[0] <= span[1] <= _MAX_LOG_TIME_NS:
+                t0, t1 = ((t - origin) / 1e9 for t in span)
+                text += f" (by its header, messages from {t0:.3f} s to {t1:.3f} s)"
+            if kind == TRUNCATED and last_ns is not None:
+                t0 = (last_ns - origin) / 1e9
+            self.warnings.append(f"{label}: {text}")
+            if kind is not None:
+                damage.append(Damage(kind, f"{label}: {text}", t0_s=t0, t1_s=t1))
+        for stats in sorted(self.stats.values(), key=lambda s: s.name):
+            for item in _channel_damage(stats, origin):
+                self.warnings.append(item.message)
+                damage.append(item)
         for target in self.targets:
             t = target.t.array()
             if not len(t):
@@ -404,12 +452,8 @@ class _Collector:
             if np.any(np.diff(t_s) < 0):
                 order = np.argsort(t_s, kind="stable")
                 t_s, values = t_s[order], values[order]
+            t_s, values = _drop_repeats(t_s, values)
             (truth if target.truth else signals)[target.key] = Signal(t_s=t_s, values=values)
-        for label, text, span in self.damage:
-            if span is not None and span[1] >= span[0]:
-                start, end = ((t - origin) / 1e9 for t in span)
-                text += f" (by its header, messages from {start:.3f} s to {end:.3f} s)"
-            self.warnings.append(f"{label}: {text}")
         self._report_drops()
         topics = [self._topic_entry(s, origin) for s in sorted(self.stats.values(), key=lambda s: s.name)]
         source = "brakelab" if self.metadata is not None else "mapped"
@@ -427,7 +471,7 @@ class _Collector:
             )
         return LogData(
             path=path, sha256=sha256, source=source, metadata=self.metadata or {}, signals=signals, truth=truth,
-            warnings=self.warnings, topics=topics,
+            warnings=self.warnings, topics=topics, damage=damage,
         )
 
     def _report_drops(self) -> None:
@@ -450,12 +494,95 @@ class _Collector:
         first = (s.first_ns - origin) / 1e9 if s.first_ns is not None else None
         last = (s.last_ns - origin) / 1e9 if s.last_ns is not None else None
         span = (last - first) if first is not None and last is not None else 0.0
+        count = s.count - s.duplicates
         return {
             "name": s.name, "schema": s.schema, "schema_encoding": s.schema_encoding,
-            "message_encoding": s.message_encoding, "count": s.count,
-            "rate_hz": (s.count - 1) / span if s.count > 1 and span > 0 else None,
-            "first_s": first, "last_s": last,
+            "message_encoding": s.message_encoding, "count": count,
+            "rate_hz": (count - 1) / span if count > 1 and span > 0 else None,
+            "first_s": first, "last_s": last, "duplicates": s.duplicates, "out_of_order": s.out_of_order,
+            "gaps": s.gaps,
         }
+
+
+def _drop_repeats(t_s: np.ndarray, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Sorted samples without repeats (a sample with the time and value of the one before it:
+    a duplicated message). Samples at the same time with different values stay (a step: an
+    event topic publishes its state on change next to its periodic sample)."""
+    if len(t_s) < 2:
+        return t_s, values
+    same = t_s[1:] == t_s[:-1]
+    if not same.any():
+        return t_s, values
+    equal = values[1:] == values[:-1]
+    if equal.ndim > 1:
+        equal = equal.all(axis=1)
+    keep = np.concatenate(([True], ~(same & equal)))
+    return t_s[keep], values[keep]
+
+
+def _channel_damage(stats: _TopicStats, origin: int) -> list[Damage]:
+    """Duplicated, out-of-order and missing messages of one channel the analysis reads.
+
+    Duplicates: same log time, sequence number and payload (CRC-32). Out of order: a message
+    logged before the one preceding it in the file. Gaps: by the sequence numbers where they
+    count up by one, else by the sample period (GAP_PERIODS, JITTER_MADS)."""
+    if stats.times is None or stats.times._n < 2:
+        return []
+    times, seqs, crcs = stats.times.array(), stats.seqs.array(), stats.crcs.array()
+    n = len(times)
+    order = np.lexsort((np.arange(n), crcs, seqs, times))
+    t, q, c = times[order], seqs[order], crcs[order]
+    dup_sorted = np.concatenate(([False], (t[1:] == t[:-1]) & (q[1:] == q[:-1]) & (c[1:] == c[:-1])))
+    duplicate = np.zeros(n, dtype=bool)
+    duplicate[order[dup_sorted]] = True
+    stats.duplicates = int(duplicate.sum())
+    in_file = times[~duplicate]
+    stats.out_of_order = int(np.count_nonzero(np.diff(in_file) < 0))
+    out: list[Damage] = []
+    topic, quantities = stats.name, stats.quantities
+    if stats.duplicates:
+        out.append(Damage(DUPLICATE, f"{topic}: {stats.duplicates} duplicated messages (same log time, sequence "
+                                     "number and payload) dropped", topic, quantities=quantities))
+    if stats.out_of_order:
+        out.append(Damage(OUT_OF_ORDER, f"{topic}: {stats.out_of_order} messages out of log-time order in the file "
+                                        "(sorted by log time)", topic, quantities=quantities))
+    t, q = t[~dup_sorted], q[~dup_sorted]
+    if len(t) < 3:
+        return out
+    dt = np.diff(t)
+    positive = dt[dt > 0]
+    if positive.size < 2:
+        return out
+    period = float(np.median(positive))
+    jitter = float(np.median(np.abs(positive - period)))
+    limit = GAP_PERIODS * period + JITTER_MADS * jitter
+    dq = np.diff(q)
+    by_sequence = bool(np.median(dq) == 1 and np.mean(dq == 1) >= 0.5)
+    if by_sequence:
+        skipped = dq > 1
+        gap = skipped & (dt > limit)
+        short = skipped & ~gap
+        if short.any():
+            out.append(Damage(DROPOUT, f"{topic}: {int((dq[short] - 1).sum())} messages missing by sequence number "
+                                       f"in {int(short.sum())} dropouts of at most {GAP_PERIODS:g} sample periods "
+                                       "(bridged)", topic, quantities=quantities))
+    else:
+        gap = dt > limit
+    where = np.flatnonzero(gap)
+    stats.gaps = len(where)
+    for k, i in enumerate(where[:_MAX_LISTED_GAPS]):
+        t0, t1 = (t[i] - origin) / 1e9, (t[i + 1] - origin) / 1e9
+        if by_sequence:
+            missing = f"{int(dq[i]) - 1} messages missing by sequence number"
+        else:
+            missing = f"about {max(int(round(dt[i] / period)) - 1, 1)} samples missing at its {1e9 / period:.4g} Hz"
+        if k == _MAX_LISTED_GAPS - 1 and len(where) > _MAX_LISTED_GAPS:
+            t1 = (t[where[-1] + 1] - origin) / 1e9
+            text = f"{topic}: {len(where) - k} more gaps from {t0:.3f} s to {t1:.3f} s"
+        else:
+            text = f"gap of {t1 - t0:.3f} s in {topic} at {t0:.3f}-{t1:.3f} s ({missing})"
+        out.append(Damage(GAP, text, topic, t0, t1, quantities))
+    return out
 
 
 class _FileReader:
@@ -468,15 +595,17 @@ class _FileReader:
         self.factory = DecoderFactory()  # caches decoders by schema id: one per file
         self.schemas: dict[int, Schema] = {}
         self.plans: dict[int, _Channel] = {}
-        self.pending: dict[int, tuple[list[int], list[bytes] | None]] = {}
+        self.pending: dict[int, tuple[list[int], list[bytes] | None, list[int]]] = {}  # times, payloads, seqs
         self.n_pending = 0
         self.messages = 0
         self.first_ns: int | None = None
         self.last_ns: int | None = None
         self.unknown_channel = 0
         self.unknown_opcodes: dict[int, int] = {}
-        self.damage: list[tuple[str, tuple[int, int] | None]] = []  # text, log-time span [ns] of lost messages
+        self.damage: list[tuple[str, str, tuple[int, int] | None]] = []  # kind, text, log-time span [ns] of lost messages
         self.more_damage = 0
+        self.flags: list[tuple[str, str]] = []  # (kind, text): integrity findings, never capped
+        self.has_metadata = False  # a metadata record was met in the data section
         self.truncation: tuple[str, int, int] | None = None  # text, bytes recovered, file size
 
     # -- records ------------------------------------------------------------------------------
@@ -493,10 +622,15 @@ class _FileReader:
         schema = self.schemas.get(channel.schema_id) if channel.schema_id else None
         plan = self.col.channel(channel, schema, self.factory)
         self.plans[channel.id] = plan
-        self.pending[channel.id] = ([], [] if plan.decode is not None else None)
+        self.pending[channel.id] = ([], [] if plan.decode is not None else None, [])
 
-    def _metadata(self, body: bytes) -> None:
-        record = Metadata.read(ReadDataStream(io.BytesIO(body)))
+    def _metadata(self, body: bytes, pos: int) -> None:
+        try:
+            record = Metadata.read(ReadDataStream(io.BytesIO(body)))
+        except _RECORD_ERRORS as exc:
+            self.flags.append((METADATA, f"the metadata record at byte {pos} is damaged ({exc}): its values (vehicle, "
+                                         "scenario) are not read"))
+            raise
         if record.name != METADATA_NAME:
             return
         values: dict[str, Any] = {}
@@ -524,7 +658,7 @@ class _FileReader:
                 if op == 5:  # Opcode.MESSAGE
                     if length < _MESSAGE_FIXED_BYTES:
                         raise _Damage(f"a message record at offset {pos} is too short")
-                    cid, log_time = unpack_message(data, body)
+                    cid, seq, log_time = unpack_message(data, body)
                     p = pending.get(cid)
                     if p is None:
                         self.unknown_channel += 1
@@ -532,6 +666,7 @@ class _FileReader:
                         p[0].append(log_time)
                         if p[1] is not None:
                             p[1].append(data[body + _MESSAGE_FIXED_BYTES : nxt])
+                            p[2].append(seq)
                 elif op == Opcode.CHANNEL:
                     self._channel(data[body:nxt])
                 elif op == Opcode.SCHEMA:
@@ -543,7 +678,7 @@ class _FileReader:
     def _top_message(self, body: bytes) -> None:
         if len(body) < _MESSAGE_FIXED_BYTES:
             raise ValueError("message record too short")
-        cid, log_time = _MESSAGE.unpack_from(body, 0)
+        cid, seq, log_time = _MESSAGE.unpack_from(body, 0)
         p = self.pending.get(cid)
         if p is None:
             self.unknown_channel += 1
@@ -551,6 +686,7 @@ class _FileReader:
         p[0].append(log_time)
         if p[1] is not None:
             p[1].append(body[_MESSAGE_FIXED_BYTES:])
+            p[2].append(seq)
         self.n_pending += 1
         if self.n_pending >= _FLUSH_MESSAGES:
             self.flush()
@@ -559,7 +695,7 @@ class _FileReader:
         try:
             chunk = Chunk.read(ReadDataStream(io.BytesIO(body)))
         except _RECORD_ERRORS as exc:
-            self._damaged(f"damaged chunk header at byte {start} ({exc}): chunk skipped")
+            self._damaged(f"damaged chunk header at byte {start} ({exc}): chunk skipped", kind=CHUNK_LOST)
             return
         span = (chunk.message_start_time, chunk.message_end_time)
         if chunk.uncompressed_size > _MAX_CHUNK_BYTES:
@@ -594,30 +730,31 @@ class _FileReader:
             self._damaged(f"damaged chunk at byte {start}: {exc}; the rest of the chunk skipped")
         self.flush()
 
-    def _drop_impossible_times(self, log_times: list[int], payloads: list[bytes] | None) -> None:
+    def _drop_impossible_times(self, log_times: list[int], payloads: list[bytes] | None, seqs: list[int]) -> None:
         """Remove (in place) messages whose log time does not fit int64 ns: damaged records."""
         keep = [i for i, t in enumerate(log_times) if t <= _MAX_LOG_TIME_NS]
         self._damaged(f"{len(log_times) - len(keep)} messages with an impossible log time skipped")
         if payloads is not None:
             payloads[:] = [payloads[i] for i in keep]
+            seqs[:] = [seqs[i] for i in keep]
         log_times[:] = [log_times[i] for i in keep]
 
     def _chunk_lost(self, start: int, why: str, span: tuple[int, int]) -> None:
-        self._damaged(f"corrupt chunk at byte {start} ({why}): skipped", span)
+        self._damaged(f"corrupt chunk at byte {start} ({why}): skipped", span, CHUNK_LOST)
 
-    def _damaged(self, text: str, span: tuple[int, int] | None = None) -> None:
+    def _damaged(self, text: str, span: tuple[int, int] | None = None, kind: str = RECORD) -> None:
         """Note damage (the first few in full, then only counted: memory stays bounded)."""
         if len(self.damage) < _MAX_LISTED_DAMAGE:
-            self.damage.append((text, span))
+            self.damage.append((kind, text, span))
         else:
             self.more_damage += 1
 
     def flush(self) -> None:
-        for cid, (log_times, payloads) in self.pending.items():
+        for cid, (log_times, payloads, seqs) in self.pending.items():
             if log_times and max(log_times) > _MAX_LOG_TIME_NS:
-                self._drop_impossible_times(log_times, payloads)
+                self._drop_impossible_times(log_times, payloads, seqs)
             if log_times:
-                self.col.flush(self.plans[cid], log_times, payloads)
+                self.col.flush(self.plans[cid], log_times, payloads, seqs if payloads is not None else None)
                 self.messages += len(log_times)
                 lo, hi = min(log_times), max(log_times)
                 self.first_ns = lo if self.first_ns is None else min(self.first_ns, lo)
@@ -625,6 +762,7 @@ class _FileReader:
                 log_times.clear()
                 if payloads is not None:
                     payloads.clear()
+                    seqs.clear()
         self.n_pending = 0
 
     # -- the file -----------------------------------------------------------------------------
@@ -653,6 +791,7 @@ class _FileReader:
                 body = f.read(length)
                 if op == Opcode.DATA_END:
                     self._data_end(body, crc, pos)
+                    pos += 9 + length
                     ended = True
                     break
                 crc = zlib.crc32(body, zlib.crc32(head, crc))
@@ -669,9 +808,10 @@ class _FileReader:
                     reported = pos
                 if op == Opcode.FOOTER:
                     ended = True
+                    pos -= 9 + length  # the footer's own start
                     break
             if ended:
-                self._check_footer(f, size)
+                self._check_footer(f, size, pos)
         self.flush()
         if progress:
             progress(done + size, total)
@@ -687,31 +827,59 @@ class _FileReader:
         elif op == Opcode.SCHEMA:
             self._schema(body)
         elif op == Opcode.METADATA:
-            self._metadata(body)
+            self.has_metadata = True
+            self._metadata(body, pos)
         elif op == Opcode.HEADER:
             self.col.profiles.add(Header.read(ReadDataStream(io.BytesIO(body))).profile)
         elif op not in _KNOWN_OPCODES and op < 0x80:  # 0x80-0xFF: private records, skipped per the spec
             self.unknown_opcodes[op] = self.unknown_opcodes.get(op, 0) + 1
 
     def _data_end(self, body: bytes, crc: int, pos: int) -> None:
+        """The data-section CRC (when the writer filled it in): all bytes from the magic to the data
+        end record. A mismatch means a record was damaged, lost, repeated or moved; the chunks carry
+        their own CRC, the metadata record does not, so its values are flagged."""
         if len(body) < 4:
-            self._damaged(f"damaged data end record at byte {pos}")
+            self.flags.append((CRC, f"damaged data end record at byte {pos}: the data-section CRC cannot be checked"))
             return
         expected = struct.unpack_from("<I", body)[0]
-        if expected and expected != crc and not self.damage:
-            self._damaged(
-                f"data section CRC mismatch (expected 0x{expected:08x}, computed 0x{crc:08x}): a record outside "
-                "the CRC-checked chunks is damaged, values read from it may be wrong"
-            )
+        if expected and expected != crc:
+            self.flags.append((CRC, f"data section CRC mismatch (expected 0x{expected:08x}, computed 0x{crc:08x}): "
+                                    "a record was damaged, lost, repeated or moved"))
+            if self.has_metadata:
+                self.flags.append((METADATA, "the metadata record is in a data section that fails its CRC check: "
+                                             "the values read from it (vehicle: rolling radius, mass...; scenario) "
+                                             "may be wrong"))
 
-    def _check_footer(self, f, size: int) -> None:
-        if size < len(MCAP0_MAGIC) + _FOOTER_BYTES + len(MCAP0_MAGIC):
-            self._damaged("no footer (the data section is complete)")
+    def _check_footer(self, f, size: int, data_end: int) -> None:
+        """The footer, and the summary section's CRC when the writer filled it in (the summary, its
+        indexes and statistics, is not read: a mismatch is noted, the data are not affected)."""
+        if size < data_end + _FOOTER_BYTES + len(MCAP0_MAGIC):
+            self.flags.append((SUMMARY, "the file ends after its data section (no valid footer, no summary); the "
+                                        "data section is complete"))
             return
         f.seek(size - _FOOTER_BYTES - len(MCAP0_MAGIC))
         tail = f.read(_FOOTER_BYTES + len(MCAP0_MAGIC))
         if tail[0] != Opcode.FOOTER or tail[-len(MCAP0_MAGIC):] != MCAP0_MAGIC:
-            self._damaged("the end of the file is damaged (no valid footer); the data section is complete")
+            self.flags.append((SUMMARY, "the end of the file is damaged (no valid footer); the data section is "
+                                        "complete"))
+            return
+        summary_start, _offsets, summary_crc = struct.unpack_from("<QQI", tail, 9)
+        footer_at = size - _FOOTER_BYTES - len(MCAP0_MAGIC)
+        if summary_start and not data_end <= summary_start <= footer_at:
+            self.flags.append((SUMMARY, f"the footer is damaged (summary start {summary_start} outside the file's "
+                                        f"summary section {data_end}-{footer_at}); the data section is complete"))
+            return
+        if summary_crc:
+            f.seek(summary_start or footer_at)
+            crc = 0
+            left = footer_at + 9 + 16 - (summary_start or footer_at)  # through the footer's summary offset field
+            while left > 0 and (block := f.read(min(left, _PROGRESS_BYTES))):
+                crc = zlib.crc32(block, crc)
+                left -= len(block)
+            if crc != summary_crc:
+                self.flags.append((SUMMARY, f"summary CRC mismatch (expected 0x{summary_crc:08x}, computed "
+                                            f"0x{crc:08x}): the summary section (indexes, statistics) is damaged; "
+                                            "brakelab reads the data section, which it does not cover"))
 
     def _truncated(self, pos: int, size: int, where: str) -> None:
         self.truncation = (
@@ -725,16 +893,18 @@ class _FileReader:
             self._damaged(f"{self.unknown_channel} messages on undeclared channels skipped")
         for op, n in sorted(self.unknown_opcodes.items()):
             self._damaged(f"{n} records of unknown type 0x{op:02x} skipped")
-        damage = list(self.damage)
+        damage: list[tuple[str | None, str, tuple[int, int] | None]] = list(self.damage)
         if self.more_damage:
-            damage.append((f"... and {self.more_damage} more damaged records", None))
+            damage.append((RECORD, f"... and {self.more_damage} more damaged records", None))
+        damage += [(kind, text, None) for kind, text in self.flags]
         seconds = (self.last_ns - self.first_ns) / 1e9 if self.messages else 0.0
         if self.truncation:
             text, pos, size = self.truncation
-            damage.append((f"{text}: recovered {self.messages} messages, {seconds:.1f} s, {pos} of {size} bytes", None))
-        elif damage:
-            damage.append((f"recovered {self.messages} messages over {seconds:.1f} s", None))
-        self.col.damage.extend((self.label, text, span) for text, span in damage)
+            damage.append((TRUNCATED, f"{text}: recovered {self.messages} messages, {seconds:.1f} s, {pos} of {size} "
+                                      "bytes", None))
+        elif any(kind != SUMMARY for kind, _, _ in damage):
+            damage.append((None, f"recovered {self.messages} messages over {seconds:.1f} s", None))
+        self.col.damage.extend((self.label, kind, text, span, self.last_ns) for kind, text, span in damage)
 
 
 def _op_name(op: int) -> str:
