@@ -21,12 +21,13 @@ from brakelab.analysis.estimation import (WHEEL_SPEEDS, WHEELS, Grid, SpeedEstim
                                           wheel_reference_speed)
 from brakelab.analysis.events import BrakingEvent, EventSettings, find_events
 from brakelab.analysis.friction import PRIOR, FrictionEstimate, estimate_friction
+from brakelab.analysis.integrity import event_damage, strictly_increasing
 from brakelab.analysis.metrics import (METRIC_NAMES, EventWindow, MetricSet, abs_metrics, energy_metrics,
                                        force_metrics, friction_metrics, lockup_metrics, motion_metrics)
 from brakelab.analysis.wheels import WheelEstimate, wheel_estimate
 from brakelab.criteria import Criterion, Verdict, evaluate_criteria
 from brakelab.errors import BrakelabDataError, BrakelabInputError
-from brakelab.io.log_data import LogData, Signal
+from brakelab.io.log_data import INTEGRITY_KINDS, LogData, Signal
 from brakelab.vehicle.model import Vehicle
 
 GRID_HZ = 200.0
@@ -51,6 +52,9 @@ class EventResult:
     # the speed filter's series on its own grid (the IMU samples); ``series`` is on the wheel
     # speeds' samples, with the speed estimate interpolated there
     speed_series: pd.DataFrame | None = None
+    # why the event's data are incomplete or untrustworthy (a gap, the log ending while it brakes,
+    # a metadata record failing its CRC): the metrics they touch are in ``unavailable``
+    damage: list[str] = field(default_factory=list)
 
     @property
     def passed(self) -> bool:
@@ -69,10 +73,18 @@ class AnalysisResult:
     rejected: list[BrakingEvent]
     warnings: list[str]
     brakelab_version: str = __version__
+    file_damage: list[str] = field(default_factory=list)  # the log's integrity damage (reader's text)
 
     @property
     def passed(self) -> bool:
         return all(e.passed for e in self.events)
+
+    @property
+    def integrity(self) -> list[str]:
+        """Why the log's data cannot be trusted as a whole (integrity damage of the file: CRC
+        mismatch, truncation, lost chunks, unreadable records) or in one of its events (a gap or
+        the end of the data inside it); empty when they can."""
+        return self.file_damage + [f"event {k}: {r}" for k, e in enumerate(self.events) for r in e.damage]
 
     @property
     def verdicts(self) -> list[Verdict]:
@@ -83,6 +95,9 @@ def vehicle_for(log: LogData, vehicle: Vehicle | None) -> tuple[Vehicle, str, li
     """The vehicle of a brakelab log's metadata (with the run's ``payload_kg`` added to its mass:
     the car as tested), else ``vehicle``: (vehicle, source, warnings)."""
     meta = log.metadata.get("vehicle") if isinstance(log.metadata, dict) else None
+    if meta and vehicle is not None and log.metadata_suspect:
+        return vehicle, "given", [f"the log's metadata cannot be trusted ({log.metadata_suspect}): the vehicle given "
+                                  f"({vehicle.name}) is used, not the one it records"]
     if meta:
         try:
             from_log = Vehicle.model_validate(meta)
@@ -213,8 +228,10 @@ def _end_of_event(ev: BrakingEvent, est: SpeedEstimate, k_start: int) -> tuple[i
 
 
 def analyse_event(signals: dict[str, Signal], ev: BrakingEvent, vehicle: Vehicle, t_data_end: float,
-                  settings: EventSettings, speed: SpeedSettings) -> EventResult:
-    """Estimate and measure one accepted event."""
+                  settings: EventSettings, speed: SpeedSettings, log: LogData | None = None,
+                  metadata_reason: str | None = None) -> EventResult:
+    """Estimate and measure one accepted event; with ``log``, the metrics its damage touches
+    (:func:`brakelab.analysis.integrity.event_damage`) are unavailable."""
     t1 = min(ev.t_release_s, ev.t_start_s + MAX_EVENT_S) + settings.post_window_s
     # two grids at GRID_HZ, each on the samples (after their latency) of what it estimates from:
     # the speed filter's on the IMU's, so the acceleration enters as measured (a stopping car's
@@ -273,11 +290,19 @@ def analyse_event(signals: dict[str, Signal], ev: BrakingEvent, vehicle: Vehicle
                      "the IMU offset on: the speed estimate leans on the standstill at the end")
     if fr is not None:
         notes.append(f"friction: {fr.reason}")
-    if not stopped:
+    damage = event_damage(log, signals, ev, t_end, stopped, ms.values.get("final_speed_kmh"),
+                          ms.values.get("reaction_time_s"), settings.post_window_s, metadata_reason) if log else None
+    if damage is not None and damage.truncated:
+        notes.append(next(r for r in damage.reasons if r.startswith("the log ends")))
+    elif not stopped:
         notes.append(f"released at {ms.values['final_speed_kmh']:.1f} km/h before standstill")
+    if damage is not None:
+        for name, reason in damage.unavailable.items():
+            if name not in ms.unavailable:  # (one already unavailable keeps its own reason)
+                ms.miss(reason, name)
     values = {name: ms.values.get(name) for name in METRIC_NAMES}
     return EventResult(ev, values, ms.unavailable, _series(wgrid, west, wh), t_end, notes, friction=fr,
-                       speed_series=_speed_series(grid, est))
+                       speed_series=_speed_series(grid, est), damage=damage.reasons if damage else [])
 
 
 def analyse_log(log: LogData, vehicle: Vehicle | None = None, criteria: Mapping[str, Criterion] | None = None,
@@ -289,6 +314,13 @@ def analyse_log(log: LogData, vehicle: Vehicle | None = None, criteria: Mapping[
     veh, source, warnings = vehicle_for(log, vehicle)
     warnings = list(log.warnings) + warnings
     signals = align_latency({k: s for k, s in log.signals.items() if len(s)}, veh)
+    signals, repeated = strictly_increasing(signals)
+    warnings += repeated
+    metadata_reason = None
+    if log.metadata_suspect and (source == "log metadata" or not log.metadata.get("vehicle")):
+        metadata_reason = log.metadata_suspect + (
+            "; give the vehicle (--vehicle) to analyse the log with it" if source == "log metadata" else
+            "; the vehicle and scenario it records are lost")
     found = find_events(signals, veh, events) if signals else []
     results: list[EventResult] = []
     rejected = [e for e in found if not e.accepted]
@@ -299,14 +331,15 @@ def analyse_log(log: LogData, vehicle: Vehicle | None = None, criteria: Mapping[
         warnings.append("nothing to analyse: no braking event found (no actuation or deceleration above threshold)")
     t_end = max(float(s.t_s[-1]) for s in signals.values()) if signals else 0.0
     for ev in (e for e in found if e.accepted):
-        res = analyse_event(signals, ev, veh, t_end, events, speed)
+        res = analyse_event(signals, ev, veh, t_end, events, speed, log, metadata_reason)
         if criteria:
             res.verdicts = evaluate_criteria(criteria, res.metrics, res.unavailable)
         results.append(res)
     if found and not results:
         warnings.append("nothing to analyse: every braking event was rejected (see the reasons)")
     return AnalysisResult(path=log.path, sha256=log.sha256, vehicle=veh, vehicle_source=source, events=results,
-                          rejected=rejected, warnings=warnings)
+                          rejected=rejected, warnings=warnings,
+                          file_damage=[d.message for d in log.damaged(*INTEGRITY_KINDS)])
 
 
 def validation_vehicle(vehicle: Vehicle) -> Vehicle:

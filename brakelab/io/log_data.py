@@ -59,15 +59,16 @@ CHUNK_LOST = "chunk_lost"  # a chunk could not be read (CRC, decompression): its
 RECORD = "record"  # other unreadable records (framing, unknown channels, impossible log times)
 DUPLICATE = "duplicate"  # repeated messages (same channel, log time, sequence and payload): dropped
 OUT_OF_ORDER = "out_of_order"  # messages of a channel not in log-time order in the file: sorted
-CONFLICT = "conflict"  # samples of a quantity at the same time with different values: the first kept
+CONFLICT = "conflict"  # (analysis) samples of a spline-resampled quantity at one time with different values
 DROPOUT = "dropout"  # messages missing by sequence number over no more than a gap's span: bridged
 CRC = "crc"  # the data-section CRC does not match: a record outside the chunks' own CRCs is damaged
 METADATA = "metadata"  # the metadata record cannot be trusted (damaged, or in a data section failing its CRC)
 SUMMARY = "summary"  # the summary or footer is missing or damaged (its CRC): the data section is not affected
 DAMAGE_KINDS = (GAP, TRUNCATED, CHUNK_LOST, RECORD, DUPLICATE, OUT_OF_ORDER, CONFLICT, DROPOUT, CRC, METADATA,
                 SUMMARY)
-# damage that makes the file untrustworthy as a whole (a run with it is in error)
-INTEGRITY_KINDS = (TRUNCATED, CHUNK_LOST, RECORD, CRC, METADATA)
+# damage that makes the file untrustworthy as a whole (a run with it is in error); a truncation
+# is not (a logger that lost power after the stop): the analysis judges it per event
+INTEGRITY_KINDS = (CHUNK_LOST, RECORD, CRC, METADATA)
 
 
 @dataclass(frozen=True)

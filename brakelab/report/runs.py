@@ -7,7 +7,10 @@ run-level metrics are those of the run's first braking event; ``events`` holds t
 
 A log that is missing or cannot be read or analysed (or on which the analysis raises) gives
 a run in error, never an exception: the report still gets written, and says so.
-A log that changed since the campaign wrote it is analysed with a warning.
+A log that changed since the campaign wrote it is analysed with a warning. A log with
+integrity damage (a CRC mismatch, lost chunks or unreadable records, or a gap or the end of
+the data inside a braking event: ``AnalysisResult.integrity``) gives a run in error, with the
+reason, so that it never passes.
 """
 
 from __future__ import annotations
@@ -109,4 +112,8 @@ def load_run(out_dir: Path, entry: dict[str, Any]) -> RunData:
                         v.std, v.reason, v.criterion.marginal)
         for k, v in tagged
     ]
+    if analysis.integrity:  # a damaged log: the run is in error, whatever its verdicts
+        shown = "; ".join(analysis.integrity[:3]) + (f"; and {len(analysis.integrity) - 3} more"
+                                                     if len(analysis.integrity) > 3 else "")
+        result.error = result.error or f"damaged log: {shown}"
     return RunData(result, log, analysis.vehicle, analysis)
