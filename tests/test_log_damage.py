@@ -312,3 +312,254 @@ def test_seeded_random_truncations_and_byte_flips(variants, tmp_path):
 def test_hypothesis_damage_never_raises_anything_else(variants, tmp_path, which, cut, flips):
     raw = variants[which]
     _check_damaged(_damage(raw, None if cut is None else cut % (len(raw) + 1), flips), tmp_path / "h.mcap")
+
+
+# ---------------------------------------------------------------------------- damage and the analysis
+# (issue 10: a cut log passed, a missing chunk gave wrong metrics silently, a repeated chunk gave a
+# traceback, a changed metadata digit went unnoticed)
+
+from brakelab.analysis.pipeline import analyse_log  # noqa: E402
+from brakelab.cli.inspect import inspect_summary  # noqa: E402
+from brakelab.criteria import Criterion  # noqa: E402
+from brakelab.io.log_data import CRC, DUPLICATE, GAP, METADATA, OUT_OF_ORDER, SUMMARY, TRUNCATED  # noqa: E402
+from brakelab.io.vehicle_file import load_vehicle  # noqa: E402
+from brakelab.report.runs import load_run  # noqa: E402
+from brakelab.simulation.engine import simulate  # noqa: E402
+
+LIMIT = {"stopping_distance_m": Criterion(max=10.0)}  # the full 80 km/h EBS stop fails it (about 18.4 m)
+
+
+@pytest.fixture(scope="module")
+def ebs(tmp_path_factory):
+    """An 80 km/h EBS stop as brakelab writes it, re-written without a data-section CRC in 32 KiB
+    chunks (the damage in the data section must then be caught by the chunk CRCs and the gaps)."""
+    folder = tmp_path_factory.mktemp("ebs")
+    written = write_log(simulate(load_vehicle("fenice"), Scenario(initial_speed_kmh=80.0), seed=3), folder / "w.mcap")
+    return _copy(written, folder / "ebs.mcap", chunk_size=32 * 1024)
+
+
+@pytest.fixture(scope="module")
+def ebs_full(ebs):
+    result = analyse_log(read_log(ebs), None, LIMIT)
+    (event,) = result.events
+    assert event.metrics["stopped"] and event.metrics["stopping_distance_m"] > 15
+    assert event.verdicts[0].status == "fail" and not result.integrity and not event.damage
+    return result
+
+
+def _groups(path: Path) -> list[tuple[int, int, int, int]]:
+    """(start, end, first log time, last log time) of each chunk with its message indexes."""
+    with open(path, "rb") as f:
+        summary = make_reader(f).get_summary()
+    return [(c.chunk_start_offset, c.chunk_start_offset + c.chunk_length + c.message_index_length,
+             c.message_start_time, c.message_end_time) for c in summary.chunk_indexes]
+
+
+def _during_stop(path: Path, event) -> list[int]:
+    """Indices of the chunks wholly inside the braking."""
+    t0, t1 = event.event.t_start_s * 1e9, event.t_end_s * 1e9
+    return [i for i, (_, _, a, b) in enumerate(_groups(path)) if t0 < a and b < t1]
+
+
+def test_a_log_cut_inside_the_stop_never_passes(ebs, ebs_full, tmp_path):
+    raw = ebs.read_bytes()
+    inside = _during_stop(ebs, ebs_full.events[0])
+    assert len(inside) >= 2
+    (tmp_path / "runs").mkdir()
+    judged = 0
+    for i in inside:
+        start, end, _, _ = _groups(ebs)[i]
+        cut = _cut(ebs, tmp_path / "runs" / "cut.mcap", (start + end) // 2)
+        log = read_log(cut)
+        assert log.damaged(TRUNCATED)
+        result = analyse_log(log, None, LIMIT)
+        if not result.events:  # cut within 0.2 s of the trigger: too short to be an event, and it says why
+            (rejected,) = result.rejected
+            assert rejected.reason.startswith("the log ends ") and "while still braking" in rejected.reason
+            continue
+        judged += 1
+        (event,) = result.events
+        (verdict,) = event.verdicts
+        assert verdict.status == "unavailable" and not result.passed
+        assert verdict.reason.startswith("the log ends at ") and "while the car still brakes" in verdict.reason
+        assert "(the file is truncated)" in verdict.reason
+        assert event.metrics["stopping_distance_m"] is None and event.metrics["stopped"] is None
+        assert not any("released" in note for note in event.notes)
+        assert any(note.startswith("the log ends at") for note in event.notes)
+        # the speed estimate is smoothed over the whole event: even its entry speed goes
+        assert all(value is None for value in event.metrics.values())
+        # a campaign run of it is in error, with the reason
+        run = load_run(tmp_path, {"id": "r1", "case": "c", "status": "done", "log": "runs/cut.mcap",
+                                  "criteria": {"stopping_distance_m": {"max": 10.0}}}).result
+        assert run.in_error and run.error.startswith("damaged log: event 0: the log ends at")
+        assert [v.status for v in run.verdicts] == ["unavailable"]
+    assert judged >= 10
+
+
+def test_a_log_cut_after_the_stop_keeps_its_metrics(ebs, ebs_full, tmp_path):
+    start, end, a, _ = next(g for g in _groups(ebs) if g[2] > (ebs_full.events[0].t_end_s + 0.6) * 1e9)
+    result = analyse_log(read_log(_cut(ebs, tmp_path / "cut.mcap", start + 20)), None, LIMIT)
+    (event,) = result.events
+    assert event.verdicts[0].status == "fail" and not event.damage and not result.integrity
+    for name, value in ebs_full.events[0].metrics.items():  # (the filter sees less standstill)
+        assert event.metrics[name] == (pytest.approx(value, rel=1e-3) if isinstance(value, float) else value), name
+    assert any("truncated" in w for w in result.warnings)
+
+
+@pytest.mark.parametrize("how", ["dropped", "corrupt"])
+def test_a_chunk_missing_inside_the_stop_makes_its_metrics_unavailable(ebs, ebs_full, tmp_path, how):
+    raw = ebs.read_bytes()
+    inside = _during_stop(ebs, ebs_full.events[0])
+    i = inside[len(inside) // 2]  # about 0.8 s into the stop
+    start, end, _, _ = _groups(ebs)[i]
+    if how == "dropped":
+        damaged = raw[:start] + raw[end:]
+    else:
+        damaged = bytearray(raw)
+        damaged[(start + end) // 2] ^= 0x10
+        damaged = bytes(damaged)
+    path = tmp_path / "d.mcap"
+    path.write_bytes(damaged)
+    log = read_log(path)
+    gaps = log.damaged(GAP)
+    assert {g.topic for g in gaps} >= {"/sensors/imu", "/sensors/wheel_speed", "/control/ebs"}
+    assert all("messages missing by sequence number" in g.message for g in gaps)
+    result = analyse_log(log, None, LIMIT)
+    (event,) = result.events
+    for name in ("stopping_distance_m", "time_to_stop_s", "mean_decel_mps2", "mfdd_mps2", "energy_absorbed_j",
+                 "stopped"):
+        assert event.metrics[name] is None and event.unavailable[name].startswith("gap of "), name
+        assert "inside the event" in event.unavailable[name]
+    assert event.verdicts[0].status == "unavailable" and event.verdicts[0].reason.startswith("gap of ")
+    # the speed estimate is smoothed over the whole event: even its entry speed goes
+    assert all(value is None for value in event.metrics.values())
+    assert result.integrity  # a run of it is in error
+    summary = inspect_summary(log, None)
+    assert any(t["gaps"] for t in summary["topics"]) and any(d["kind"] == GAP for d in summary["damage"])
+
+
+def test_gaps_by_sample_period_without_sequence_numbers(ebs, ebs_full, tmp_path):
+    """A logger that writes no sequence numbers: the gap is found from the sample period."""
+    with open(ebs, "rb") as f:
+        reader = make_reader(f)
+        summary = reader.get_summary()
+        metadata = list(reader.iter_metadata())
+        messages = list(reader.iter_messages(log_time_order=False))
+    t0, t1 = ebs_full.events[0].event.t_start_s + 0.4, ebs_full.events[0].event.t_start_s + 0.55
+    path = tmp_path / "noseq.mcap"
+    with open(path, "wb") as out:
+        writer = Writer(out, chunk_size=32 * 1024)
+        writer.start(profile="brakelab", library="test")
+        ids = {}
+        for channel in summary.channels.values():
+            schema = summary.schemas[channel.schema_id]
+            sid = writer.register_schema(schema.name, schema.encoding, schema.data)
+            ids[channel.id] = writer.register_channel(channel.topic, channel.message_encoding, sid)
+        for record in metadata:
+            writer.add_metadata(record.name, record.metadata)
+        for _schema, channel, m in messages:
+            if not (channel.topic == "/sensors/imu" and t0 * 1e9 < m.log_time < t1 * 1e9):
+                writer.add_message(ids[channel.id], m.log_time, m.data, m.publish_time, 0)
+        writer.finish()
+    log = read_log(path)
+    (gap,) = log.damaged(GAP)
+    assert gap.topic == "/sensors/imu" and "samples missing at its 200 Hz" in gap.message
+    assert gap.t0_s == pytest.approx(t0, abs=0.006) and gap.t1_s == pytest.approx(t1, abs=0.006)
+    assert gap.quantities == ("accel_x_mps2", "accel_z_mps2", "pitch_rate_radps")
+    (event,) = analyse_log(log, None, LIMIT).events
+    assert event.metrics["stopping_distance_m"] is None
+    assert event.unavailable["stopping_distance_m"].startswith("gap of 0.15 s in /sensors/imu at ")
+
+
+@pytest.mark.parametrize("how", ["repeated", "repeated at the end", "swapped"])
+def test_repeated_or_swapped_chunks_give_the_same_metrics_with_a_warning(ebs, ebs_full, tmp_path, how):
+    raw = ebs.read_bytes()
+    groups = _groups(ebs)
+    i = _during_stop(ebs, ebs_full.events[0])[0]
+    (a, b, _, _), (c, d, _, _) = groups[i], groups[i + 1]
+    if how == "repeated":
+        damaged = raw[:b] + raw[a:b] + raw[b:]
+    elif how == "repeated at the end":
+        end = groups[-1][1]
+        damaged = raw[:end] + raw[a:d] + raw[end:]
+    else:
+        damaged = raw[:a] + raw[c:d] + raw[a:b] + raw[d:]
+    path = tmp_path / "d.mcap"
+    path.write_bytes(damaged)
+    log = read_log(path)
+    kind = OUT_OF_ORDER if how == "swapped" else DUPLICATE
+    assert {d.topic for d in log.damaged(kind)} >= {"/sensors/imu", "/sensors/wheel_speed"}
+    assert not log.damaged(GAP)
+    full = read_log(ebs)
+    assert [t["count"] for t in log.topics] == [t["count"] for t in full.topics]  # inspect counts each once
+    for name, signal in full.signals.items():
+        np.testing.assert_array_equal(log.signals[name].t_s, signal.t_s)
+        np.testing.assert_array_equal(log.signals[name].values, signal.values)
+    result = analyse_log(log, None, LIMIT)
+    assert result.events[0].metrics == ebs_full.events[0].metrics and result.events[0].verdicts[0].status == "fail"
+    assert any("duplicated messages" in w or "out of log-time order" in w for w in result.warnings)
+
+
+def _with_data_crc(src: Path, dst: Path) -> Path:
+    return _copy(src, dst, chunk_size=32 * 1024, enable_data_crcs=True)
+
+
+def test_a_changed_metadata_digit_is_caught_by_the_data_section_crc(ebs, ebs_full, tmp_path):
+    log_path = _with_data_crc(ebs, tmp_path / "crc.mcap")
+    assert not read_log(log_path).damage
+    raw = log_path.read_bytes()
+    key = b'\\"rolling_radius_front_m\\":' if b'\\"rolling_radius_front_m\\"' in raw else b'"rolling_radius_front_m":'
+    at = raw.index(key) + len(key)
+    assert raw[at:at + 5] == b"0.203"
+    damaged = tmp_path / "meta.mcap"
+    damaged.write_bytes(raw[:at] + b"0.253" + raw[at + 5:])  # 99 km/h instead of 80 km/h, by the wheels
+    log = read_log(damaged)
+    assert log.metadata["vehicle"]["wheels"]["rolling_radius_front_m"] == 0.253
+    assert log.damaged(CRC) and "data section CRC mismatch" in log.damaged(CRC)[0].message
+    assert log.metadata_suspect and "rolling radius" in log.metadata_suspect
+    result = analyse_log(log, None, LIMIT)
+    (event,) = result.events
+    assert all(v is None for v in event.metrics.values())
+    assert event.verdicts[0].status == "unavailable" and "CRC" in event.verdicts[0].reason
+    assert "--vehicle" in event.verdicts[0].reason and result.integrity
+    # with the vehicle given, the log is analysed with it
+    given = analyse_log(log, load_vehicle("fenice"), LIMIT)
+    assert given.vehicle_source == "given" and any("cannot be trusted" in w for w in given.warnings)
+    assert given.events[0].metrics["stopping_distance_m"] == pytest.approx(
+        ebs_full.events[0].metrics["stopping_distance_m"], rel=1e-9)
+
+
+def test_a_damaged_summary_is_noted_and_changes_nothing(ebs, ebs_full, tmp_path):
+    raw = bytearray(ebs.read_bytes())
+    with open(ebs, "rb") as f:
+        f.seek(-8 - 29 + 9, io.SEEK_END)
+        summary_start = int.from_bytes(f.read(8), "little")
+    raw[summary_start + 30] ^= 0x01
+    path = tmp_path / "s.mcap"
+    path.write_bytes(bytes(raw))
+    log = read_log(path)
+    (damage,) = log.damage
+    assert damage.kind == SUMMARY and "summary CRC mismatch" in damage.message
+    result = analyse_log(log, None, LIMIT)
+    assert result.events[0].metrics == ebs_full.events[0].metrics and not result.integrity
+
+
+def test_garbage_appended_is_noted_and_changes_nothing(ebs, ebs_full, tmp_path):
+    path = tmp_path / "g.mcap"
+    path.write_bytes(ebs.read_bytes() + random.Random(1).randbytes(300))
+    log = read_log(path)
+    assert [d.kind for d in log.damage] == [SUMMARY]
+    assert analyse_log(log, None, LIMIT).events[0].metrics == ebs_full.events[0].metrics
+
+
+def test_metadata_record_damaged_is_flagged(ebs, tmp_path):
+    log_path = _with_data_crc(ebs, tmp_path / "crc.mcap")
+    raw = bytearray(log_path.read_bytes())
+    at = raw.index(b'"vehicle"') if b'"vehicle"' in raw else raw.index(b"vehicle")
+    raw[at - 6] ^= 0xFF  # a length field of the metadata's map: the record no longer parses
+    path = tmp_path / "m.mcap"
+    path.write_bytes(bytes(raw))
+    log = read_log(path)
+    assert log.damaged(METADATA)
+    result = analyse_log(log, load_vehicle("fenice"), LIMIT)  # what `brakelab analyse` falls back to
+    assert all(v.status == "unavailable" for e in result.events for v in e.verdicts)

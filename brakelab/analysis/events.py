@@ -234,6 +234,7 @@ def find_events(signals: dict[str, Signal], vehicle: Vehicle,
         else:
             merged.append([t_on, t_off, [(t_on, t_off, kind)]])
     events: list[BrakingEvent] = []
+    ends = {float(signals[n].t_s[-1]) for n in ACTUATION_CHANNELS if n in signals and len(signals[n])}
     prev_release = -np.inf
     for _, t_off, members in merged:
         control = [m for m in members if m[2] in CONTROL_KINDS]
@@ -246,14 +247,19 @@ def find_events(signals: dict[str, Signal], vehicle: Vehicle,
         ev = BrakingEvent(index=len(events), t_start_s=t_on, t_release_s=min(t_off, t_data1), trigger=first[2],
                           t_control_s=t_on if control else None, t_calib_start_s=t_calib)
         events.append(ev)
-        _gate(signals, vehicle, ev, settings, prev_release, t_data0)
+        _gate(signals, vehicle, ev, settings, prev_release, t_data0, t_off in ends or ev.t_release_s >= t_data1)
         prev_release = ev.t_release_s
     return events
 
 
-def _gate(signals, vehicle, ev: BrakingEvent, settings: EventSettings, prev_release: float, t_data0: float) -> None:
+def _gate(signals, vehicle, ev: BrakingEvent, settings: EventSettings, prev_release: float, t_data0: float,
+          at_end: bool = False) -> None:
     if ev.t_release_s - ev.t_start_s < settings.min_duration_s:
-        ev.reject(f"actuation lasted {ev.t_release_s - ev.t_start_s:.3f} s, less than {settings.min_duration_s} s")
+        if at_end:  # still actuated at the end of its data: the log ends, not the braking
+            ev.reject(f"the log ends {ev.t_release_s - ev.t_start_s:.3f} s after the actuation, while still braking "
+                      f"(less than {settings.min_duration_s} s of braking to analyse)")
+        else:
+            ev.reject(f"actuation lasted {ev.t_release_s - ev.t_start_s:.3f} s, less than {settings.min_duration_s} s")
         return
     if ev.t_start_s - settings.steady_window_s < t_data0:
         ev.reject(f"only {ev.t_start_s - t_data0:.3f} s of data before actuation "

@@ -13,9 +13,12 @@ analysis reads for it (its calibration cruise to its standstill or release):
 The metrics that depend on the missing span become unavailable: every metric depends on the
 speed estimate, and so on the IMU, the wheel speeds, GNSS, the actuation channels (the
 event's start) and the brake pressures and motor torques (which axles roll freely); the
-accumulator's voltage and current feed only the regenerated energy. The entry metrics
-(initial speed, reaction time) stay when the damage begins after them. A metadata record
-that fails its integrity check makes every metric unavailable when the vehicle comes from it.
+accumulator's voltage and current feed only the regenerated energy. The speed estimate is
+smoothed over the event's whole window (Kalman filter and RTS smoother), so even the entry
+metrics (initial speed, reaction time) move with data later in the event: they go too. The
+metrics of the log's other events, whose windows the damage does not touch, stay. A metadata
+record that fails its integrity check makes every metric unavailable when the vehicle comes
+from it.
 """
 
 from __future__ import annotations
@@ -29,8 +32,6 @@ from brakelab.analysis.events import CORE_CHANNELS, BrakingEvent
 from brakelab.analysis.metrics import METRIC_NAMES
 from brakelab.io.log_data import GAP, TRUNCATED, LogData, Signal
 
-ENTRY_METRICS = ("initial_speed_kmh", "reaction_time_s")  # measured at the start of the braking
-ENTRY_S = 0.5  # the entry metrics stand when the damage begins this long after the actuation (or later)
 # quantities that feed only some metrics; every other one feeds them all (through the speed estimate)
 ONLY_FEEDS: dict[str, tuple[str, ...]] = {
     "battery_voltage_v": ("energy_regen_j", "regen_share"),
@@ -107,7 +108,7 @@ def _shift(log: LogData, signals: dict[str, Signal], name: str, topic: str | Non
 
 
 def event_damage(log: LogData, signals: dict[str, Signal], ev: BrakingEvent, t_end_s: float, stopped: bool,
-                 final_speed_kmh: float | None, reaction_time_s: float | None, post_window_s: float,
+                 final_speed_kmh: float | None, post_window_s: float,
                  metadata_reason: str | None = None) -> EventDamage:
     """The metrics of an event that the damage of its log makes unavailable, with the reasons.
 
@@ -117,14 +118,6 @@ def event_damage(log: LogData, signals: dict[str, Signal], ev: BrakingEvent, t_e
     out = EventDamage()
     t0, t1 = ev.t_calib_start_s, t_end_s
     span = f"{_s(t0)}-{_s(t1)} s, cruise to {'standstill' if stopped else 'release'}"
-    entry_end = ev.t_start_s + ENTRY_S
-    if reaction_time_s is not None and np.isfinite(reaction_time_s):
-        entry_end = max(entry_end, (ev.t_control_s if ev.t_control_s is not None else ev.t_start_s)
-                        + reaction_time_s + 0.1)
-
-    def touched(names: tuple[str, ...], begins_s: float) -> tuple[str, ...]:
-        return tuple(n for n in names if not (n in ENTRY_METRICS and begins_s >= entry_end))
-
     if metadata_reason:
         out.mark(metadata_reason, METRIC_NAMES)
     # gaps the reader found, on the analysis' time axis
@@ -138,7 +131,7 @@ def event_damage(log: LogData, signals: dict[str, Signal], ev: BrakingEvent, t_e
         if g0 < t1 + margin and g1 > t0 - margin:
             fed = tuple(dict.fromkeys(m for q in names for m in metrics_fed_by(q)))
             out.mark(f"gap of {d.t1_s - d.t0_s:.2f} s in {d.topic} at {_s(g0)}-{_s(g1)} s inside the event "
-                     f"({span})", touched(fed, g0))
+                     f"({span})", fed)
     # channels that start or end inside the event
     for name, sig in signals.items():
         if len(sig) < 2:
@@ -149,10 +142,10 @@ def event_damage(log: LogData, signals: dict[str, Signal], ev: BrakingEvent, t_e
             continue
         if sig.t_s[0] > t0 + tol:
             out.mark(f"{name} starts at {_s(sig.t_s[0])} s, inside the event ({span})",
-                     touched(fed, t0))
+                     fed)
         if sig.t_s[-1] < t1 - tol:
             out.mark(f"{name} ends at {_s(sig.t_s[-1])} s, inside the event ({span})",
-                     touched(fed, float(sig.t_s[-1])))
+                     fed)
     # the data end while the car still brakes
     core = [s for n, s in signals.items() if n in CORE_CHANNELS and len(s)]
     if not stopped and core:
@@ -163,5 +156,5 @@ def event_damage(log: LogData, signals: dict[str, Signal], ev: BrakingEvent, t_e
             why = "the file is truncated" if truncated else "the braking lasts to the end of the data"
             out.truncated = True
             out.mark(f"the log ends at {_s(t_data_end)} s while the car still brakes{speed}, before standstill "
-                     f"({why})", touched(METRIC_NAMES, t_data_end))
+                     f"({why})", METRIC_NAMES)
     return out

@@ -41,6 +41,7 @@ def inspect_summary(data: LogData, mapping: Mapping | None) -> dict[str, Any]:
             "missing": {k: s["reason"] for k, s in status.items() if not s["found"]},
         },
         "metadata": data.metadata,
+        "damage": [d.as_dict() for d in data.damage],
         "warnings": data.warnings,
     }
 
@@ -53,7 +54,7 @@ def _tables(summary: dict[str, Any]) -> list[tuple[str, list[str], list[list[str
     """(title, headers, rows) of the topic and quantity tables."""
     topics = [
         [t["name"], t["schema"] or "-", t["schema_encoding"] or "-", t["message_encoding"], str(t["count"]),
-         _num(t["rate_hz"], "{:.4g}"), _num(t["first_s"]), _num(t["last_s"])]
+         _num(t["rate_hz"], "{:.4g}"), _num(t["first_s"]), _num(t["last_s"]), _topic_damage(t)]
         for t in summary["topics"]
     ]
     found = summary["quantities"]["found"]
@@ -62,11 +63,30 @@ def _tables(summary: dict[str, Any]) -> list[tuple[str, list[str], list[list[str
         for name, q in found.items()
     ] + [[name, "missing", "-", "-", reason] for name, reason in summary["quantities"]["missing"].items()]
     return [
-        ("topics", ["topic", "schema", "schema enc.", "message enc.", "messages", "rate Hz", "first s", "last s"],
-         topics),
+        ("topics", ["topic", "schema", "schema enc.", "message enc.", "messages", "rate Hz", "first s", "last s",
+                    "damage"], topics),
         (f"quantities for analysis ({len(found)} found, mapping {summary['mapping']})",
          ["quantity", "status", "samples", "rate Hz", "source / reason"], quantities),
     ]
+
+
+def _topic_damage(topic: dict[str, Any]) -> str:
+    """A topic's damage in short: gaps, duplicated and out-of-order messages ("-" for none)."""
+    parts = [f"{topic[key]} {label}" for key, label in (("gaps", "gaps"), ("duplicates", "duplicates"),
+                                                       ("out_of_order", "out of order")) if topic.get(key)]
+    return ", ".join(parts) or "-"
+
+
+def _damage_lines(summary: dict[str, Any]) -> list[str]:
+    """The damage found, one line per kind: how many, and the first."""
+    by_kind: dict[str, list[dict[str, Any]]] = {}
+    for d in summary["damage"]:
+        by_kind.setdefault(d["kind"], []).append(d)
+    lines = []
+    for kind, items in by_kind.items():
+        more = f" (and {len(items) - 1} more)" if len(items) > 1 else ""
+        lines.append(f"{kind.replace('_', ' ')}: {len(items)}: {items[0]['message']}{more}")
+    return lines
 
 
 def _heading(summary: dict[str, Any]) -> list[str]:
@@ -89,6 +109,9 @@ def _print_plain(summary: dict[str, Any]) -> None:
         lines.append(f"{title}:")
         for row in [headers, *rows]:
             lines.append("  " + "  ".join(c.ljust(w) for c, w in zip(row, widths)).rstrip())
+    damage = _damage_lines(summary)
+    lines.append("damage:" + ("" if damage else " none found"))
+    lines += [f"  - {line}" for line in damage]
     if summary["warnings"]:
         lines += ["warnings:"] + [f"  - {w}" for w in summary["warnings"]]
     typer.echo("\n".join(lines))
@@ -105,6 +128,11 @@ def _print_rich(summary: dict[str, Any]) -> None:
             style = {"found": "green", "missing": "red"}.get(row[1], "")
             table.add_row(*(Text(cell) for cell in row), style=style)
         console.print(table)
+    damage = _damage_lines(summary)
+    if not damage:
+        console.print("damage: none found", highlight=False, markup=False)
+    for line in damage:
+        console.print(f"[bold red]damage:[/bold red] {escape(line)}", highlight=False, soft_wrap=True)
     for warning in summary["warnings"]:
         console.print(f"[yellow]warning:[/yellow] {escape(warning)}", highlight=False, soft_wrap=True)
 

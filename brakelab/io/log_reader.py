@@ -358,9 +358,7 @@ class _Collector:
             )
             return plan
         plan.getters = [(t, _path_getter(t.path, attributes)) for t in targets]
-        quantities = tuple(t.key for t in targets if not t.truth)
-        if quantities:
-            stats.track(quantities)
+        stats.track(tuple(t.key for t in targets if not t.truth))
         plan.t_getter = attrgetter("t_s") if attributes else itemgetter("t_s")
         plan.stamp_getter = _stamp_getter(attributes)
         return plan
@@ -540,6 +538,8 @@ def _channel_damage(stats: _TopicStats, origin: int) -> list[Damage]:
     stats.out_of_order = int(np.count_nonzero(np.diff(in_file) < 0))
     out: list[Damage] = []
     topic, quantities = stats.name, stats.quantities
+    if not quantities:  # truth (validation only): counted once, not reported
+        return out
     if stats.duplicates:
         out.append(Damage(DUPLICATE, f"{topic}: {stats.duplicates} duplicated messages (same log time, sequence "
                                      "number and payload) dropped", topic, quantities=quantities))
