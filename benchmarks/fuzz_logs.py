@@ -161,10 +161,10 @@ def judge_criteria(result: AnalysisResult, criteria) -> dict[str, bool]:
     return out
 
 
-def make_bases(folder: Path) -> list[Base]:
+def make_bases(folder: Path, scenarios=SCENARIOS) -> list[Base]:
     vehicle = load_vehicle("fenice")
     bases = []
-    for k, values in enumerate(SCENARIOS):
+    for k, values in enumerate(scenarios):
         path = write_log(simulate(vehicle, Scenario(**values), seed=k), folder / f"base{k}.mcap", seed=k)
         written = path.read_bytes()
         for data_crc, raw in ((True, with_data_crc(written)),
@@ -289,7 +289,7 @@ class Outcome:
     what: str
     outcome: str
     detail: str = ""
-    flags: list[str] = field(default_factory=list)  # also: "wrong pass", "silent wrong" with "warned"
+    off: list[str] = field(default_factory=list)  # metrics still given but more than 1 % off (warned or not)
 
 
 def judge(base: Base, raw: bytes, path: Path, case: int, kind: str, what: str) -> Outcome:
@@ -317,10 +317,7 @@ def judge(base: Base, raw: bytes, path: Path, case: int, kind: str, what: str) -
             a, b = ref.get(name), got.get(name)
             if isinstance(a, float) and isinstance(b, float) and abs(b - a) > OFF * abs(a):
                 off.append(f"{name} {b:.4g} (undamaged {a:.4g})")
-    if wrong:
-        out.flags.append("wrong pass")
-    if off and not warned:
-        out.flags.append("silent wrong")
+    out.off = off
     if wrong:
         out.outcome, out.detail = "wrong pass", ", ".join(wrong) + "; " + ", ".join(off)
     elif off and not warned:
@@ -332,8 +329,8 @@ def judge(base: Base, raw: bytes, path: Path, case: int, kind: str, what: str) -
     return out
 
 
-def run(count: int, seed: int, folder: Path) -> tuple[list[Base], list[Outcome]]:
-    bases = make_bases(folder)
+def run(count: int, seed: int, folder: Path, scenarios=SCENARIOS) -> tuple[list[Base], list[Outcome]]:
+    bases = make_bases(folder, scenarios)
     outcomes = [judge(base, raw, folder / f"case{case % 4}.mcap", case, kind, what)
                 for case, base, kind, what, raw in corpus(bases, count, seed)]
     return bases, outcomes
@@ -348,6 +345,9 @@ def table(outcomes: list[Outcome]) -> str:
         lines.append(k.ljust(width) + "".join(f"{counts[(k, c)]:>14}" for c in OUTCOMES))
     total = Counter(o.outcome for o in outcomes)
     lines.append("total".ljust(width) + "".join(f"{total[c]:>14}" for c in OUTCOMES))
+    warned_off = sum(1 for o in outcomes if o.outcome == "warned" and o.off)
+    lines.append(f"warned with a metric still given more than 1 % off: {warned_off} "
+                 f"(the other warned results flag every such metric unavailable)")
     return "\n".join(lines)
 
 
@@ -367,6 +367,8 @@ def main(argv: list[str] | None = None) -> int:
     for name in ("traceback", "wrong pass", "silent wrong"):
         for o in [o for o in bad if o.outcome == name][: args.show]:
             print(f"{name}: case {o.case} {o.base} {o.kind} ({o.what}): {o.detail}")
+    for o in [o for o in outcomes if o.outcome == "warned" and o.off][: args.show]:
+        print(f"warned, off: case {o.case} {o.base} {o.kind} ({o.what}): {', '.join(o.off)}; {o.detail}")
     return 1 if bad else 0
 
 
