@@ -563,3 +563,52 @@ def test_metadata_record_damaged_is_flagged(ebs, tmp_path):
     assert log.damaged(METADATA)
     result = analyse_log(log, load_vehicle("fenice"), LIMIT)  # what `brakelab analyse` falls back to
     assert all(v.status == "unavailable" for e in result.events for v in e.verdicts)
+
+
+def test_a_ros2_bag_goes_through_the_same_gap_logic(tmp_path):
+    """A foreign log (CDR, ros2_driverless mapping, one sequence counter for all topics: gaps by
+    the sample period): 0.3 s missing from every topic is a gap in each analysed one."""
+    from test_ros2_logs import START_NS, _stop_values, _write_bag_file
+
+    lo, hi = START_NS + 800_000_000, START_NS + 1_100_000_000
+    path = tmp_path / "bag.mcap"
+    _write_bag_file(path, _stop_values(), keep=lambda t: not lo <= t < hi)
+    log = read_log(path, load_mapping("ros2_driverless"))
+    gaps = {d.topic: d for d in log.damaged(GAP)}
+    assert "/imu/data" in gaps and "/vehicle/wheel_speed/fl" in gaps
+    for topic, gap in gaps.items():
+        assert gap.t0_s < 0.8 and gap.t1_s >= 1.1 and "samples missing at its" in gap.message, topic
+    assert gaps["/vehicle/wheel_speed/fl"].quantities == ("wheel_speed_fl_radps",)
+    summary = inspect_summary(log, load_mapping("ros2_driverless"))
+    assert all(t["gaps"] == 1 for t in summary["topics"] if t["name"] in gaps)
+
+
+def test_brakelab_analyse_and_inspect_report_a_cut_log(ebs, ebs_full, tmp_path):
+    import typer
+    from typer.testing import CliRunner
+
+    from brakelab.cli import analyse, inspect
+
+    app = typer.Typer()
+
+    @app.callback()
+    def _main() -> None:
+        """brakelab (test app)."""
+
+    analyse.register(app)
+    inspect.register(app)
+    i = _during_stop(ebs, ebs_full.events[0])[-3]
+    start, end, _, _ = _groups(ebs)[i]
+    cut = _cut(ebs, tmp_path / "cut.mcap", (start + end) // 2)
+    criteria = tmp_path / "c.yaml"
+    criteria.write_text("stopping_distance_m: {max: 10}\n")
+    result = CliRunner().invoke(app, ["analyse", str(cut), "--criteria", str(criteria)])
+    assert result.exit_code == 1, result.output
+    text = " ".join(result.output.split())
+    assert "unavailable stopping_distance_m" in text and "while the car still brakes" in text
+    assert "released" not in text
+    result = CliRunner().invoke(app, ["inspect", str(cut)])
+    assert result.exit_code == 0, result.output
+    assert "damage:" in result.output and "truncated: 1:" in result.output
+    result = CliRunner().invoke(app, ["inspect", str(ebs)])
+    assert "damage: none found" in result.output
