@@ -11,9 +11,15 @@ The file is read once, record by record, in file order: only the mapped fields o
 topics are decoded (JSON in one ``orjson`` call per channel and chunk) and kept in growing
 numpy buffers, so memory grows with the data kept, not with the log. Chunks are decompressed
 one at a time and their CRC is checked. A damaged file is salvaged and the damage reported in
-``LogData.warnings``: a truncated file (a logger that lost power: no data end, footer or
-summary) up to its last complete record; a chunk whose CRC does not match is skipped. A file
-that is not MCAP raises :class:`~brakelab.errors.BrakelabDataError`.
+``LogData.warnings`` (text) and ``LogData.damage`` (:class:`~brakelab.io.log_data.Damage`
+records; docs/log-format.md, "Damaged input"): a truncated file (a logger that lost power: no
+data end, footer or summary) up to its last complete record; a chunk whose CRC does not match
+is skipped; the data-section CRC and the summary CRC are checked when the writer filled them
+in (a data-section mismatch flags the metadata record's values). For every channel the
+analysis reads, duplicated messages (same log time, sequence number and payload) are dropped,
+messages out of log-time order are sorted, and gaps are found from the sequence numbers where
+they count up by one, else from the sample period. A file that is not MCAP raises
+:class:`~brakelab.errors.BrakelabDataError`.
 
 Sample times [s]: the ``t_s`` field (brakelab logs, seconds from the log epoch), else the
 message's log time or ``header.stamp`` (as the mapping says) from the earliest log time in
