@@ -176,6 +176,7 @@ def make_bases(folder: Path, scenarios=SCENARIOS) -> list[Base]:
             assert not log.warnings, (name, log.warnings)
             reference = analyse_log(log)
             assert len(reference.events) == 1 and not reference.warnings, (name, reference.warnings)
+            assert not reference.integrity, (name, reference.integrity)
             base = Base(name, raw, data_crc, reference)
             base.criteria = _criteria(reference)
             base.failing = {key for key, ok in judge_criteria(reference, base.criteria).items() if not ok}
