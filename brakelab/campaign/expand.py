@@ -22,9 +22,10 @@ from pydantic import BaseModel, ValidationError
 
 from brakelab import __version__
 from brakelab.criteria import KNOWN_METRICS, Criterion
-from brakelab.campaign.schema import SCENARIO_FIELDS, Campaign, Case, scenario_values
+from brakelab.campaign.schema import MAX_RUNS, SCENARIO_FIELDS, Campaign, Case, scenario_values
 from brakelab.errors import BrakelabInputError, did_you_mean
 from brakelab.io.campaign_file import CampaignSource, read_campaign_file
+from brakelab.io.safe_yaml import finite_problem, read_yaml_file
 from brakelab.io.validation import raise_for_validation
 from brakelab.io.vehicle_file import apply_overrides, read_vehicle_raw
 from brakelab.physics.tyre import resolve_surface
@@ -65,15 +66,23 @@ def derive_seed(*parts: Any) -> int:
     return int.from_bytes(digest[:4], "big")
 
 
-def run_id(vehicle: Vehicle, scenario: Scenario, seed: int) -> str:
-    """12 hex digits of the sha256 of vehicle values, scenario, seed and brakelab version."""
-    payload = {
-        "brakelab_version": __version__,
-        "vehicle": vehicle.model_dump(mode="json"),
-        "scenario": scenario.model_dump(mode="json"),
-        "seed": seed,
-    }
-    return hashlib.sha256(json.dumps(payload, sort_keys=True, separators=(",", ":")).encode()).hexdigest()[:12]
+def run_id(vehicle: Vehicle, scenario: Scenario, seed: int, *, vehicle_json: str | None = None) -> str:
+    """12 hex digits of the sha256 of vehicle values, scenario, seed and brakelab version.
+
+    ``vehicle_json``: :func:`vehicle_json` of ``vehicle``, when the caller has it (a campaign's
+    runs share few vehicles); the digest is the same.
+    """
+    def dumps(value: Any) -> str:
+        return json.dumps(value, sort_keys=True, separators=(",", ":"))
+
+    # the sorted-keys JSON of {"brakelab_version", "scenario", "seed", "vehicle"}, composed
+    text = (f'{{"brakelab_version":{dumps(__version__)},"scenario":{dumps(scenario.model_dump(mode="json"))},'
+            f'"seed":{dumps(seed)},"vehicle":{vehicle_json if vehicle_json is not None else _vehicle_json(vehicle)}}}')
+    return hashlib.sha256(text.encode()).hexdigest()[:12]
+
+
+def _vehicle_json(vehicle: Vehicle) -> str:
+    return json.dumps(vehicle.model_dump(mode="json"), sort_keys=True, separators=(",", ":"))
 
 
 def _input_error(err: ValidationError, model: type[BaseModel]) -> BrakelabInputError:
@@ -85,9 +94,8 @@ def _input_error(err: ValidationError, model: type[BaseModel]) -> BrakelabInputE
 
 
 def _relocate(source: CampaignSource, exc: BrakelabInputError, loc: Loc, note: str = "") -> BrakelabInputError:
-    return source.error(
-        exc.message + note, loc, expected=exc.expected, found=exc.found, suggestion=exc.suggestion
-    )
+    found = exc.found.item() if isinstance(exc.found, np.generic) else exc.found
+    return source.error(exc.message + note, loc, expected=exc.expected, found=found, suggestion=exc.suggestion)
 
 
 def load_campaign(path: str | Path) -> tuple[Campaign, CampaignSource]:
@@ -96,7 +104,7 @@ def load_campaign(path: str | Path) -> tuple[Campaign, CampaignSource]:
     try:
         campaign = Campaign.model_validate(source.data)
     except ValidationError as err:
-        raise_for_validation(err, Campaign, file=source.label, line_of=source.line_of)
+        raise_for_validation(err, Campaign, file=source.label, line_of=source.position_of)
     _check_names(campaign, source)
     return campaign, source
 
@@ -132,9 +140,10 @@ def _check_names(campaign: Campaign, source: CampaignSource) -> None:
             check_parameter(key, ("cases", i, "spread", key))
 
 
-def _vehicle_ref(campaign: Campaign, source: CampaignSource) -> str:
+def _vehicle_ref(campaign: Campaign, source: CampaignSource):
+    """(built-in name or file path, position_of for the file's key paths or None)."""
     if campaign.vehicle in BUILTIN_VEHICLES:
-        return campaign.vehicle
+        return campaign.vehicle, None
     path = source.path.parent / campaign.vehicle
     if not path.is_file():
         raise source.error(
@@ -144,7 +153,46 @@ def _vehicle_ref(campaign: Campaign, source: CampaignSource) -> str:
             found=campaign.vehicle,
             suggestion=did_you_mean(campaign.vehicle, BUILTIN_VEHICLES),
         )
-    return str(path)
+    try:  # the guarded reader: an alias bomb, NUL byte, .nan or bad encoding in the vehicle file
+        vehicle_file = read_yaml_file(path, "vehicle file")
+    except BrakelabInputError as exc:
+        raise _vehicle_error(source, exc) from None
+    return str(path), vehicle_file.position_of
+
+
+def _vehicle_error(source: CampaignSource, exc: BrakelabInputError) -> BrakelabInputError:
+    """An error of the vehicle (its file, or its values after overrides), placed at the
+    campaign's ``vehicle:`` line, the vehicle file's own position kept in the message."""
+    return source.error(str(exc), ("vehicle",))
+
+
+def case_run_count(case: Case) -> int:
+    """The number of runs ``case`` expands to (sweep points times repeats), without expanding it."""
+    points = 1
+    if case.sweep is not None:
+        lengths = [len(values) for values in case.sweep.parameters.values()]
+        if case.sweep.mode == "product":
+            for n in lengths:
+                points *= n
+        else:
+            points = min(lengths)
+    return points * case.repeats
+
+
+def count_runs(campaign: Campaign) -> int:
+    """The number of runs ``campaign`` expands to, counted without expanding it."""
+    return sum(case_run_count(case) for case in campaign.cases)
+
+
+def _check_size(campaign: Campaign, source: CampaignSource, max_runs: int) -> None:
+    n = count_runs(campaign)
+    if n > max_runs:
+        per_case = ", ".join(f"{c.name}: {case_run_count(c):,}" for c in campaign.cases)
+        raise source.error(
+            f"the campaign expands to {n:,} runs, more than the limit of {max_runs:,} ({per_case}); "
+            "shrink the sweeps or repeats, or raise the limit with --max-runs",
+            ("cases",),
+        )
 
 
 def _sweep_points(case: Case, i: int) -> list[list[tuple[str, Any, Loc]]]:
@@ -172,28 +220,49 @@ class _Expander:
     def __init__(self, campaign: Campaign, source: CampaignSource) -> None:
         self.campaign = campaign
         self.source = source
-        self.vehicle_values, _, self.vehicle_label = read_vehicle_raw(_vehicle_ref(campaign, source))
-        try:  # the vehicle file itself: its errors name that file
-            base = Vehicle.model_validate(self.vehicle_values)
-        except ValidationError as err:
-            raise_for_validation(err, Vehicle, file=self.vehicle_label)
-        self._vehicles: dict[str, Vehicle] = {"{}": base}
+        try:  # the vehicle file itself: its errors name that file, placed at the campaign's vehicle line
+            ref, position_of = _vehicle_ref(campaign, source)
+            self.vehicle_values, _, self.vehicle_label = read_vehicle_raw(ref)
+            self._check_finite(self.vehicle_values)
+            try:
+                base = Vehicle.model_validate(self.vehicle_values)
+            except ValidationError as err:
+                raise_for_validation(err, Vehicle, file=self.vehicle_label, line_of=position_of)
+        except BrakelabInputError as exc:
+            if exc.file == source.label:
+                raise
+            raise _vehicle_error(source, exc) from None
+        self._vehicles: dict[str, tuple[Vehicle, dict]] = {"{}": (base, self.vehicle_values)}
+
+    def _check_finite(self, values: dict, origins: dict[str, Loc] | None = None, case_loc: Loc = ()) -> None:
+        bad = finite_problem(values)
+        if bad is None:
+            return
+        key, value = bad
+        if origins is not None and key in origins:
+            raise self.source.error(f"not a finite number: {value} (vehicle parameter {key})", origins[key])
+        raise BrakelabInputError(f"not a finite number: {value}", file=self.vehicle_label, field=key)
 
     def vehicle(self, overrides: dict[str, Any], origins: dict[str, Loc], case_loc: Loc) -> tuple[Vehicle, dict]:
-        """The validated vehicle and its values after ``overrides`` (cached per set of overrides)."""
+        """The validated vehicle and its values after ``overrides`` (cached per set of overrides:
+        the points of a sweep over scenario fields share one vehicle)."""
+        key = json.dumps(overrides, sort_keys=True, default=str)
+        cached = self._vehicles.get(key)
+        if cached is not None:
+            return cached
         try:
             values = apply_overrides(self.vehicle_values, overrides, self.vehicle_label)
         except BrakelabInputError as exc:
             raise _relocate(self.source, exc, origins.get(exc.field or "", case_loc)) from None
-        key = json.dumps(overrides, sort_keys=True, default=str)
-        if key not in self._vehicles:
-            try:
-                self._vehicles[key] = Vehicle.model_validate(values)
-            except ValidationError as err:
-                exc = _input_error(err, Vehicle)
-                loc = origins.get(exc.field or "", case_loc + ("vehicle_overrides",))
-                raise _relocate(self.source, exc, loc, f" (vehicle parameter {exc.field})") from None
-        return self._vehicles[key], values
+        self._check_finite(values, origins, case_loc)
+        try:
+            vehicle = Vehicle.model_validate(values)
+        except ValidationError as err:
+            exc = _input_error(err, Vehicle)
+            loc = origins.get(exc.field or "", case_loc + ("vehicle_overrides",))
+            raise _relocate(self.source, exc, loc, f" (vehicle parameter {exc.field})") from None
+        self._vehicles[key] = (vehicle, values)
+        return vehicle, values
 
     def draw(self, case: Case, i: int, seed: int, scenario: dict, overrides: dict, origins: dict[str, Loc]) -> dict:
         """Draw each spread parameter from its own stream of the run's seed; set it in place."""
@@ -270,8 +339,14 @@ class _Expander:
         try:
             scenario = Scenario.model_validate(values)
         except ValidationError as err:
-            loc = tuple(err.errors()[0].get("loc", ()))
-            where = origins.get(str(loc[0]), ("cases", i, loc[0])) + loc[1:] if loc else ("cases", i)
+            first = err.errors()[0]
+            loc = tuple(first.get("loc", ()))
+            if loc:
+                where = origins.get(str(loc[0]), ("cases", i, loc[0])) + loc[1:]
+            else:  # a check across fields: point at the first field the message names that the file set
+                named = sorted((first.get("msg", "").find(f), f) for f in SCENARIO_FIELDS
+                               if f in first.get("msg", "") and f in origins)
+                where = origins[named[0][1]] if named else ("cases", i)
             raise _relocate(self.source, _input_error(err, Scenario), where, note) from None
         surfaces = [(scenario.surface, origins.get("surface", ("cases", i)))]
         surfaces += [
@@ -286,14 +361,22 @@ class _Expander:
         return scenario
 
 
-def expand(campaign: Campaign, source: CampaignSource) -> CampaignPlan:
-    """All runs of ``campaign``, validated, with seeds and ids. Identical runs are an error."""
+def expand(campaign: Campaign, source: CampaignSource, max_runs: int = MAX_RUNS) -> CampaignPlan:
+    """All runs of ``campaign``, validated, with seeds and ids. Identical runs are an error.
+
+    The number of runs is counted first: more than ``max_runs`` is refused before anything is built.
+    """
+    _check_size(campaign, source, max_runs)
     expander = _Expander(campaign, source)
     runs: list[RunSpec] = []
     seen: dict[str, tuple[str, int]] = {}
+    vehicle_json: dict[int, str] = {}  # by id() of the cached Vehicle objects, alive in the expander
     for i, case in enumerate(campaign.cases):
         for k, run in enumerate(expander.case_runs(case, i)):
-            rid = run_id(run.vehicle, run.scenario, run.seed)
+            key = id(run.vehicle)
+            if key not in vehicle_json:
+                vehicle_json[key] = _vehicle_json(run.vehicle)
+            rid = run_id(run.vehicle, run.scenario, run.seed, vehicle_json=vehicle_json[key])
             if rid in seen:
                 other, n = seen[rid]
                 raise source.error(
@@ -306,7 +389,7 @@ def expand(campaign: Campaign, source: CampaignSource) -> CampaignPlan:
     return CampaignPlan(campaign=campaign, source=source, runs=tuple(runs))
 
 
-def plan_campaign(path: str | Path) -> CampaignPlan:
-    """Read, validate and expand a campaign file."""
-    return expand(*load_campaign(path))
+def plan_campaign(path: str | Path, max_runs: int = MAX_RUNS) -> CampaignPlan:
+    """Read, validate and expand a campaign file (at most ``max_runs`` runs)."""
+    return expand(*load_campaign(path), max_runs=max_runs)
 

@@ -17,13 +17,14 @@ from rich.table import Table
 from brakelab.analysis.metrics import METRIC_NAMES
 from brakelab.analysis.pipeline import AnalysisResult, analyse_log
 from brakelab.criteria import Criterion
-from brakelab.cli.common import EXIT_BAD_INPUT, EXIT_FAILED, console, err_console, handle_errors
+from brakelab.cli.common import (EXIT_BAD_INPUT, EXIT_FAILED, console, err_console, escape, handle_errors,
+                                 print_error, print_warning, say)
 from brakelab.cli.inspect import _progress
 from brakelab.errors import BrakelabDataError, BrakelabInputError, did_you_mean
 from brakelab.io.analysis_output import analysis_document, event_record, metrics_csv, write_analysis
 from brakelab.io.campaign_file import read_campaign_file
-from brakelab.io.log_reader import read_log
-from brakelab.io.mapping import load_mapping
+from brakelab.io.log_reader import quantity_status, read_log
+from brakelab.io.mapping import Mapping, builtin_mapping, load_mapping
 from brakelab.io.validation import raise_for_validation
 from brakelab.io.vehicle_file import load_vehicle
 
@@ -33,7 +34,7 @@ FORMATS = ("table", "json", "csv")
 def load_criteria(path: str | Path) -> dict[str, Criterion]:
     """Criteria from a YAML file: ``{metric: {max: x, min: y, equals: v, source: "..."}}``, at
     the top level or under a ``criteria:`` key (the form of a campaign's criteria)."""
-    source = read_campaign_file(path)
+    source = read_campaign_file(path, "criteria file")
     data = source.data
     prefix: tuple = ()
     if isinstance(data, dict) and set(data) == {"criteria"}:
@@ -60,6 +61,22 @@ def load_criteria(path: str | Path) -> dict[str, Criterion]:
     return out
 
 
+def nothing_found(log, mapping: Mapping | None) -> str:
+    """Why a log without any quantity cannot be analysed: what its mapping looked for and why
+    each was not found."""
+    status = quantity_status(log, mapping)
+    mapped = [f"{name} ({s['reason']})" for name, s in status.items() if not s["found"] and s.get("topic")]
+    unmapped = [name for name, s in status.items() if not s["found"] and not s.get("topic")]
+    label = (mapping or builtin_mapping()).label
+    text = f"{log.path}: no quantity found to analyse with the mapping {label}"
+    if mapped:
+        text += "; missing: " + ", ".join(mapped)
+    if unmapped and not mapped:
+        text += "; the mapping names none of " + ", ".join(unmapped)
+    topics = ", ".join(t["name"] for t in log.topics[:12]) + (", ..." if len(log.topics) > 12 else "")
+    return text + f"; the log's topics: {topics or '(none)'} (see brakelab inspect; give --mapping FILE)"
+
+
 def _fmt(value: Any) -> str:
     if value is None:
         return "n/a"
@@ -73,12 +90,12 @@ def _fmt(value: Any) -> str:
 
 
 def _print_table(result: AnalysisResult) -> None:
-    console.print(f"log: {result.path}  sha256: {result.sha256[:16]}...  vehicle: {result.vehicle.name} "
-                  f"({result.vehicle_source})", highlight=False)
+    say(f"log: {result.path}  sha256: {result.sha256[:16]}...  vehicle: {result.vehicle.name} "
+        f"({result.vehicle_source})")
     for warning in result.warnings:
-        console.print(f"[yellow]warning:[/yellow] {warning}", highlight=False, soft_wrap=True)
+        print_warning(warning, console)
     for ev in result.rejected:
-        console.print(f"[yellow]rejected[/yellow] braking at {ev.t_start_s:.3f} s ({ev.trigger}): {ev.reason}",
+        console.print(f"[yellow]rejected[/yellow] {escape(f'braking at {ev.t_start_s:.3f} s ({ev.trigger}): {ev.reason}')}",
                       highlight=False, soft_wrap=True)
     if not result.events:
         return
@@ -92,12 +109,12 @@ def _print_table(result: AnalysisResult) -> None:
     console.print(table)
     for rec in records:
         for note in rec["notes"]:
-            console.print(f"event {rec['event']}: {note}", highlight=False, soft_wrap=True)
+            say(f"event {rec['event']}: {note}")
         for v in rec.get("criteria", []):
             colour = "green" if v["status"] == "pass" else "red"
             src = f" ({v['source']})" if v["source"] else ""
-            console.print(f"event {rec['event']}: [{colour}]{v['status']}[/{colour}] {v['metric']} {v['limit']}{src}: "
-                          f"{v['message']}", highlight=False, soft_wrap=True)
+            console.print(f"event {rec['event']}: [{colour}]{v['status']}[/{colour}] "
+                          + escape(f"{v['metric']} {v['limit']}{src}: {v['message']}"), highlight=False, soft_wrap=True)
 
 
 def register(app: typer.Typer) -> None:
@@ -129,11 +146,13 @@ def register(app: typer.Typer) -> None:
             try:
                 with _progress(path, fmt == "table" and err_console.is_terminal) as progress:
                     log = read_log(path, chosen, progress=progress)
+                if not log.signals:  # nothing mapped is in it: exit 2, not an empty pass
+                    raise BrakelabDataError(nothing_found(log, chosen))
                 # a brakelab log records its vehicle: the default is only for logs that do not
                 veh = given if (given is not None or log.metadata.get("vehicle")) else fallback
                 result = analyse_log(log, veh, criteria)
             except (BrakelabDataError, BrakelabInputError) as exc:
-                err_console.print(f"[bold red]error:[/bold red] {exc}", highlight=False, soft_wrap=True)
+                print_error(exc)
                 bad = True
                 continue
             results.append(result)
@@ -145,7 +164,7 @@ def register(app: typer.Typer) -> None:
             typer.echo(metrics_csv(results), nl=False)
         if out is not None and results:
             for written in write_analysis(results, out, overwrite=force):
-                err_console.print(f"wrote {written}", highlight=False)
+                say(f"wrote {written}", err_console)
         if bad:
             raise typer.Exit(EXIT_BAD_INPUT)
         if criteria and not all(r.passed and r.events for r in results):
