@@ -109,11 +109,28 @@ def test_energy_is_conserved(case):
              + e["e_slip_j"] + e["e_driveline_j"] - e["e_drive_j"])
     total = stored + spent
     initial = stored[0] + spent[0]
-    assert np.max(np.abs(total - initial)) <= 0.005 * initial
+    assert np.max(np.abs(total - initial)) <= 1e-9 * initial  # mid-step speeds: round-off
     # and the accumulator books: terminal energy = chemical + losses + RC element
     term = e["e_battery_terminal_j"][-1]
     assert term == pytest.approx(e["e_battery_chem_j"][-1] + e["e_battery_loss_j"][-1]
                                  + e["e_battery_polarisation_j"][-1], rel=1e-9, abs=1e-6)
+
+
+@pytest.mark.parametrize("case", list(ENERGY_CASES))
+def test_energy_sinks_of_a_stop_sum_to_100_percent(case):
+    from brakelab.simulation.truth_metrics import ENERGY_SINKS
+
+    over = {"aero.aero_kit": True} if "aero" in case else {}
+    m = simulate(load_vehicle("fenice", over), Scenario(**ENERGY_CASES[case])).metrics
+    shares = {key: m[f"energy_sink_{key}_share"] for key, _ in ENERGY_SINKS}
+    assert sum(shares.values()) == pytest.approx(1.0, abs=1e-9)
+    assert min(shares.values()) >= -1e-9
+    sources = m["energy_absorbed_j"] + m["energy_drive_j"] + m["energy_gravity_j"]
+    assert m["energy_sources_j"] == pytest.approx(sources, rel=1e-12)
+    if case == "ebs locked, dry":  # locked tyres dissipate most of it, not the brakes
+        assert shares["tyre_slip"] > 0.6 and shares["friction"] < 0.35
+    if "ABS" in case:  # a tyre held near the peak slips little: the brakes take most
+        assert shares["friction"] > 0.7
 
 
 def test_regenerated_energy_reaches_the_accumulator_after_losses():
@@ -242,13 +259,11 @@ def test_abs_keeps_wheels_from_locking(surface):
     vehicle = load_vehicle("fenice")
     r_abs = simulate(vehicle, Scenario(manoeuvre="ebs", initial_speed_kmh=80, abs=True, surface=surface))
     r_lock = simulate(vehicle, Scenario(manoeuvre="ebs", initial_speed_kmh=80, surface=surface))
-    assert r_abs.metrics["abs_cycles_front"] > 2
+    assert r_abs["abs_active"][:, 0].any() and r_abs["abs_active"][:, 1].any()
     for w in ("fl", "fr", "rl", "rr"):  # locked only below the ABS's 10 km/h hand-over, if at all
         assert r_abs.metrics[f"lockup_duration_s_{w}"] < 0.3 * max(r_lock.metrics[f"lockup_duration_s_{w}"], 0.2)
-    if surface != "dry":  # road-like curves lose grip past the peak: ABS stops shorter
-        assert r_abs.metrics["stopping_distance_m"] < r_lock.metrics["stopping_distance_m"]
-    else:  # slicks keep 85 % of the peak when locked: ABS is no worse than 10 %
-        assert r_abs.metrics["stopping_distance_m"] < 1.1 * r_lock.metrics["stopping_distance_m"]
+    # the slip is held below the peak: shorter than locked on every surface (targets: test_simulator_abs)
+    assert r_abs.metrics["stopping_distance_m"] < 0.95 * r_lock.metrics["stopping_distance_m"]
 
 
 def test_repeated_stops_heat_the_discs_and_fade_the_brakes():

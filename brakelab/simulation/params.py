@@ -12,9 +12,11 @@ import numpy as np
 
 from brakelab.errors import BrakelabInputError
 from brakelab.physics.brakes import caliper_gain_nm_per_pa
+from brakelab.physics.motion import drag_force
+from brakelab.physics.motor import tractive_force
 from brakelab.physics.tyre import burckhardt_peak, resolve_surface
 from brakelab.simulation.scenario import Scenario
-from brakelab.units import G_MPS2, bar_to_pa, celsius_to_kelvin, kmh_to_mps, rpm_to_radps
+from brakelab.units import G_MPS2, bar_to_pa, celsius_to_kelvin, kmh_to_mps, mps_to_kmh, rpm_to_radps
 from brakelab.vehicle.derived import rear_wheel_inertia
 from brakelab.vehicle.model import Vehicle
 
@@ -27,12 +29,12 @@ _PARAM_NAMES = (
     "f_r", "r_f", "r_r", "i_f", "i_r", "sigma0", "vlow", "load_sens", "fz_nom", "tyre_zeta",
     "pitch_grad", "pitch_wn", "pitch_zeta",
     "balance", "gain", "p_max", "tmax_f", "tmax_r", "tau_br", "valve_on", "valve_knee", "valve_factor",
-    "sign_scale", "disc_m_f", "disc_m_r", "disc_c", "heat_share", "cool0", "cool_v", "fade_on", "fade_full",
+    "disc_m_f", "disc_m_r", "disc_c", "heat_share", "cool0", "cool_v", "fade_on", "fade_full",
     "fade_loss", "pad_speed", "pad_radius", "ambient",
     "ratio", "eta_g", "mot_tmax", "mot_cut", "mot_wmax", "mot_pmax", "tau_mot", "eta_m", "regen_cut",
     "regen_fade", "dl_drag", "dl_visc",
     "ns", "np", "cap_ah", "cell_vmax", "cell_chg", "taper", "soc0",
-    "ebs_delay", "abs_on", "abs_min_v", "abs_rel", "abs_reapp", "abs_rel_rate", "abs_reapp_rate", "vref_decel",
+    "ebs_delay", "abs_on", "abs_min_v", "abs_target", "abs_bw", "abs_rel", "abs_reapp", "abs_rel_rate", "abs_reapp_rate", "vref_decel",
     "par_frac", "op_decel", "pedal_regen", "series_ideal",
     "manoeuvre", "strategy", "v0", "trigger_t", "max_t", "hold_t", "release_v", "stops", "cool_down",
     "drive_accel", "failure", "tractive_on", "disc_t0", "record_every",
@@ -97,7 +99,7 @@ def build_params(vehicle: Vehicle, scenario: Scenario, dt_s: float, record_every
         "balance": b.balance_front, "gain": gain, "p_max": bar_to_pa(b.max_line_pressure_bar),
         "tmax_f": b.max_torque_front_nm, "tmax_r": b.max_torque_rear_nm, "tau_br": b.actuation_time_constant_s,
         "valve_on": 1.0 if b.prop_valve_enabled else 0.0, "valve_knee": b.prop_valve_cut_torque_nm / gain,
-        "valve_factor": b.prop_valve_cut_factor, "sign_scale": b.regular_sign_scale_radps,
+        "valve_factor": b.prop_valve_cut_factor,
         "disc_m_f": b.disc_mass_front_kg, "disc_m_r": b.disc_mass_rear_kg, "disc_c": b.disc_specific_heat_jpkgk,
         "heat_share": b.disc_heat_share, "cool0": b.disc_cooling_w_per_k, "cool_v": b.disc_cooling_speed_w_per_k_per_mps,
         "fade_on": celsius_to_kelvin(b.fade_onset_temperature_c), "fade_full": celsius_to_kelvin(b.fade_full_temperature_c),
@@ -113,7 +115,8 @@ def build_params(vehicle: Vehicle, scenario: Scenario, dt_s: float, record_every
         "taper": acc.regen_soc_taper_start,
         "soc0": scenario.initial_soc if scenario.initial_soc is not None else acc.initial_soc,
         "ebs_delay": ctl.ebs_reaction_delay_s, "abs_on": 1.0 if scenario.abs else 0.0,
-        "abs_rel": ctl.abs_slip_release, "abs_min_v": kmh_to_mps(ctl.abs_min_speed_kmh), "abs_reapp": ctl.abs_slip_reapply,
+        "abs_rel": ctl.abs_slip_release, "abs_target": ctl.abs_slip_target,
+        "abs_bw": 2.0 * math.pi * ctl.abs_bandwidth_hz, "abs_min_v": kmh_to_mps(ctl.abs_min_speed_kmh), "abs_reapp": ctl.abs_slip_reapply,
         "abs_rel_rate": bar_to_pa(ctl.abs_release_rate_bar_per_s), "abs_reapp_rate": bar_to_pa(ctl.abs_reapply_rate_bar_per_s),
         "vref_decel": ctl.reference_speed_max_decel_mps2, "par_frac": ctl.parallel_regen_fraction,
         "op_decel": ctl.one_pedal_decel_mps2, "pedal_regen": ctl.pedal_regen_travel,
@@ -131,7 +134,47 @@ def build_params(vehicle: Vehicle, scenario: Scenario, dt_s: float, record_every
     for name, value in values.items():
         p[P[name]] = float(value)
     check_step_stability(p, surface_tables(scenario), dt_s)
+    check_envelope(p, vehicle, scenario)
     return p
+
+
+def check_envelope(p: np.ndarray, vehicle: Vehicle, scenario: Scenario) -> None:
+    """Reject scenario values the car cannot do (``simulate`` and ``campaign validate`` both come
+    through :func:`build_params`):
+
+    - an initial speed above the car's top speed, where the rear motors reach their speed limit
+      (``motor.max_speed_rpm`` through ``motor.reduction_ratio`` and the rear rolling radius:
+      FENICE 6500 rpm / 4.5 x 0.203 m = 110.5 km/h). On the flat the motors' falling torque holds
+      about 108 km/h against drag, so a run started just below the limit slows a little while it
+      cruises; the limit itself is the motors' mechanical one (a car can arrive that fast downhill);
+    - repeated stops with the tractive system off (nothing drives the car back up to speed);
+    - a drive-back acceleration above what the motors give at low speed.
+    """
+    m = vehicle.motor
+    args = (m.count, p[P["ratio"]], p[P["eta_g"]], p[P["r_r"]], p[P["mot_tmax"]], p[P["mot_cut"]], p[P["mot_wmax"]],
+            p[P["mot_pmax"]])
+    mass, g = p[P["mass"]], p[P["g"]]
+    grade = p[P["grade"]]
+
+    def resistance(v: float) -> float:
+        return (drag_force(v, p[P["rho"]], p[P["cx"]], p[P["area"]]) + p[P["f_r"]] * mass * g * math.cos(grade)
+                + mass * g * math.sin(grade) + m.count * p[P["dl_drag"]] / p[P["r_r"]])
+
+    v_top_kmh = math.floor(mps_to_kmh(p[P["mot_wmax"]] / p[P["ratio"]] * p[P["r_r"]]) * 10.0) / 10.0
+    if scenario.initial_speed_kmh > v_top_kmh:
+        raise BrakelabInputError(
+            f"initial speed above the car's top speed of {v_top_kmh:.1f} km/h (the motors' limit of "
+            f"{m.max_speed_rpm:g} rpm through the {m.reduction_ratio:g}:1 reduction, rear wheels of "
+            f"{vehicle.wheels.rolling_radius_rear_m:g} m)",
+            field="initial_speed_kmh", expected=f"<= {v_top_kmh:.1f} km/h", found=scenario.initial_speed_kmh)
+    if scenario.stops > 1 and not scenario.tractive_system_on:
+        raise BrakelabInputError("repeated stops need the tractive system on to drive back up to speed",
+                                 field="tractive_system_on", expected="true when stops > 1", found=False)
+    if scenario.stops > 1:
+        a_max = (tractive_force(0.0, *args) - resistance(0.0)) / mass
+        if scenario.drive_accel_mps2 > a_max:
+            raise BrakelabInputError("drive-back acceleration above what the motors give", field="drive_accel_mps2",
+                                     expected=f"<= {a_max:.2f} m/s^2", found=scenario.drive_accel_mps2)
 
 
 def check_step_stability(p: np.ndarray, surf: np.ndarray, dt_s: float) -> None:
