@@ -154,7 +154,7 @@ def motion_metrics(w: EventWindow, est: SpeedEstimate, vehicle: Vehicle, out: Me
     v0 = _at(t, v, w.t_start_s)
     v0_std = _std(_at(t, v_std, w.t_start_s), abs(_at(t, a, w.t_start_s)) * w.t_start_std_s)
     ve = 0.0 if w.stopped else _at(t, v, w.t_end_s)
-    ve_std = _at(t, v_std, w.t_end_s)
+    ve_std = 0.0 if w.stopped else _at(t, v_std, w.t_end_s)  # a stop's final speed is 0 by its definition
     out.put("initial_speed_kmh", v0 * KMH_PER_MPS)
     out.put("initial_speed_kmh_std", v0_std * KMH_PER_MPS)
     out.put("final_speed_kmh", ve * KMH_PER_MPS)
