@@ -40,8 +40,8 @@ from pathlib import Path
 from mcap.reader import make_reader
 
 from brakelab.analysis.pipeline import analyse_log, truth_comparison, validation_vehicle
+from brakelab.api import write_run_log
 from brakelab.io.log_reader import read_log
-from brakelab.io.mcap_log import write_log
 from brakelab.io.vehicle_file import load_vehicle
 from brakelab.simulation.engine import simulate
 from brakelab.simulation.scenario import Scenario
@@ -84,7 +84,7 @@ def speed(minutes: float, repeat: int, folder: Path) -> None:
                         stops=max(1, int(minutes * 60 / cycle_s)), max_duration_s=min(3600.0, minutes * 60 + 60))
     for label, scenario in (("one EBS stop", Scenario()), (f"{minutes:g}-minute log of repeated stops", long_run)):
         t0 = time.perf_counter()
-        path = write_log(simulate(veh, scenario, seed=1), folder / "bench.mcap")
+        path = write_run_log(simulate(veh, scenario, seed=1), folder / "bench.mcap")
         made = time.perf_counter() - t0
         t_bare, n = best_of(lambda: bare_iteration(path), repeat)
         t_read, log = best_of(lambda: read_log(path), repeat)
@@ -121,7 +121,7 @@ def accuracy(campaigns: list[str], folder: Path) -> None:
     print("-" * len(head))
     for name, veh, scenario, seed in runs:
         veh = validation_vehicle(veh)
-        log = read_log(write_log(simulate(veh, scenario, seed=seed), folder / "acc.mcap"))
+        log = read_log(write_run_log(simulate(veh, scenario, seed=seed), folder / "acc.mcap"))
         result = analyse_log(log)
         if not result.events:
             print(f"{name:34s} no event: {[e.reason for e in result.rejected] or result.warnings}")
