@@ -60,7 +60,7 @@ from brakelab.analysis.pipeline import AnalysisResult, analyse_log
 from brakelab.criteria import Criterion
 from brakelab.errors import BrakelabDataError, BrakelabInputError
 from brakelab.io.log_reader import read_log
-from brakelab.io.mcap_log import write_log
+from brakelab.api import write_run_log
 from brakelab.io.vehicle_file import load_vehicle
 from brakelab.simulation.engine import simulate
 from brakelab.simulation.scenario import Scenario
@@ -165,7 +165,7 @@ def make_bases(folder: Path, scenarios=SCENARIOS) -> list[Base]:
     vehicle = load_vehicle("fenice")
     bases = []
     for k, values in enumerate(scenarios):
-        path = write_log(simulate(vehicle, Scenario(**values), seed=k), folder / f"base{k}.mcap", seed=k)
+        path = write_run_log(simulate(vehicle, Scenario(**values), seed=k), folder / f"base{k}.mcap", seed=k)
         written = path.read_bytes()
         for data_crc, raw in ((True, with_data_crc(written)),
                               (False, rewrite(written, chunk_size=32 * 1024, compression=CompressionType.ZSTD))):

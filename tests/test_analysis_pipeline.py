@@ -69,7 +69,12 @@ def test_the_log_records_its_vehicle(tmp_path):
 
 
 def test_a_mapped_log_needs_a_vehicle_and_then_gives_the_same_answers(regen_log):
-    foreign = dataclasses.replace(regen_log, source="mapped", metadata={}, truth={})
+    # a mapped log's latencies are its mapping's (latency_s per entry), applied by the reader:
+    # the same log read through a mapping with the vehicle's latencies
+    from brakelab.analysis.estimation import align_latency
+
+    foreign = dataclasses.replace(regen_log, source="mapped", metadata={}, truth={},
+                                  signals=align_latency(dict(regen_log.signals), FENICE))
     with pytest.raises(BrakelabInputError, match="vehicle"):
         analyse_log(foreign)
     a = analyse_log(regen_log).events[0].metrics

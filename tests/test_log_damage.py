@@ -322,6 +322,7 @@ from brakelab.analysis.pipeline import analyse_log  # noqa: E402
 from brakelab.cli.inspect import inspect_summary  # noqa: E402
 from brakelab.criteria import Criterion  # noqa: E402
 from brakelab.io.log_data import CRC, DUPLICATE, GAP, METADATA, OUT_OF_ORDER, SUMMARY, TRUNCATED  # noqa: E402
+from brakelab.io.log_schema import LOG_EPOCH_NS  # noqa: E402
 from brakelab.io.vehicle_file import load_vehicle  # noqa: E402
 from brakelab.report.runs import load_run  # noqa: E402
 from brakelab.simulation.engine import simulate  # noqa: E402
@@ -334,7 +335,7 @@ def ebs(tmp_path_factory):
     """An 80 km/h EBS stop as brakelab writes it, re-written without a data-section CRC in 32 KiB
     chunks (the damage in the data section must then be caught by the chunk CRCs and the gaps)."""
     folder = tmp_path_factory.mktemp("ebs")
-    written = write_log(simulate(load_vehicle("fenice"), Scenario(initial_speed_kmh=80.0), seed=3), folder / "w.mcap")
+    written = write_run_log(simulate(load_vehicle("fenice"), Scenario(initial_speed_kmh=80.0), seed=3), folder / "w.mcap")
     return _copy(written, folder / "ebs.mcap", chunk_size=32 * 1024)
 
 
@@ -357,7 +358,7 @@ def _groups(path: Path) -> list[tuple[int, int, int, int]]:
 
 def _during_stop(path: Path, event) -> list[int]:
     """Indices of the chunks wholly inside the braking."""
-    t0, t1 = event.event.t_start_s * 1e9, event.t_end_s * 1e9
+    t0, t1 = LOG_EPOCH_NS + event.event.t_start_s * 1e9, LOG_EPOCH_NS + event.t_end_s * 1e9
     return [i for i, (_, _, a, b) in enumerate(_groups(path)) if t0 < a and b < t1]
 
 
@@ -397,7 +398,7 @@ def test_a_log_cut_inside_the_stop_never_passes(ebs, ebs_full, tmp_path):
 
 
 def test_a_log_cut_after_the_stop_keeps_its_metrics(ebs, ebs_full, tmp_path):
-    start, end, a, _ = next(g for g in _groups(ebs) if g[2] > (ebs_full.events[0].t_end_s + 0.6) * 1e9)
+    start, end, a, _ = next(g for g in _groups(ebs) if g[2] > LOG_EPOCH_NS + (ebs_full.events[0].t_end_s + 0.6) * 1e9)
     result = analyse_log(read_log(_cut(ebs, tmp_path / "cut.mcap", start + 20)), None, LIMIT)
     (event,) = result.events
     assert event.verdicts[0].status == "fail" and not event.damage and not result.integrity
@@ -458,7 +459,7 @@ def test_gaps_by_sample_period_without_sequence_numbers(ebs, ebs_full, tmp_path)
         for record in metadata:
             writer.add_metadata(record.name, record.metadata)
         for _schema, channel, m in messages:
-            if not (channel.topic == "/sensors/imu" and t0 * 1e9 < m.log_time < t1 * 1e9):
+            if not (channel.topic == "/sensors/imu" and LOG_EPOCH_NS + t0 * 1e9 < m.log_time < LOG_EPOCH_NS + t1 * 1e9):
                 writer.add_message(ids[channel.id], m.log_time, m.data, m.publish_time, 0)
         writer.finish()
     log = read_log(path)
