@@ -130,3 +130,57 @@ def mfdd(v0_kmh: float, s_b_m: float, s_e_m: float) -> float:
     vb = 0.8 * v0_kmh
     ve = 0.1 * v0_kmh
     return (vb**2 - ve**2) / (25.92 * (s_e_m - s_b_m))
+
+
+def peak_friction_force(mu_nominal: float, mass_kg: float, wheelbase_m: float, cg_to_front_m: float,
+                        cg_height_m: float, load_sensitivity: float, nominal_load_n: float,
+                        rolling_n: float = 0.0, g_mps2: float = G_MPS2) -> tuple[float, float, float]:
+    """Largest tyre braking force with every wheel at its peak friction [N], and the axle loads.
+
+    Each wheel's peak is mu_nominal x the load factor of its load (1 - k (Fz/Fz0 - 1), clamped to
+    0.5..1.5, physics.tyre.load_factor); the loads follow the quasi-static transfer of the ground
+    force (tyre forces plus ``rolling_n``, eq. 2.13). Solved by fixed-point iteration.
+    Returns (tyre force, front axle load, rear axle load)."""
+    from brakelab.physics.tyre import load_factor
+
+    w = mass_kg * g_mps2
+    lr = wheelbase_m - cg_to_front_m
+    force = mu_nominal * w
+    for _ in range(200):
+        fz_f = (w * lr + cg_height_m * (force + rolling_n)) / wheelbase_m
+        fz_f = min(max(fz_f, 0.0), w)
+        fz_r = w - fz_f
+        new = mu_nominal * (load_factor(fz_f / 2.0, nominal_load_n, load_sensitivity) * fz_f
+                            + load_factor(fz_r / 2.0, nominal_load_n, load_sensitivity) * fz_r)
+        if abs(new - force) < 1e-9 * w:
+            force = new
+            break
+        force = new
+    return force, fz_f, fz_r
+
+
+def ideal_stop_distance(v0_mps: float, delay_s: float, tau_s: float, capacity_decel_mps2: float,
+                        peak_decel_mps2: float, drag_per_mass_per_v2: float = 0.0, rolling_decel_mps2: float = 0.0,
+                        dt_s: float = 1e-4) -> float:
+    """Stopping distance of the ideal stop at peak friction [m].
+
+    The car rolls at ``v0_mps`` for ``delay_s`` (the reaction delay: no brake yet), then the brakes
+    build up through the hydraulic first-order lag ``tau_s`` towards their full capacity
+    (``capacity_decel_mps2`` = sum of caliper torque / r over the effective mass), and the tyres
+    give at most their peak friction: braking deceleration min(peak, capacity (1 - e^(-t/tau))),
+    plus drag C v^2 / M and rolling resistance. Integrated with the midpoint rule, step ``dt_s``."""
+    x = v0_mps * delay_s
+    v = v0_mps
+    t = 0.0
+    while v > 0.0:
+        tm = t + 0.5 * dt_s
+        a = min(peak_decel_mps2, capacity_decel_mps2 * (1.0 - math.exp(-tm / tau_s)))
+        vm = max(v - 0.5 * dt_s * (a + drag_per_mass_per_v2 * v * v + rolling_decel_mps2), 0.0)
+        a += drag_per_mass_per_v2 * vm * vm + rolling_decel_mps2
+        step = min(dt_s, v / a) if a > 0.0 else dt_s
+        x += (v - 0.5 * a * step) * step
+        v -= a * step
+        t += step
+        if step < dt_s:
+            break
+    return x

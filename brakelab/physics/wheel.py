@@ -2,11 +2,13 @@
 
 I_w d(omega)/dt = r F_x - T_b - T_other, i.e. F_b = (T_b - I_w alpha_w)/r (eq. 2.10).
 
-The brake torque opposes rotation with the regularised sign of the source model,
-T_b = T_cap sin(atan(omega / omega_s)) (omega_s = 1 rad/s). So that a stopped wheel stays
-stopped, the step is solved as a Coulomb (Karnopp) friction: if the torque needed to bring the
-wheel to rest within the step is within the brake's capacity the wheel is held (omega = 0), the
-brake giving exactly that torque; otherwise it slides. The tyre's low-speed damping is implicit.
+The friction brake is a Coulomb friction solved implicitly over the step (Karnopp): if the torque
+needed to bring the wheel to rest within the step is within the brake's capacity, the wheel is
+held (omega = 0, stiction) and the brake gives exactly that torque; otherwise the pads slide and
+give their full capacity against the motion the other torques would cause. A locked wheel
+therefore stands still: the source model's regularised sign, T_cap sin(atan(omega / 1 rad/s)),
+let it creep at about 1 rad/s wherever T_cap sin(atan(omega)) balanced the tyre's torque (the
+rears of a dry EBS stop). The tyre's low-speed damping is implicit.
 """
 
 from __future__ import annotations
@@ -19,7 +21,7 @@ from numba import njit
 @njit(cache=True)
 def wheel_step(omega_radps: float, inertia_kgm2: float, radius_m: float, tyre_force_n: float,
                damping_nspm: float, speed_mps: float, other_torque_nm: float, brake_capacity_nm: float,
-               sign_scale_radps: float, dt_s: float) -> tuple[float, float, float]:
+               dt_s: float) -> tuple[float, float, float]:
     """Advance one wheel by ``dt_s``.
 
     ``tyre_force_n``: slip force at the contact patch (positive retarding the car, i.e. driving the
@@ -37,12 +39,8 @@ def wheel_step(omega_radps: float, inertia_kgm2: float, radius_m: float, tyre_fo
         omega_new = 0.0
         brake = b
     else:
-        # sliding: the regularised sign of the wheel's spin; breaking away from rest, full friction
-        if omega_radps != 0.0:
-            rs = omega_radps / math.sqrt(omega_radps * omega_radps + sign_scale_radps * sign_scale_radps)
-        else:
-            rs = math.copysign(1.0, b)
-        brake = brake_capacity_nm * rs
+        # sliding: full capacity against the motion the other torques would give (b / a)
+        brake = math.copysign(brake_capacity_nm, b)
         omega_new = (b - brake) / a
     force = tyre_force_n + damping_nspm * (speed_mps - omega_new * radius_m)
     return omega_new, brake, force

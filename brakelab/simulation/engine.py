@@ -24,6 +24,7 @@ import numpy as np
 from numba import njit
 
 from brakelab.physics import accumulator as acc
+from brakelab.physics.abs_control import abs_limit_step, axle_gains, reference_speed_step
 from brakelab.physics.brakes import (brake_capacity, disc_temperature_step, lag_step, pad_friction_factor,
                                      proportioning_valve, proportioning_valve_inverse)
 from brakelab.physics.load_transfer import axle_normal_loads, imu_specific_force, pitch_step
@@ -31,7 +32,7 @@ from brakelab.physics.motion import drag_force, downforce, grade_force, regulari
 from brakelab.physics.motor import electrical_power, regen_speed_factor, torque_envelope
 from brakelab.physics.tyre import (initial_slope, load_factor, low_speed_damping, relaxation_length, slip_state_step,
                                    tyre_force)
-from brakelab.simulation.params import (P_M_EFF, P_ABS_MIN_V, P_ABS_ON, P_ABS_REAPP, P_ABS_REAPP_RATE, P_ABS_REL, P_ABS_REL_RATE, P_AMBIENT,
+from brakelab.simulation.params import (P_M_EFF, P_ABS_BW, P_ABS_MIN_V, P_ABS_ON, P_ABS_TARGET, P_ABS_REAPP, P_ABS_REAPP_RATE, P_ABS_REL, P_ABS_REL_RATE, P_AMBIENT,
                                         P_AREA, P_BALANCE, P_CAP_AH, P_CELL_CHG, P_CELL_VMAX, P_COOL0, P_COOL_DOWN,
                                         P_COOL_V, P_CX, P_CZ, P_DISC_C, P_DISC_M_F, P_DISC_M_R, P_DISC_T0, P_DL_DRAG,
                                         P_DL_VISC, P_DOWN_FRONT, P_DRIVE_ACCEL, P_DT, P_EBS_DELAY, P_ETA_G, P_ETA_M,
@@ -41,7 +42,7 @@ from brakelab.simulation.params import (P_M_EFF, P_ABS_MIN_V, P_ABS_ON, P_ABS_RE
                                         P_OP_DECEL, P_P_MAX, P_PAD_RADIUS, P_PAD_SPEED, P_PAR_FRAC, P_PEDAL_REGEN,
                                         P_PITCH_GRAD, P_PITCH_WN, P_PITCH_ZETA, P_R_F, P_R_R, P_RATIO, P_RECORD_EVERY,
                                         P_REGEN_CUT, P_REGEN_FADE, P_RELEASE_V, P_RHO, P_SERIES_IDEAL, P_SIGMA0,
-                                        P_SIGN_SCALE, P_SOC0, P_STOPS, P_STRATEGY, P_TAPER, P_TAU_BR, P_TAU_MOT,
+                                        P_SOC0, P_STOPS, P_STRATEGY, P_TAPER, P_TAU_BR, P_TAU_MOT,
                                         P_TMAX_F, P_TMAX_R, P_TRACTIVE_ON, P_TRIGGER_T, P_TYRE_ZETA, P_V0, P_VALVE_FACTOR,
                                         P_VALVE_KNEE, P_VALVE_ON, P_VLOW, P_VREF_DECEL, P_WHEELBASE)
 from brakelab.physics.wheel import wheel_step
@@ -75,9 +76,9 @@ S_PLINE = 15         # 2 (front, rear)
 S_TDISC = 17         # 4
 S_TAU_M = 21         # 2
 S_SOC, S_V1, S_VREF = 23, 24, 25
-S_ABS_MODE = 26      # 2: 0 apply, 1 release
-S_ABS_LIMIT = 28     # 2 [Pa]
-S_ABS_CYCLES = 30    # 2
+S_ABS_MODE = 26      # 2: 1 while ABS controls that axle
+S_ABS_LIMIT = 28     # 2: the modulator's pressure limit [Pa]
+S_AX_MEAS, S_AX_OFF = 30, 31  # the accelerometer's last reading, its learnt offset [m/s^2]
 S_PHASE, S_PHASE_T0, S_STOPS_DONE, S_EBS_T, S_STANDSTILL_T, S_END_T, S_DONE = 32, 33, 34, 35, 36, 37, 38
 S_E = 39             # N_E energy accounts, same order as the e_* columns
 N_E = 15
@@ -85,7 +86,7 @@ S_STEP = S_E + N_E
 S_IBAT, S_VBAT = S_STEP + 1, S_STEP + 2
 S_DEMAND, S_PEDAL, S_FRIC_REQ, S_REGEN_REQ = S_STEP + 3, S_STEP + 4, S_STEP + 5, S_STEP + 6
 S_BRAKE_T0 = S_STEP + 7
-S_ABS_PLOCK = S_STEP + 8  # 2: line pressure at the last ABS release [Pa]
+S_FRONT_PREV = S_STEP + 8  # the fastest front wheel's surface speed one step ago [m/s]
 S_ABS_SLIP_PREV = S_STEP + 10  # 2: the controller's axle slip of the last step
 N_STATE = S_STEP + 12
 
@@ -148,6 +149,10 @@ def initial_state(p, bat):
     s[S_SOC] = p[P_SOC0]
     s[S_ABS_LIMIT] = p[P_P_MAX]
     s[S_ABS_LIMIT + 1] = p[P_P_MAX]
+    s[S_FRONT_PREV] = v0
+    # the ECU has been cruising: its accelerometer reads the grade, the offset it learnt too
+    s[S_AX_MEAS] = imu_specific_force(0.0, p[P_G], p[P_GRADE], 0.0)[0]
+    s[S_AX_OFF] = s[S_AX_MEAS]
     s[S_EBS_T] = -1.0
     s[S_STANDSTILL_T] = -1.0
     s[S_END_T] = -1.0
@@ -238,11 +243,18 @@ def _run(s, p, bat, surf, prof, rec):
         t = s[S_T]
         v = s[S_V]
         # ---------------- controller -------------------------------------------------
+        # speed reference from the wheels and the accelerometer (never the true speed)
         wheel_v = 0.0
+        front_v = 0.0
         for i in range(4):
             r = p[P_R_F] if i < 2 else p[P_R_R]
             wheel_v = max(wheel_v, s[S_OMEGA + i] * r)
-        vref = max(wheel_v, s[S_VREF] - p[P_VREF_DECEL] * dt)
+            if i < 2:
+                front_v = max(front_v, s[S_OMEGA + i] * r)
+        vref, s[S_AX_OFF] = reference_speed_step(s[S_VREF], s[S_AX_OFF], wheel_v, front_v, s[S_FRONT_PREV],
+                                                 s[S_AX_MEAS], p[P_PITCH_GRAD], int(s[S_PHASE]) == PH_BRAKE,
+                                                 p[P_VREF_DECEL], dt)
+        s[S_FRONT_PREV] = front_v
         s[S_VREF] = vref
         phase = int(s[S_PHASE])
         if phase == PH_CRUISE:
@@ -376,48 +388,36 @@ def _run(s, p, bat, surf, prof, rec):
             p_cmd_f = 0.0
         elif fail == 2:
             p_cmd_r = 0.0
+        p_cal_r = proportioning_valve(p_cmd_r, p[P_VALVE_KNEE], p[P_VALVE_FACTOR]) if p[P_VALVE_ON] > 0.5 else p_cmd_r
+        p_cmd_r_limit = p[P_P_MAX] * 4.0
         if p[P_ABS_ON] > 0.5 and phase == PH_BRAKE and vref > p[P_ABS_MIN_V]:
             for ax in range(2):
+                r = p[P_R_F] if ax == 0 else p[P_R_R]
                 slip_c = 0.0
                 for i in range(2 * ax, 2 * ax + 2):
-                    r = p[P_R_F] if i < 2 else p[P_R_R]
                     slip_c = max(slip_c, (vref - s[S_OMEGA + i] * r) / vref)
-                # slip-threshold modulation, three phases: dump above the release slip, reapply below
-                # the reapply slip (fast up to 80 % of the last lock pressure, then slowly), hold between
-                if slip_c > p[P_ABS_REL]:
-                    if s[S_ABS_MODE + ax] < 0.5:
-                        s[S_ABS_CYCLES + ax] += 1.0
-                        p_sat = (p[P_TMAX_F] if ax == 0 else p[P_TMAX_R]) / p[P_GAIN]
-                        s[S_ABS_PLOCK + ax] = min(s[S_PLINE + ax], p_sat)
-                        s[S_ABS_LIMIT + ax] = min(s[S_ABS_LIMIT + ax], s[S_ABS_PLOCK + ax])
-                    s[S_ABS_MODE + ax] = 1.0
-                    if slip_c >= s[S_ABS_SLIP_PREV + ax]:  # dump while the slip still grows, then hold
-                        s[S_ABS_LIMIT + ax] = max(s[S_ABS_LIMIT + ax] - p[P_ABS_REL_RATE] * dt, 0.0)
-                elif slip_c < p[P_ABS_REAPP]:
-                    s[S_ABS_MODE + ax] = 0.0
-                    if s[S_ABS_LIMIT + ax] < 0.8 * s[S_ABS_PLOCK + ax]:
-                        s[S_ABS_LIMIT + ax] += p[P_ABS_REAPP_RATE] * dt
-                    else:
-                        s[S_ABS_LIMIT + ax] += 0.3 * p[P_ABS_REAPP_RATE] * dt
+                cmd = p_cmd_f if ax == 0 else p_cal_r
+                kp, kd = axle_gains(vref, p[P_I_F] if ax == 0 else p[P_I_R], r, p[P_GAIN], p[P_ABS_BW], p[P_TAU_BR])
+                active, limit = abs_limit_step(s[S_ABS_MODE + ax] > 0.5, slip_c, s[S_ABS_SLIP_PREV + ax],
+                                               s[S_PLINE + ax], cmd, (p[P_TMAX_F] if ax == 0 else p[P_TMAX_R]) / p[P_GAIN],
+                                               p[P_ABS_TARGET], p[P_ABS_REL], p[P_ABS_REAPP], kp, kd,
+                                               p[P_ABS_REL_RATE], p[P_ABS_REAPP_RATE], p[P_TAU_BR], dt)
+                s[S_ABS_MODE + ax] = 1.0 if active else 0.0
+                s[S_ABS_LIMIT + ax] = limit
                 s[S_ABS_SLIP_PREV + ax] = slip_c
-                abs_act[ax] = 1.0 if s[S_ABS_LIMIT + ax] < (p_cmd_f if ax == 0 else p_cmd_r) else 0.0
-            p_cmd_f = min(p_cmd_f, s[S_ABS_LIMIT])
-            p_cmd_r_limit = s[S_ABS_LIMIT + 1]
+                abs_act[ax] = 1.0 if (active and limit < cmd) else 0.0
+                if active:
+                    if ax == 0:
+                        p_cmd_f = min(p_cmd_f, limit)
+                    else:
+                        p_cmd_r_limit = limit
         else:
             abs_act[0] = 0.0
             abs_act[1] = 0.0
-            s[S_ABS_LIMIT] = p[P_P_MAX] * 4.0
-            s[S_ABS_LIMIT + 1] = p[P_P_MAX] * 4.0
             s[S_ABS_MODE] = 0.0
             s[S_ABS_MODE + 1] = 0.0
-            s[S_ABS_PLOCK] = p[P_P_MAX]
-            s[S_ABS_PLOCK + 1] = p[P_P_MAX]
-            p_cmd_r_limit = p[P_P_MAX] * 4.0
         # ---------------- actuators --------------------------------------------------
-        p_in_r = p_cmd_r
-        if p[P_VALVE_ON] > 0.5:
-            p_in_r = proportioning_valve(p_cmd_r, p[P_VALVE_KNEE], p[P_VALVE_FACTOR])
-        p_in_r = min(p_in_r, p_cmd_r_limit)  # ABS acts at the caliper side of the rear circuit
+        p_in_r = min(p_cal_r, p_cmd_r_limit)  # ABS acts at the caliper side of the rear circuit
         s[S_PLINE] = lag_step(s[S_PLINE], p_cmd_f, decay_br)
         s[S_PLINE + 1] = lag_step(s[S_PLINE + 1], p_in_r, decay_br)
         # motors: shaft torque commands (negative = regen)
@@ -446,7 +446,7 @@ def _run(s, p, bat, surf, prof, rec):
         else:
             s[S_DEMAND] = p[P_OP_DECEL]
         s[S_PEDAL] = pedal
-        s[S_FRIC_REQ] = 2.0 * p[P_GAIN] * (p_cmd_f + (proportioning_valve(p_cmd_r, p[P_VALVE_KNEE], p[P_VALVE_FACTOR]) if p[P_VALVE_ON] > 0.5 else p_cmd_r))
+        s[S_FRIC_REQ] = 2.0 * p[P_GAIN] * (p_cmd_f + p_cal_r)
         s[S_REGEN_REQ] = f_regen * p[P_R_R]
         # ---------------- accumulator ------------------------------------------------
         ocv_d = ocv
@@ -526,7 +526,7 @@ def _run(s, p, bat, surf, prof, rec):
                 t_dl = p[P_DL_DRAG] * regularised_sign(w, 1.0) + p[P_DL_VISC] * w
                 other = t_mw - t_dl
                 t_regen[j] = -t_mw if t_mw < 0.0 else 0.0
-            wn, brake, force = wheel_step(w, inertia, r, f_slip, damp, v, other, tcap[i], p[P_SIGN_SCALE], dt)
+            wn, brake, force = wheel_step(w, inertia, r, f_slip, damp, v, other, tcap[i], dt)
             if wn == 0.0 and abs(v) < 0.05 and abs(kap) > 0.0:
                 # a patch that stops sliding keeps the elastic deflection of the force it carries (once:
                 # in the near-linear range the state is left alone, so a held car cannot creep)
@@ -569,6 +569,7 @@ def _run(s, p, bat, surf, prof, rec):
         s[S_PITCH], s[S_PITCH_RATE] = pitch_step(s[S_PITCH], s[S_PITCH_RATE], -a, g, p[P_PITCH_GRAD],
                                                  p[P_PITCH_WN], p[P_PITCH_ZETA], dt)
         imu_ax, imu_az = imu_specific_force(a, g, grade, s[S_PITCH])
+        s[S_AX_MEAS] = imu_ax
         # discs
         for i in range(4):
             front = i < 2

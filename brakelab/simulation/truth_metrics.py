@@ -5,13 +5,26 @@ from __future__ import annotations
 
 import numpy as np
 
+from brakelab.physics.abs_cycle import count_abs_cycles, wheel_locked
 from brakelab.physics.closed_form import mfdd
 from brakelab.units import kelvin_to_celsius, mps_to_kmh
 
-LOCK_SLIP = 0.9          # a wheel is locked when its slip exceeds this ...
-LOCK_MIN_SPEED = 1.0     # ... while the car moves faster than this [m/s] ...
-LOCK_MIN_DURATION = 0.02  # ... for at least this long [s]
+LOCK_MIN_DURATION = 0.02  # a wheel counts as locked (physics.abs_cycle.wheel_locked) for at least this long [s]
 ONSET_DECEL = 1.0        # deceleration onset: first time -a exceeds this [m/s^2]
+
+# Where the energy given up in a braking goes: (metric suffix, label, account(s)). The sources are
+# the kinetic and rotational energy given up and the motors' drive work; every sink is listed, so
+# the shares sum to 100 % of the sources (to round-off: the accounts close, engine docstring).
+ENERGY_SINKS = (
+    ("friction", "friction brakes (heat)"),
+    ("regen", "regen to the inverter DC side"),
+    ("motor_gearbox_loss", "motor and gearbox losses in regen"),
+    ("tyre_slip", "tyre slip and damping"),
+    ("drag", "aerodynamic drag"),
+    ("rolling", "rolling resistance"),
+    ("driveline", "driveline drag"),
+    ("grade", "climbing (grade)"),
+)
 
 
 def _first(mask: np.ndarray) -> int | None:
@@ -19,11 +32,11 @@ def _first(mask: np.ndarray) -> int | None:
     return int(idx[0]) if idx.size else None
 
 
-def _lockups(t, slip, v):
+def _lockups(t, omega, radii, v):
     dt = t[1] - t[0] if len(t) > 1 else 0.0
     out = []
     for i, name in enumerate(("fl", "fr", "rl", "rr")):
-        locked = (slip[:, i] > LOCK_SLIP) & (v > LOCK_MIN_SPEED)
+        locked = wheel_locked(v, omega[:, i] * radii[i])
         dur = float(locked.sum() * dt)
         k = _first(locked)
         out.append((name, dur >= LOCK_MIN_DURATION, float(t[k]) if k is not None and dur >= LOCK_MIN_DURATION else None, dur))
@@ -67,12 +80,30 @@ def _braking_window_metrics(t, ch, k0, k1, mass_kg):
     m["energy_drag_j"] = e("e_drag_j")
     m["energy_rolling_j"] = e("e_rolling_j")
     m["regen_share"] = m["energy_regen_j"] / absorbed if absorbed > 0 else None
+    # the budget: sources (kinetic and rotational given up, drive work) = sinks, each as a share
+    sinks = {
+        "friction": e("e_friction_j"),
+        "regen": e("e_regen_elec_j"),
+        "motor_gearbox_loss": e("e_regen_mech_j") - e("e_regen_elec_j"),
+        "tyre_slip": e("e_slip_j"),
+        "drag": e("e_drag_j"),
+        "rolling": e("e_rolling_j"),
+        "driveline": e("e_driveline_j"),
+        "grade": e("e_grade_j"),
+    }
+    m["energy_drive_j"] = e("e_drive_j")
+    m["energy_rotational_released_j"] = -e("e_rotational_j")
+    sources = absorbed + m["energy_drive_j"]
+    m["energy_sources_j"] = sources
+    for key, value in sinks.items():
+        m[f"energy_sink_{key}_j"] = value
+        m[f"energy_sink_{key}_share"] = value / sources if sources > 0 else None
     m["max_disc_temp_c"] = float(kelvin_to_celsius(np.max(ch["disc_temp_k"][k0:k1 + 1])))
     return m
 
 
 def compute_events_and_metrics(result, state) -> tuple[dict, dict]:
-    from brakelab.simulation.engine import PH_BRAKE, S_ABS_CYCLES, S_EBS_T, S_STANDSTILL_T
+    from brakelab.simulation.engine import PH_BRAKE, S_EBS_T, S_STANDSTILL_T
 
     t = result.t_s
     ch = result.channels
@@ -88,7 +119,7 @@ def compute_events_and_metrics(result, state) -> tuple[dict, dict]:
         "standstill_s": stand_t,
         "end_s": float(t[-1]),
     }
-    metrics: dict = {"abs_cycles_front": int(state[S_ABS_CYCLES]), "abs_cycles_rear": int(state[S_ABS_CYCLES + 1])}
+    metrics: dict = {"abs_cycles_front": 0, "abs_cycles_rear": 0}
     if not starts.size:
         return events, metrics
     # first (or only) braking: from actuation to standstill (or release)
@@ -97,7 +128,13 @@ def compute_events_and_metrics(result, state) -> tuple[dict, dict]:
     k1 = min(k1, len(t) - 1)
     metrics.update(_braking_window_metrics(t, ch, k0, k1, mass))
     metrics["stopped"] = stand_t is not None
-    locks = _lockups(t[k0:k1 + 1], ch["slip"][k0:k1 + 1], ch["v_mps"][k0:k1 + 1])
+    # ABS cycles of the first braking, counted on the line pressures (physics.abs_cycle: the
+    # definition the analysis of a log uses)
+    for j, ax in enumerate(("front", "rear")):
+        metrics[f"abs_cycles_{ax}"] = count_abs_cycles(ch["line_pressure_pa"][k0:k1 + 1, j])
+    w = result.vehicle.wheels
+    radii = (w.rolling_radius_front_m, w.rolling_radius_front_m, w.rolling_radius_rear_m, w.rolling_radius_rear_m)
+    locks = _lockups(t[k0:k1 + 1], ch["omega_radps"][k0:k1 + 1], radii, ch["v_mps"][k0:k1 + 1])
     for name, locked, t_lock, dur in locks:
         metrics[f"locked_{name}"] = bool(locked)
         metrics[f"lockup_duration_s_{name}"] = dur

@@ -186,8 +186,10 @@ class Control(_Strict):
     """What the car's computer does: EBS, ABS, blending settings."""
 
     ebs_reaction_delay_s: float = Field(ge=0, description="shutdown circuit open -> EBS valve [s]")
-    abs_slip_release: float = Field(gt=0, lt=1, description="slip above which ABS releases [-]")
-    abs_slip_reapply: float = Field(gt=0, lt=1, description="slip below which ABS reapplies [-]")
+    abs_slip_target: float = Field(0.12, gt=0, lt=1, description="slip the ABS holds each axle at [-]")
+    abs_bandwidth_hz: float = Field(3.8, gt=0, description="crossover of the ABS slip loop [Hz]")
+    abs_slip_release: float = Field(gt=0, lt=1, description="slip above which the ABS dumps at its full rate [-]")
+    abs_slip_reapply: float = Field(gt=0, lt=1, description="slip below which the ABS hands an axle back when the driver asks less than its limit [-]")
     abs_min_speed_kmh: float = Field(ge=0, description="ABS is off below this speed [km/h]")
     abs_release_rate_bar_per_s: float = Field(gt=0)
     abs_reapply_rate_bar_per_s: float = Field(gt=0)

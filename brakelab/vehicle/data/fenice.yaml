@@ -113,8 +113,10 @@ accumulator:
     r0_activation_temperature_k: {value: 2000.0, source: "assumption: Ea/R of the ohmic resistance, about 17 kJ/mol, within the 15-30 kJ/mol usual for NMC cells"}
 control:
   ebs_reaction_delay_s: {value: 0.1, source: "assumption: shutdown circuit to EBS valve; DT.3.2.5 allows 0.2 s"}
-  abs_slip_release: {value: 0.2, source: "assumption: just past the dry slick's peak slip (0.17)"}
-  abs_slip_reapply: {value: 0.1, source: "assumption: hold between 0.1 and the release slip"}
+  abs_slip_target: {value: 0.12, source: "assumption: below the peak slip of every bundled surface (0.13-0.17) and within 1.2 % of each peak mu, so an error of a few % in the speed reference stays on the flat top of the curve"}
+  abs_bandwidth_hz: {value: 3.8, source: "assumption: natural frequency of the slip loop, 24 rad/s, damping 1/(2 x 0.03 s x 24 rad/s) = 0.7 with the 30 ms hydraulic lag"}
+  abs_slip_release: {value: 0.25, source: "assumption: past the dry slick's peak slip (0.17) the modulator dumps at its full rate"}
+  abs_slip_reapply: {value: 0.05, source: "assumption: ABS hands an axle back when its slip is below this and the driver asks less than the limit"}
   abs_min_speed_kmh: {value: 10.0, source: "assumption: ABS hands over to the plain brake below 10 km/h, where the tyre's relaxation makes wheel slip unreliable"}
   abs_release_rate_bar_per_s: {value: 3000.0, source: "assumption: pressure dump rate of the modulator"}
   abs_reapply_rate_bar_per_s: {value: 1000.0, source: "assumption"}
