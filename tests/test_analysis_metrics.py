@@ -9,10 +9,11 @@ import numpy as np
 import pytest
 
 from brakelab.analysis.estimation import Grid, SpeedEstimate
-from brakelab.analysis.metrics import (METRIC_NAMES, EventWindow, MetricSet, abs_cycles, abs_metrics, energy_metrics,
+from brakelab.analysis.metrics import (METRIC_NAMES, EventWindow, MetricSet, abs_metrics, energy_metrics,
                                        lockup_metrics, motion_metrics)
 from brakelab.analysis.wheels import WheelEstimate
 from brakelab.io.vehicle_file import load_vehicle
+from brakelab.physics.abs_cycle import count_abs_cycles
 from brakelab.physics.motion import drag_force
 
 VEH = load_vehicle("fenice")
@@ -95,8 +96,8 @@ def test_abs_cycles_are_counted_from_the_line_pressure():
     p = np.clip(t * 400e5, 0, 60e5)
     for t0 in (0.5, 0.9, 1.3):  # three releases to 30 bar and reapplies
         p = np.where((t > t0) & (t < t0 + 0.1), 30e5, p)
-    assert abs_cycles(p + rng.normal(0, 0.3e5, t.size)) == 3
-    assert abs_cycles(np.clip(t * 400e5, 0, 60e5) + rng.normal(0, 0.3e5, t.size)) == 0
+    assert count_abs_cycles(t, p + rng.normal(0, 0.3e5, t.size)) == 3
+    assert count_abs_cycles(t, np.clip(t * 400e5, 0, 60e5) + rng.normal(0, 0.3e5, t.size)) == 0
     grid = Grid(t_s=t, dt_s=0.005, channels={"brake_pressure_front_pa": p})
     ms = MetricSet()
     abs_metrics(_window(t, 0.0, 1.99), grid, ms)

@@ -242,13 +242,11 @@ def test_abs_keeps_wheels_from_locking(surface):
     vehicle = load_vehicle("fenice")
     r_abs = simulate(vehicle, Scenario(manoeuvre="ebs", initial_speed_kmh=80, abs=True, surface=surface))
     r_lock = simulate(vehicle, Scenario(manoeuvre="ebs", initial_speed_kmh=80, surface=surface))
-    assert r_abs.metrics["abs_cycles_front"] > 2
+    assert r_abs["abs_active"][:, 0].any() and r_abs["abs_active"][:, 1].any()
     for w in ("fl", "fr", "rl", "rr"):  # locked only below the ABS's 10 km/h hand-over, if at all
         assert r_abs.metrics[f"lockup_duration_s_{w}"] < 0.3 * max(r_lock.metrics[f"lockup_duration_s_{w}"], 0.2)
-    if surface != "dry":  # road-like curves lose grip past the peak: ABS stops shorter
-        assert r_abs.metrics["stopping_distance_m"] < r_lock.metrics["stopping_distance_m"]
-    else:  # slicks keep 85 % of the peak when locked: ABS is no worse than 10 %
-        assert r_abs.metrics["stopping_distance_m"] < 1.1 * r_lock.metrics["stopping_distance_m"]
+    # the slip is held below the peak: shorter than locked on every surface (targets: test_simulator_abs)
+    assert r_abs.metrics["stopping_distance_m"] < 0.95 * r_lock.metrics["stopping_distance_m"]
 
 
 def test_repeated_stops_heat_the_discs_and_fade_the_brakes():

@@ -17,6 +17,7 @@ from brakelab.analysis.estimation import WHEELS, Grid, SpeedEstimate
 from brakelab.analysis.friction import FrictionEstimate
 from brakelab.analysis.wheels import WheelEstimate
 from brakelab.criteria import KNOWN_METRICS
+from brakelab.physics.abs_cycle import count_abs_cycles
 from brakelab.physics.closed_form import (braking_energy, ideal_front_share, mean_braking_power, mfdd,
                                           stopping_distance_with_drag)
 from brakelab.vehicle.derived import rear_wheel_inertia
@@ -26,8 +27,6 @@ from brakelab.vehicle.model import Vehicle
 ONSET_DECEL_MPS2 = 1.0  # deceleration onset: first time the deceleration exceeds this
 ADHESION_MIN_SPEED_MPS = 1.0  # adhesion utilisation is taken while faster than this
 ADHESION_SMOOTHING = 5  # samples of the moving mean before the maximum (25 ms at 200 Hz)
-ABS_DROP_PA = 2.0e5  # an ABS release: line pressure falls by at least this ...
-ABS_DROP_FRACTION = 0.05  # ... and this share of the pressure it fell from, then rises again
 
 # The metric names are an interface (criteria, reports): one list, kept with the criteria.
 METRIC_NAMES: tuple[str, ...] = KNOWN_METRICS
@@ -245,35 +244,17 @@ def lockup_metrics(w: EventWindow, wh: WheelEstimate | None, dt: float, out: Met
     out.put("first_axle_locked", ("front" if order[0] in ("fl", "fr") else "rear") if order else "none")
 
 
-def abs_cycles(pressure_pa: np.ndarray) -> int:
-    """Release-and-reapply cycles of a line pressure: a fall of at least ABS_DROP_PA and
-    ABS_DROP_FRACTION of the pressure it fell from, followed by a rise of as much."""
-    p = np.nan_to_num(pressure_pa)
-    cycles = 0
-    peak = p[0] if len(p) else 0.0
-    trough = None
-    for x in p.tolist():
-        if trough is None:
-            peak = max(peak, x)
-            if peak - x >= max(ABS_DROP_PA, ABS_DROP_FRACTION * peak):
-                trough = x
-        else:
-            trough = min(trough, x)
-            if x - trough >= max(ABS_DROP_PA, ABS_DROP_FRACTION * x):
-                cycles += 1
-                peak, trough = x, None
-    return cycles
-
-
 def abs_metrics(w: EventWindow, grid: Grid, out: MetricSet) -> None:
-    """ABS cycles of each circuit from its line pressure (and their sum)."""
+    """ABS cycles of each circuit from its line pressure (and their sum): one dump-and-reapply with
+    hysteresis, :func:`brakelab.physics.abs_cycle.count_abs_cycles`, the definition the
+    simulator's ground truth uses too."""
     total = 0
     for ax, name in (("front", "abs_cycles_front"), ("rear", "abs_cycles_rear")):
         p = grid.get(f"brake_pressure_{ax}_pa")
         if p is None:
             out.miss(f"no {ax} brake line pressure channel", name, "abs_cycles")
             continue
-        n = abs_cycles(p[w.k_start:w.k_end + 1])
+        n = count_abs_cycles(grid.t_s[w.k_start:w.k_end + 1], p[w.k_start:w.k_end + 1])
         out.put(name, n)
         total += n
     if "abs_cycles" not in out.unavailable:

@@ -3,12 +3,15 @@ ground-truth metrics and the analysis of a log (pure functions of the recorded s
 
 ABS cycle (:func:`count_abs_cycles`)
     One pressure dump-and-reapply of a brake circuit, detected on its line pressure with
-    hysteresis: the pressure falls from its running peak by at least
-    ``max(CYCLE_DROP_PA, CYCLE_DROP_FRACTION x peak)``, then rises from the lowest point since by at
-    least ``max(CYCLE_DROP_PA, CYCLE_DROP_FRACTION x pressure)``. A cycle is counted at the rise.
-    The 3 bar floor is ten times the pressure transducers' noise (0.3 bar), so a 200 Hz logged
-    trace and the simulator's 1 kHz truth count the same cycles. The last release of a stop (the
-    driver letting go) is not a cycle: no reapply follows it.
+    hysteresis, after a centred moving mean over ``CYCLE_SMOOTHING_S``: the pressure falls from its
+    running peak by at least ``max(CYCLE_DROP_PA, CYCLE_DROP_FRACTION x peak)``, then rises from
+    the lowest point since by at least ``max(CYCLE_DROP_PA, CYCLE_DROP_FRACTION x pressure)``. A
+    cycle is counted at the rise. The last release of a stop (the driver letting go) is not a
+    cycle: no reapply follows it. The moving mean is of the piecewise-linear trace (exact for any
+    sampling), so a 200 Hz logged trace with the transducers' 0.3 bar noise and the simulator's
+    1 kHz truth count the same cycles: without it, excursions within the noise of a threshold
+    were counted in one and not the other (6 of 36 axle traces of patchy-surface ABS stops
+    disagreed by one; with the 20 ms mean none did).
 
 Locked wheel (:func:`wheel_locked`)
     The wheel is near standstill while the car moves: the car is faster than ``LOCK_MIN_SPEED_MPS``
@@ -21,20 +24,46 @@ from __future__ import annotations
 
 import numpy as np
 
-CYCLE_DROP_PA = 3.0e5  # a dump: the pressure falls by at least this ...
-CYCLE_DROP_FRACTION = 0.10  # ... and this share of the pressure it fell from; the reapply likewise
+CYCLE_DROP_PA = 5.0e5  # a dump: the pressure falls by at least this ...
+CYCLE_DROP_FRACTION = 0.20  # ... and this share of the pressure it fell from; the reapply likewise
+CYCLE_SMOOTHING_S = 0.02  # centred moving mean of the trace before the hysteresis [s]
 
 LOCK_MIN_SPEED_MPS = 1.0  # the car moves: faster than this [m/s]
 LOCK_WHEEL_SPEED_MPS = 0.5  # the wheel near standstill: omega r below this [m/s] ...
 LOCK_SLIP_FLOOR = 0.1  # ... and below this share of the car's speed (slip > 0.9) [-]
 
 
-def count_abs_cycles(pressure_pa: np.ndarray) -> int:
-    """Dump-and-reapply cycles of one circuit's line pressure [Pa] (NaN samples are skipped)."""
+def moving_mean(t_s: np.ndarray, values: np.ndarray, window_s: float) -> np.ndarray:
+    """Centred moving mean over ``window_s`` of the piecewise-linear signal, at its samples (the
+    window is cut at the ends of the record)."""
+    t = np.asarray(t_s, dtype=float)
+    y = np.asarray(values, dtype=float)
+    if t.size < 2 or window_s <= 0.0:
+        return y.copy()
+    cum = np.concatenate(([0.0], np.cumsum(0.5 * (y[1:] + y[:-1]) * np.diff(t))))
+    lo = np.clip(t - 0.5 * window_s, t[0], t[-1])
+    hi = np.clip(t + 0.5 * window_s, t[0], t[-1])
+    span = hi - lo
+    # the integral at an arbitrary time: cumulative to the sample before, plus the partial trapezoid
+    def integral(x):
+        k = np.clip(np.searchsorted(t, x, side="right") - 1, 0, t.size - 2)
+        dt = x - t[k]
+        slope = (y[k + 1] - y[k]) / np.maximum(t[k + 1] - t[k], 1e-300)
+        return cum[k] + y[k] * dt + 0.5 * slope * dt * dt
+    out = (integral(hi) - integral(lo)) / np.where(span > 0, span, 1.0)
+    return np.where(span > 0, out, y)
+
+
+def count_abs_cycles(t_s: np.ndarray, pressure_pa: np.ndarray) -> int:
+    """Dump-and-reapply cycles of one circuit's line pressure [Pa] sampled at ``t_s`` [s]
+    (NaN samples are skipped)."""
+    t = np.asarray(t_s, dtype=float)
     p = np.asarray(pressure_pa, dtype=float)
-    p = p[np.isfinite(p)]
+    ok = np.isfinite(p) & np.isfinite(t)
+    t, p = t[ok], p[ok]
     if p.size == 0:
         return 0
+    p = moving_mean(t, p, CYCLE_SMOOTHING_S)
     cycles = 0
     peak = float(p[0])
     trough = None

@@ -131,7 +131,7 @@ def compute_events_and_metrics(result, state) -> tuple[dict, dict]:
     # ABS cycles of the first braking, counted on the line pressures (physics.abs_cycle: the
     # definition the analysis of a log uses)
     for j, ax in enumerate(("front", "rear")):
-        metrics[f"abs_cycles_{ax}"] = count_abs_cycles(ch["line_pressure_pa"][k0:k1 + 1, j])
+        metrics[f"abs_cycles_{ax}"] = count_abs_cycles(t[k0:k1 + 1], ch["line_pressure_pa"][k0:k1 + 1, j])
     w = result.vehicle.wheels
     radii = (w.rolling_radius_front_m, w.rolling_radius_front_m, w.rolling_radius_rear_m, w.rolling_radius_rear_m)
     locks = _lockups(t[k0:k1 + 1], ch["omega_radps"][k0:k1 + 1], radii, ch["v_mps"][k0:k1 + 1])
