@@ -50,6 +50,29 @@ def test_simulate_bad_input_exits_2_with_the_field_named(tmp_path, args, message
     assert not (tmp_path / "x.mcap").exists()
 
 
+def test_speed_above_the_top_speed_is_refused_naming_it(tmp_path):
+    out = tmp_path / "x.mcap"
+    res = runner.invoke(app, ["simulate", "--speed-kmh", "120", "--out", str(out)])
+    assert res.exit_code == 2
+    assert "initial_speed_kmh" in res.output and "110.5 km/h" in res.output and "6500 rpm" in res.output
+    assert not out.exists()
+    # the limit is the car's: a longer gear reaches 120 km/h (6500 rpm / 4 x 0.203 m = 124.3 km/h)
+    res = runner.invoke(app, ["simulate", "--speed-kmh", "120", "--set", "motor.reduction_ratio=4.0", "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    assert "ebs from 120 km/h" in res.output
+
+
+def test_campaign_validate_refuses_impossible_scenarios(tmp_path):
+    for case, field in (("{name: fast, manoeuvre: ebs, initial_speed_kmh: 115}", "initial_speed_kmh"),
+                        ("{name: fade, stops: 3, release_speed_kmh: 20, tractive_system_on: false}", "tractive_system_on"),
+                        ("{name: fade, stops: 3, release_speed_kmh: 20, drive_accel_mps2: 12}", "drive_accel_mps2")):
+        path = tmp_path / "c.yaml"
+        path.write_text(f"name: c\nvehicle: fenice\ncases:\n  - {case}\n")
+        res = runner.invoke(app, ["campaign", "validate", str(path)])
+        assert res.exit_code == 2, res.output
+        assert f"cases.0.{field}" in res.output and "Traceback" not in res.output
+
+
 def test_vehicle_show_prints_values_units_and_sources():
     res = runner.invoke(app, ["vehicle", "show", "fenice"], env={"COLUMNS": "200"})
     assert res.exit_code == 0, res.output

@@ -40,3 +40,13 @@ def regen_speed_factor(speed_mps: float, cutoff_mps: float, fade_start_mps: floa
     if speed_mps >= fade_start_mps or fade_start_mps <= cutoff_mps:
         return 1.0
     return (speed_mps - cutoff_mps) / (fade_start_mps - cutoff_mps)
+
+
+def tractive_force(speed_mps: float, motors: int, ratio: float, gearbox_efficiency: float, radius_m: float,
+                   max_torque_nm: float, cut_speed_radps: float, max_speed_radps: float, max_power_w: float) -> float:
+    """Largest driving force of the motors at the road at this speed: the envelope torque through
+    the gearbox (driving: wheel torque = motor torque x ratio x efficiency) over the radius [N]."""
+    w = abs(speed_mps) / radius_m * ratio
+    return motors * torque_envelope(w, max_torque_nm, cut_speed_radps, max_speed_radps, max_power_w) * ratio \
+        * gearbox_efficiency / radius_m
+

@@ -12,9 +12,11 @@ import numpy as np
 
 from brakelab.errors import BrakelabInputError
 from brakelab.physics.brakes import caliper_gain_nm_per_pa
+from brakelab.physics.motion import drag_force
+from brakelab.physics.motor import tractive_force
 from brakelab.physics.tyre import burckhardt_peak, resolve_surface
 from brakelab.simulation.scenario import Scenario
-from brakelab.units import G_MPS2, bar_to_pa, celsius_to_kelvin, kmh_to_mps, rpm_to_radps
+from brakelab.units import G_MPS2, bar_to_pa, celsius_to_kelvin, kmh_to_mps, mps_to_kmh, rpm_to_radps
 from brakelab.vehicle.derived import rear_wheel_inertia
 from brakelab.vehicle.model import Vehicle
 
@@ -132,7 +134,47 @@ def build_params(vehicle: Vehicle, scenario: Scenario, dt_s: float, record_every
     for name, value in values.items():
         p[P[name]] = float(value)
     check_step_stability(p, surface_tables(scenario), dt_s)
+    check_envelope(p, vehicle, scenario)
     return p
+
+
+def check_envelope(p: np.ndarray, vehicle: Vehicle, scenario: Scenario) -> None:
+    """Reject scenario values the car cannot do (``simulate`` and ``campaign validate`` both come
+    through :func:`build_params`):
+
+    - an initial speed above the car's top speed, where the rear motors reach their speed limit
+      (``motor.max_speed_rpm`` through ``motor.reduction_ratio`` and the rear rolling radius:
+      FENICE 6500 rpm / 4.5 x 0.203 m = 110.5 km/h). On the flat the motors' falling torque holds
+      about 108 km/h against drag, so a run started just below the limit slows a little while it
+      cruises; the limit itself is the motors' mechanical one (a car can arrive that fast downhill);
+    - repeated stops with the tractive system off (nothing drives the car back up to speed);
+    - a drive-back acceleration above what the motors give at low speed.
+    """
+    m = vehicle.motor
+    args = (m.count, p[P["ratio"]], p[P["eta_g"]], p[P["r_r"]], p[P["mot_tmax"]], p[P["mot_cut"]], p[P["mot_wmax"]],
+            p[P["mot_pmax"]])
+    mass, g = p[P["mass"]], p[P["g"]]
+    grade = p[P["grade"]]
+
+    def resistance(v: float) -> float:
+        return (drag_force(v, p[P["rho"]], p[P["cx"]], p[P["area"]]) + p[P["f_r"]] * mass * g * math.cos(grade)
+                + mass * g * math.sin(grade) + m.count * p[P["dl_drag"]] / p[P["r_r"]])
+
+    v_top_kmh = math.floor(mps_to_kmh(p[P["mot_wmax"]] / p[P["ratio"]] * p[P["r_r"]]) * 10.0) / 10.0
+    if scenario.initial_speed_kmh > v_top_kmh:
+        raise BrakelabInputError(
+            f"initial speed above the car's top speed of {v_top_kmh:.1f} km/h (the motors' limit of "
+            f"{m.max_speed_rpm:g} rpm through the {m.reduction_ratio:g}:1 reduction, rear wheels of "
+            f"{vehicle.wheels.rolling_radius_rear_m:g} m)",
+            field="initial_speed_kmh", expected=f"<= {v_top_kmh:.1f} km/h", found=scenario.initial_speed_kmh)
+    if scenario.stops > 1 and not scenario.tractive_system_on:
+        raise BrakelabInputError("repeated stops need the tractive system on to drive back up to speed",
+                                 field="tractive_system_on", expected="true when stops > 1", found=False)
+    if scenario.stops > 1:
+        a_max = (tractive_force(0.0, *args) - resistance(0.0)) / mass
+        if scenario.drive_accel_mps2 > a_max:
+            raise BrakelabInputError("drive-back acceleration above what the motors give", field="drive_accel_mps2",
+                                     expected=f"<= {a_max:.2f} m/s^2", found=scenario.drive_accel_mps2)
 
 
 def check_step_stability(p: np.ndarray, surf: np.ndarray, dt_s: float) -> None:
