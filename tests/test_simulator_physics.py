@@ -109,11 +109,28 @@ def test_energy_is_conserved(case):
              + e["e_slip_j"] + e["e_driveline_j"] - e["e_drive_j"])
     total = stored + spent
     initial = stored[0] + spent[0]
-    assert np.max(np.abs(total - initial)) <= 0.005 * initial
+    assert np.max(np.abs(total - initial)) <= 1e-9 * initial  # mid-step speeds: round-off
     # and the accumulator books: terminal energy = chemical + losses + RC element
     term = e["e_battery_terminal_j"][-1]
     assert term == pytest.approx(e["e_battery_chem_j"][-1] + e["e_battery_loss_j"][-1]
                                  + e["e_battery_polarisation_j"][-1], rel=1e-9, abs=1e-6)
+
+
+@pytest.mark.parametrize("case", list(ENERGY_CASES))
+def test_energy_sinks_of_a_stop_sum_to_100_percent(case):
+    from brakelab.simulation.truth_metrics import ENERGY_SINKS
+
+    over = {"aero.aero_kit": True} if "aero" in case else {}
+    m = simulate(load_vehicle("fenice", over), Scenario(**ENERGY_CASES[case])).metrics
+    shares = {key: m[f"energy_sink_{key}_share"] for key, _ in ENERGY_SINKS}
+    assert sum(shares.values()) == pytest.approx(1.0, abs=1e-9)
+    assert min(shares.values()) >= -1e-9
+    sources = m["energy_absorbed_j"] + m["energy_drive_j"] + m["energy_gravity_j"]
+    assert m["energy_sources_j"] == pytest.approx(sources, rel=1e-12)
+    if case == "ebs locked, dry":  # locked tyres dissipate most of it, not the brakes
+        assert shares["tyre_slip"] > 0.6 and shares["friction"] < 0.35
+    if "ABS" in case:  # a tyre held near the peak slips little: the brakes take most
+        assert shares["friction"] > 0.7
 
 
 def test_regenerated_energy_reaches_the_accumulator_after_losses():

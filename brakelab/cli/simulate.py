@@ -9,6 +9,7 @@ from rich.table import Table
 
 from brakelab.cli.common import console, escape, handle_errors, parse_overrides, say
 from brakelab.errors import BrakelabInputError
+from brakelab.simulation.truth_metrics import ENERGY_SINKS
 
 
 def _truth_table(result) -> Table:
@@ -31,11 +32,22 @@ def _truth_table(result) -> Table:
     row("MFDD (UN R13)", "mfdd_mps2", "m/s^2", "{:.2f}")
     row("peak deceleration", "peak_decel_mps2", "m/s^2", "{:.2f}")
     row("energy absorbed", "energy_absorbed_j", "J", "{:.0f}")
-    absorbed = m.get("energy_absorbed_j") or 0.0
-    if absorbed > 0:
-        table.add_row("friction / regen (mech.)",
-                      f"{100 * m['energy_friction_j'] / absorbed:.1f} / {100 * m['energy_regen_mech_j'] / absorbed:.1f}", "%")
-    row("regen to accumulator", "energy_regen_j", "J", "{:.0f}")
+    sources = m.get("energy_sources_j") or 0.0
+    if sources > 0:
+        # where the energy went: every sink, as a share of what the stop gave up (they sum to 100 %)
+        table.add_row("  of it: car's motion / wheel and rotor spin",
+                      f"{m['energy_absorbed_j'] - m['energy_rotational_released_j']:.0f} / "
+                      f"{m['energy_rotational_released_j']:.0f}", "J")
+        if abs(m["energy_drive_j"]) > 1e-3 * sources:
+            row("  plus motor drive work", "energy_drive_j", "J", "{:.0f}")
+        if m["energy_gravity_j"] > 0:
+            row("  plus gravity (downhill)", "energy_gravity_j", "J", "{:.0f}")
+        total = 0.0
+        for key, label in ENERGY_SINKS:
+            share = m[f"energy_sink_{key}_share"]
+            total += share
+            table.add_row(f"  -> {label}", f"{100 * share:.1f}", "%")
+        table.add_row("  -> sum", f"{100 * total:.1f}", "%")
     row("max disc temperature", "max_disc_temp_c", "degC", "{:.0f}")
     locked = m.get("lockup_order") or []
     table.add_row("lock-ups (order)", ", ".join(w.upper() for w in locked) or "none", "")

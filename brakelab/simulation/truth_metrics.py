@@ -12,12 +12,13 @@ from brakelab.units import kelvin_to_celsius, mps_to_kmh
 LOCK_MIN_DURATION = 0.02  # a wheel counts as locked (physics.abs_cycle.wheel_locked) for at least this long [s]
 ONSET_DECEL = 1.0        # deceleration onset: first time -a exceeds this [m/s^2]
 
-# Where the energy given up in a braking goes: (metric suffix, label, account(s)). The sources are
-# the kinetic and rotational energy given up and the motors' drive work; every sink is listed, so
-# the shares sum to 100 % of the sources (to round-off: the accounts close, engine docstring).
+# Where the energy given up in a braking goes: (metric suffix, label). The sources are the kinetic
+# energy of the car and the spin of its wheels and motor rotors given up, the motors' drive work
+# and, downhill, gravity's; every sink is listed, so the shares sum to 100 % of the sources (to
+# round-off: the accounts close, see the engine docstring).
 ENERGY_SINKS = (
     ("friction", "friction brakes (heat)"),
-    ("regen", "regen to the inverter DC side"),
+    ("regen", "regen, electrical (to the accumulator)"),
     ("motor_gearbox_loss", "motor and gearbox losses in regen"),
     ("tyre_slip", "tyre slip and damping"),
     ("drag", "aerodynamic drag"),
@@ -89,11 +90,12 @@ def _braking_window_metrics(t, ch, k0, k1, mass_kg):
         "drag": e("e_drag_j"),
         "rolling": e("e_rolling_j"),
         "driveline": e("e_driveline_j"),
-        "grade": e("e_grade_j"),
+        "grade": max(e("e_grade_j"), 0.0),
     }
     m["energy_drive_j"] = e("e_drive_j")
+    m["energy_gravity_j"] = max(-e("e_grade_j"), 0.0)  # downhill, gravity is a source
     m["energy_rotational_released_j"] = -e("e_rotational_j")
-    sources = absorbed + m["energy_drive_j"]
+    sources = absorbed + m["energy_drive_j"] + m["energy_gravity_j"]
     m["energy_sources_j"] = sources
     for key, value in sinks.items():
         m[f"energy_sink_{key}_j"] = value
