@@ -58,13 +58,18 @@ def test_regen_limit_at_80_kmh_matches_fenice_md(fenice):
     assert r.charge_current_a == pytest.approx(24.0)
     assert r.pack_voltage_v == pytest.approx(420.0, abs=0.01)
     assert r.charge_power_w == pytest.approx(10e3, rel=0.02)
-    assert r.force_n == pytest.approx(450.0, rel=0.02)
-    assert r.decel_mps2 == pytest.approx(1.6, rel=0.03)
-    # the two motors alone could give five times as much at this speed (below the torque cut)
+    # fenice.md's "about 450 N" is P / v; the wheel brakes 1 / (eta_motor eta_gearbox) more for
+    # the power that reaches the pack (the losses are taken from the wheel's power)
     mo = fenice.motor
+    eta = mo.efficiency * mo.gearbox_efficiency
+    assert r.force_n == pytest.approx(r.charge_power_w / (eta * kmh_to_mps(80.0)), rel=1e-9)
+    assert r.force_n == pytest.approx(450.0 / eta, rel=0.02)
+    assert r.decel_mps2 == pytest.approx(1.6 / eta, rel=0.03)
+    # the two motors alone could give five times as much at this speed (below the torque cut);
+    # regenerating, the wheel torque is the motor's x ratio / gearbox efficiency
     assert r.motor_speed_rpm < mo.torque_cut_speed_rpm
     assert r.motor_force_n == pytest.approx(
-        2 * mo.max_torque_nm * mo.reduction_ratio * mo.gearbox_efficiency / fenice.wheels.rolling_radius_rear_m
+        2 * mo.max_torque_nm * mo.reduction_ratio / mo.gearbox_efficiency / fenice.wheels.rolling_radius_rear_m
     )
 
 

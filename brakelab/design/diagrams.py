@@ -230,11 +230,11 @@ class RegenLimit:
     soc: float
     motor_speed_rpm: float
     motor_torque_nm: float  # per motor, envelope
-    motor_force_n: float  # both rear wheels, motor envelope x ratio x efficiency / r
+    motor_force_n: float  # both rear wheels, motor envelope x ratio / gearbox efficiency / r
     charge_current_a: float  # largest pack charge current
     pack_voltage_v: float  # terminal voltage while charging at that current
     charge_power_w: float
-    charge_force_n: float  # charge power / speed
+    charge_force_n: float  # charge power / (motor eff. x gearbox eff. x speed)
     force_n: float
     limited_by: str  # "motor", "charge" or "cut-off" (below regen_min_speed_kmh)
     mass_kg: float
@@ -251,9 +251,10 @@ class RegenLimit:
 
 
 def regen_force_limit(vehicle: Vehicle, speed_mps: float, soc: float | None = None) -> RegenLimit:
-    """Smallest of the motor envelope (two motors, torque x ratio x gearbox efficiency at the
-    wheel) and the accumulator charge limit (max charge current x terminal voltage / v, losses
-    between wheel and pack ignored, so the limit errs low); zero below the FSAE EV.3.3.3 speed.
+    """Smallest of the motor envelope (two motors, torque x ratio / gearbox efficiency at the wheel:
+    in regen the power flows wheel -> motor, :func:`brakelab.physics.motor.wheel_torque`) and the
+    accumulator charge limit (max charge current x terminal voltage, divided by the motor and
+    gearbox efficiencies to get back to the wheel, over v); zero below the FSAE EV.3.3.3 speed.
 
     ``soc`` defaults to ``accumulator.initial_soc``.
     """
@@ -268,7 +269,9 @@ def regen_force_limit(vehicle: Vehicle, speed_mps: float, soc: float | None = No
     torque = motor.torque_envelope(
         motor_w, mo.max_torque_nm, rpm_to_radps(mo.torque_cut_speed_rpm), rpm_to_radps(mo.max_speed_rpm), mo.max_power_w
     )
-    motor_force = mo.count * torque * mo.reduction_ratio * mo.gearbox_efficiency / r
+    # regenerating, the power flows wheel -> motor: the wheel gives torque x ratio / efficiency
+    # (physics.motor.wheel_torque, the simulator's convention)
+    motor_force = -mo.count * motor.wheel_torque(-torque, mo.reduction_ratio, mo.gearbox_efficiency) / r
 
     pack = PackParams.from_vehicle(vehicle.accumulator)
     ocv, r0_charge, _r1, _tau = cell_parameters(soc, -1.0, *pack.tables)
@@ -285,7 +288,8 @@ def regen_force_limit(vehicle: Vehicle, speed_mps: float, soc: float | None = No
     )
     voltage = pack.cells_series * (ocv + r0_charge * current / pack.cells_parallel)
     power = current * voltage
-    charge_force = power / speed_mps
+    # the pack takes the wheel's braking power after the gearbox and the motor: P_wheel eta_g eta_m
+    charge_force = power / (mo.efficiency * mo.gearbox_efficiency * speed_mps)
 
     if speed_mps < kmh_to_mps(mo.regen_min_speed_kmh):
         force, limited = 0.0, "cut-off"

@@ -29,7 +29,7 @@ from brakelab.physics.brakes import (brake_capacity, disc_temperature_step, lag_
                                      proportioning_valve, proportioning_valve_inverse)
 from brakelab.physics.load_transfer import axle_normal_loads, imu_specific_force, pitch_step
 from brakelab.physics.motion import drag_force, downforce, grade_force, regularised_sign, rolling_resistance
-from brakelab.physics.motor import electrical_power, regen_speed_factor, torque_envelope
+from brakelab.physics.motor import electrical_power, motor_torque, regen_speed_factor, torque_envelope, wheel_torque
 from brakelab.physics.tyre import (initial_slope, load_factor, low_speed_damping, relaxation_length, slip_state_step,
                                    tyre_force)
 from brakelab.simulation.params import (P_M_EFF, P_ABS_BW, P_ABS_MIN_V, P_ABS_ON, P_ABS_TARGET, P_ABS_REAPP, P_ABS_REAPP_RATE, P_ABS_REL, P_ABS_REL_RATE, P_AMBIENT,
@@ -168,7 +168,7 @@ def initial_state(p, bat):
     # motors start at the torque that holds the cruise speed (drag, rolling, grade, driveline)
     if p[P_TRACTIVE_ON] > 0.5:
         resist = _cruise_resistance(p, v0)
-        tau = resist * p[P_R_R] / (2.0 * p[P_RATIO] * p[P_ETA_G])
+        tau = motor_torque(resist * p[P_R_R] / 2.0, p[P_RATIO], p[P_ETA_G])
         s[S_TAU_M] = tau
         s[S_TAU_M + 1] = tau
     return s
@@ -306,7 +306,7 @@ def _run(s, p, bat, surf, prof, rec):
         tau_avail *= regen_speed_factor(vref, 1.1 * p[P_REGEN_CUT], p[P_REGEN_FADE])
         if not ts_on:
             tau_avail = 0.0
-        f_regen_avail = 2.0 * tau_avail * p[P_RATIO] / p[P_ETA_G] / p[P_R_R]
+        f_regen_avail = -2.0 * wheel_torque(-tau_avail, p[P_RATIO], p[P_ETA_G]) / p[P_R_R]
 
         f_req = 0.0        # braking force demanded [N]
         f_regen = 0.0      # regen force asked [N]
@@ -422,9 +422,9 @@ def _run(s, p, bat, surf, prof, rec):
         s[S_PLINE + 1] = lag_step(s[S_PLINE + 1], p_in_r, decay_br)
         # motors: shaft torque commands (negative = regen)
         if f_regen > 0.0:
-            tau_cmd = -f_regen * p[P_R_R] * p[P_ETA_G] / (2.0 * p[P_RATIO])
+            tau_cmd = motor_torque(-f_regen * p[P_R_R] / 2.0, p[P_RATIO], p[P_ETA_G])
         elif f_drive > 0.0:
-            tau_cmd = f_drive * p[P_R_R] / (2.0 * p[P_RATIO] * p[P_ETA_G])
+            tau_cmd = motor_torque(f_drive * p[P_R_R] / 2.0, p[P_RATIO], p[P_ETA_G])
         else:
             tau_cmd = 0.0
         tau_lim = torque_envelope(w_mot, p[P_MOT_TMAX], p[P_MOT_CUT], p[P_MOT_WMAX], p[P_MOT_PMAX])
@@ -522,7 +522,7 @@ def _run(s, p, bat, surf, prof, rec):
             if not front:
                 j = i - 2
                 tau = s[S_TAU_M + j]
-                t_mw = tau * p[P_RATIO] * p[P_ETA_G] if tau > 0.0 else tau * p[P_RATIO] / p[P_ETA_G]
+                t_mw = wheel_torque(tau, p[P_RATIO], p[P_ETA_G])
                 t_dl = p[P_DL_DRAG] * regularised_sign(w, 1.0) + p[P_DL_VISC] * w
                 other = t_mw - t_dl
                 t_regen[j] = -t_mw if t_mw < 0.0 else 0.0
