@@ -218,6 +218,45 @@ def test_figures_are_titled_with_units_and_render_identically(fenice):
         assert png.startswith(b"\x89PNG") and b"<svg" in svg[:600]
 
 
+# --- effective limits against the simulator --------------------------------------------------
+
+
+def _simulated_front_lock(vehicle) -> float:
+    """Deceleration at which a front tyre first uses its peak friction on a slowly ramped demand."""
+    from brakelab.simulation.engine import simulate
+    from brakelab.simulation.scenario import Scenario
+
+    scen = Scenario(manoeuvre="demand", initial_speed_kmh=110, trigger_time_s=0.2, tractive_system_on=False,
+                    demand_profile=[{"t_s": 0, "value": 0}, {"t_s": 4.0, "value": 22.0}])
+    r = simulate(vehicle, scen)
+    at_limit = r["fx_n"] / np.maximum(r["fz_n"], 1.0) >= 0.995 * r["mu_peak"]
+    k = int(np.argmax(at_limit[:, :2].any(axis=1)))
+    assert at_limit[:, :2].any() and not at_limit[:k, 2:].any()  # the fronts first
+    return float(-r["a_mps2"][k])
+
+
+@pytest.mark.parametrize("over", [{}, {"brakes.balance_front": 0.66}, {"tyre.load_sensitivity": 0.0}])
+def test_effective_lockup_agrees_with_the_simulator(over):
+    # drag off: the design figures are for the tyres' forces, without the speed-dependent drag
+    vehicle = load_vehicle("fenice", over | {"aero.drag_coefficient": 0.0})
+    e = diagrams.effective_lockup(vehicle, 1.8)
+    quasi = diagrams.axle_force_limits(vehicle, 1.8)
+    assert e.axle == "front"
+    simulated = _simulated_front_lock(vehicle)
+    assert e.decel_mps2 == pytest.approx(simulated, rel=0.02)
+    # the quasi-static figure misses it by 6-13 %: rotors, load sensitivity
+    assert abs(quasi.lockup_decel_mps2 / simulated - 1.0) > 0.05
+    assert e.efficiency == pytest.approx(e.decel_mps2 / (1.8 * G_MPS2))
+    assert 0.0 < e.efficiency_attainable < 1.0
+
+
+def test_rotor_inertia_moves_the_ground_balance_forward(fenice):
+    e = diagrams.effective_lockup(fenice, 1.8)
+    assert e.ground_balance == pytest.approx(0.78, abs=0.01)  # issue 11: about 0.78 with 0.74 installed
+    light = load_vehicle("fenice", {"motor.rotor_inertia_kgm2": 0.0})
+    assert diagrams.effective_lockup(light, 1.8).ground_balance < e.ground_balance
+
+
 # --- CLI -----------------------------------------------------------------------------------
 
 
@@ -227,8 +266,11 @@ def test_cli_forces_prints_numbers_and_writes_figures(tmp_path):
         app, ["design", "forces", "--mu", "1.8", "--out", str(tmp_path / "fig")], env={"COLUMNS": "160"}
     )
     assert res.exit_code == 0, res.output
+    assert "quasi-static (eq. 2.13-2.17" in res.output
     assert "front axle locks first at 16.18 m/s^2" in res.output
     assert "braking efficiency 0.916" in res.output
+    assert "effective (load sensitivity, wheel and rotor spin inertia" in res.output
+    assert "front axle locks first at 14.31 m/s^2" in res.output
     assert "limited by charge" in res.output
     names = sorted(p.name for p in (tmp_path / "fig").iterdir())
     assert names == ["axle_forces_mu1.8.png", "axle_forces_mu1.8.svg", "force_diagram.png", "force_diagram.svg"]
@@ -244,6 +286,7 @@ def test_cli_balance_and_slip_curves(tmp_path):
     res = runner.invoke(app, ["design", "balance", "--mu-range", "0.6", "1.8"], env={"COLUMNS": "160"})
     assert res.exit_code == 0, res.output
     assert "best balance 0.603" in res.output
+    assert "eff. effective" in res.output
     bad = runner.invoke(app, ["design", "slip-curves", "--surface", "dyr"])
     assert bad.exit_code == 2
     assert "did you mean 'dry'?" in bad.output

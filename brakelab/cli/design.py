@@ -74,9 +74,15 @@ def forces(
     fd = diagrams.force_diagram(veh, tuple(mu), kmh_to_mps(speed_kmh), soc)
     for a in axle:
         _print_table(f"Maximum axle braking forces, mu {a.mu:g} (seed eq. 2.13, Fig. 2.2)", a.table())
+        e = diagrams.effective_lockup(veh, a.mu)
         console.print(
-            f"balance {a.balance_front:.3f}: {a.lockup_axle} axle locks first at {a.lockup_decel_mps2:.2f} m/s^2, "
-            f"braking efficiency {a.efficiency:.3f} (eq. 2.17)",
+            f"quasi-static (eq. 2.13-2.17, F = T/r, no load sensitivity): balance {a.balance_front:.3f}, "
+            f"{a.lockup_axle} axle locks first at {a.lockup_decel_mps2:.2f} m/s^2, braking efficiency "
+            f"{a.efficiency:.3f} (eq. 2.17)\n"
+            f"effective (load sensitivity, wheel and rotor spin inertia, installed valve and limits; what the "
+            f"simulator does): {e.axle} axle locks first at {e.decel_mps2:.2f} m/s^2, ground balance "
+            f"{e.ground_balance:.3f}, efficiency {e.efficiency:.3f} (D / mu g), {e.efficiency_attainable:.3f} of the "
+            f"{e.attainable_decel_mps2:.2f} m/s^2 the tyres allow at their loads",
             highlight=False,
         )
     _print_table("Installed distribution against the lock-up boundaries (eq. 2.14, Fig. 2.3)", fd.table())
@@ -107,7 +113,8 @@ def balance(
     _check_out(out, ["balance"], force)
     veh = load_vehicle(vehicle, parse_overrides(set_))
     bd = diagrams.balance_diagram(veh, *mu_range)
-    _print_table("Ideal balance and braking efficiency against mu (seed eq. 2.16, 2.17)", bd.table())
+    _print_table("Ideal balance and braking efficiency against mu (seed eq. 2.16, 2.17; 'eff. effective': the "
+                 "installed distribution with load sensitivity and spin inertia, D / mu g)", bd.table())
     console.print(
         f"installed balance {bd.balance_front:.3f}: worst efficiency {bd.installed_worst_efficiency:.3f} over mu "
         f"{mu_range[0]:g}..{mu_range[1]:g}; best balance {bd.best_balance:.3f}: worst efficiency "

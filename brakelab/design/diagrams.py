@@ -28,6 +28,7 @@ from brakelab.physics import brakes, motor, tyre
 from brakelab.physics import closed_form as cf
 from brakelab.physics.accumulator import PackParams, cell_parameters, max_charge_current_pack
 from brakelab.units import G_MPS2, kmh_to_mps, radps_to_rpm, rpm_to_radps
+from brakelab.vehicle.derived import rear_wheel_inertia
 from brakelab.vehicle.model import Vehicle
 
 
@@ -217,6 +218,88 @@ def first_lockup(vehicle: Vehicle, mu: float, front_force_n: np.ndarray, rear_fo
     s = g[k - 1] / (g[k - 1] - g[k])
     lerp = lambda x: float(x[k - 1] + s * (x[k] - x[k - 1]))  # noqa: E731
     return Lockup(mu, lerp(decel), lerp(front), lerp(rear), axle)
+
+
+# --- effective limits: load sensitivity and spin inertia ------------------------------------
+
+
+@dataclass(frozen=True)
+class EffectiveLockup:
+    """Where the installed distribution first locks an axle with the tyres' load sensitivity and
+    the wheels' and motor rotors' spin inertia (what the simulator does), next to eq. 2.13-2.17."""
+
+    mu: float  # nominal peak friction (at the tyre's nominal load)
+    decel_mps2: float  # vehicle deceleration at the first lock-up
+    axle: str  # "front", "rear" or "torque" (both clamped before either locks)
+    front_force_n: float  # ground forces at that point
+    rear_force_n: float
+    torque_request_nm: float  # total friction torque asked (four wheels)
+    mu_front: float  # peak friction of a front tyre at its load there
+    mu_rear: float
+    attainable_decel_mps2: float  # every wheel at its peak at its load (the most the car can do)
+
+    @property
+    def ground_balance(self) -> float:
+        """Front share of the ground braking force at the lock-up (the effective balance) [-]."""
+        return self.front_force_n / (self.front_force_n + self.rear_force_n)
+
+    @property
+    def efficiency(self) -> float:
+        """eq. 2.17 with the effective deceleration: D / (mu g) [-]."""
+        return cf.braking_efficiency(self.decel_mps2, self.mu)
+
+    @property
+    def efficiency_attainable(self) -> float:
+        """D over the attainable deceleration with load sensitivity [-]."""
+        return self.decel_mps2 / self.attainable_decel_mps2
+
+
+def effective_lockup(vehicle: Vehicle, mu: float, points: int = 4001) -> EffectiveLockup:
+    """First lock-up of the installed distribution (balance, valve, torque limits) on a flat road
+    without drag, with what eq. 2.13-2.17 leave out:
+
+    - each wheel's spin inertia, the rears' including their motor rotor (``rear_wheel_inertia``):
+      at deceleration D a wheel's ground force is T / r - I D / r^2 (eq. 2.10), so part of the
+      rear torque stops the rotors and the ground balance moves forward;
+    - load sensitivity: a tyre's peak is mu x (1 - k (Fz/Fz0 - 1)) (``physics.tyre.load_factor``),
+      so the more loaded fronts have less;
+    - rolling resistance, which decelerates the car and transfers load like a brake force.
+
+    The car's deceleration is (sum T / r + rolling) / M_eff with M_eff = M + sum I / r^2; the loads
+    follow the ground force (tyres plus rolling, as in the simulator). Walks the torque request up
+    to the first axle at its peak, interpolating between points."""
+    _check_mu(mu, vehicle)
+    m, L, a1, h = _geometry(vehicle)
+    w, t = vehicle.wheels, vehicle.tyre
+    i_f, i_r = w.spin_inertia_front_kgm2, rear_wheel_inertia(vehicle)
+    r_f, r_r = w.rolling_radius_front_m, w.rolling_radius_rear_m
+    weight = m * G_MPS2
+    rolling = w.rolling_resistance_coefficient * weight
+    m_eff = m + 2 * i_f / r_f**2 + 2 * i_r / r_r**2
+    inst = installed_distribution(vehicle, points)
+    decel = (2 * inst.front_torque_wheel_nm / r_f + 2 * inst.rear_torque_wheel_nm / r_r + rolling) / m_eff
+    front = 2 * inst.front_torque_wheel_nm / r_f - 2 * i_f * decel / r_f**2
+    rear = 2 * inst.rear_torque_wheel_nm / r_r - 2 * i_r * decel / r_r**2
+    fz_f = np.clip((weight * (L - a1) + h * (front + rear + rolling)) / L, 0.0, weight)
+    fz_r = weight - fz_f
+    mu_f = mu * np.array([tyre.load_factor(x / 2.0, t.nominal_load_n, t.load_sensitivity) for x in fz_f.tolist()])
+    mu_r = mu * np.array([tyre.load_factor(x / 2.0, t.nominal_load_n, t.load_sensitivity) for x in fz_r.tolist()])
+    margin_f = front - mu_f * fz_f
+    margin_r = rear - mu_r * fz_r
+    attainable = cf.peak_friction_force(mu, m, L, a1, h, t.load_sensitivity, t.nominal_load_n, rolling)[0] / m
+    over = np.flatnonzero(np.maximum(margin_f, margin_r) >= 0.0)
+    if over.size == 0:
+        k, s, axle = len(decel) - 1, 0.0, "torque"
+        lerp = lambda x: float(x[-1])  # noqa: E731
+    else:
+        k = int(over[0])
+        axle = "front" if margin_f[k] >= margin_r[k] else "rear"
+        g = margin_f if axle == "front" else margin_r
+        s = g[k - 1] / (g[k - 1] - g[k]) if k > 0 else 1.0
+        lerp = lambda x: float(x[max(k - 1, 0)] + s * (x[k] - x[max(k - 1, 0)]))  # noqa: E731
+    return EffectiveLockup(mu=mu, decel_mps2=lerp(decel), axle=axle, front_force_n=lerp(front), rear_force_n=lerp(rear),
+                           torque_request_nm=lerp(inst.torque_request_nm), mu_front=lerp(mu_f), mu_rear=lerp(mu_r),
+                           attainable_decel_mps2=attainable)
 
 
 # --- regeneration -----------------------------------------------------------------------------
@@ -449,6 +532,8 @@ class BalanceDiagram:
     efficiency_best: np.ndarray  # of that balance
     best_worst_efficiency: float
     installed_worst_efficiency: float  # of the straight installed balance over the range
+    efficiency_effective: np.ndarray  # installed distribution with load sensitivity and spin inertia
+    first_axle_effective: tuple[str, ...]
 
     def table(self, rows: int = 13) -> pd.DataFrame:
         idx = np.unique(np.linspace(0, len(self.mu) - 1, rows).round().astype(int))
@@ -461,6 +546,8 @@ class BalanceDiagram:
                 "first axle": [self.first_axle_linear[i] for i in idx],
                 "eff. installed": self.efficiency_installed[idx],
                 "limit": [self.limited_by_installed[i] for i in idx],
+                "eff. effective": self.efficiency_effective[idx],
+                "first axle (eff.)": [self.first_axle_effective[i] for i in idx],
             }
         )
 
@@ -490,6 +577,7 @@ def balance_diagram(vehicle: Vehicle, mu_min: float = 0.6, mu_max: float = 1.8, 
     lin = [linear_balance_efficiency(vehicle, u, phi) for u in mus]
     locks = [first_lockup(vehicle, u, inst.front_force_n, inst.rear_force_n) for u in mus]
     best, best_eta = best_balance(vehicle, mu_min, mu_max, points)
+    eff = [effective_lockup(vehicle, u, 1001) for u in mus]
     return BalanceDiagram(
         balance_front=phi,
         mu=mus,
@@ -503,6 +591,8 @@ def balance_diagram(vehicle: Vehicle, mu_min: float = 0.6, mu_max: float = 1.8, 
         efficiency_best=np.array([linear_balance_efficiency(vehicle, u, best)[0] for u in mus]),
         best_worst_efficiency=best_eta,
         installed_worst_efficiency=min(e for e, _ in lin),
+        efficiency_effective=np.array([e.efficiency for e in eff]),
+        first_axle_effective=tuple(e.axle for e in eff),
     )
 
 
