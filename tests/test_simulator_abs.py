@@ -105,6 +105,17 @@ def test_cycle_count_is_blind_to_noise_and_sampling():
     assert np.allclose(moving_mean(t, 3.0 * t, 0.02)[20:-20], 3.0 * t[20:-20])
 
 
+def test_moving_mean_is_the_mean_of_the_linear_interpolant():
+    rng = np.random.default_rng(1)
+    t = np.cumsum(rng.uniform(0.001, 0.008, 200))
+    y = rng.normal(size=200)
+    got = moving_mean(t, y, 0.02)
+    for i in (0, 3, 100, 199):
+        lo, hi = max(t[i] - 0.01, t[0]), min(t[i] + 0.01, t[-1])
+        xs = np.linspace(lo, hi, 20001)
+        assert got[i] == pytest.approx(np.trapezoid(np.interp(xs, t, y), xs) / (hi - lo), abs=1e-6)
+
+
 def _patches(first: str, every_m: float) -> list[dict]:
     other = {"dry": "wet", "wet": "dry"}[first]
     return [{"from_x_m": every_m * k, "surface": (other, first)[(k + 1) % 2]} for k in range(1, 16)]

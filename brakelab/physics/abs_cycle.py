@@ -23,6 +23,7 @@ Locked wheel (:func:`wheel_locked`)
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 CYCLE_DROP_PA = 5.0e5  # a dump: the pressure falls by at least this ...
 CYCLE_DROP_FRACTION = 0.20  # ... and this share of the pressure it fell from; the reapply likewise
@@ -35,23 +36,45 @@ LOCK_SLIP_FLOOR = 0.1  # ... and below this share of the car's speed (slip > 0.9
 
 def moving_mean(t_s: np.ndarray, values: np.ndarray, window_s: float) -> np.ndarray:
     """Centred moving mean over ``window_s`` of the piecewise-linear signal, at its samples (the
-    window is cut at the ends of the record)."""
-    t = np.asarray(t_s, dtype=float)
-    y = np.asarray(values, dtype=float)
+    window is cut at the ends of the record; ``t_s`` increasing)."""
+    t = np.ascontiguousarray(t_s, dtype=np.float64)
+    y = np.ascontiguousarray(values, dtype=np.float64)
     if t.size < 2 or window_s <= 0.0:
         return y.copy()
-    cum = np.concatenate(([0.0], np.cumsum(0.5 * (y[1:] + y[:-1]) * np.diff(t))))
-    lo = np.clip(t - 0.5 * window_s, t[0], t[-1])
-    hi = np.clip(t + 0.5 * window_s, t[0], t[-1])
-    span = hi - lo
-    # the integral at an arbitrary time: cumulative to the sample before, plus the partial trapezoid
-    def integral(x):
-        k = np.clip(np.searchsorted(t, x, side="right") - 1, 0, t.size - 2)
-        dt = x - t[k]
-        slope = (y[k + 1] - y[k]) / np.maximum(t[k + 1] - t[k], 1e-300)
-        return cum[k] + y[k] * dt + 0.5 * slope * dt * dt
-    out = (integral(hi) - integral(lo)) / np.where(span > 0, span, 1.0)
-    return np.where(span > 0, out, y)
+    return _moving_mean(t, y, window_s)
+
+
+@njit(cache=True)
+def _integral_to(x: float, k: int, t: np.ndarray, y: np.ndarray, cum: np.ndarray) -> float:
+    """Integral of the linear interpolant from t[0] to x, x within [t[k], t[k+1]]."""
+    dt = x - t[k]
+    width = t[k + 1] - t[k]
+    slope = (y[k + 1] - y[k]) / width if width > 0.0 else 0.0
+    return cum[k] + y[k] * dt + 0.5 * slope * dt * dt
+
+
+@njit(cache=True)
+def _moving_mean(t: np.ndarray, y: np.ndarray, window_s: float) -> np.ndarray:
+    n = t.size
+    cum = np.zeros(n)
+    for k in range(1, n):
+        cum[k] = cum[k - 1] + 0.5 * (y[k] + y[k - 1]) * (t[k] - t[k - 1])
+    out = np.empty(n)
+    klo = 0
+    khi = 0
+    for i in range(n):
+        lo = max(t[i] - 0.5 * window_s, t[0])
+        hi = min(t[i] + 0.5 * window_s, t[n - 1])
+        while klo < n - 2 and t[klo + 1] <= lo:
+            klo += 1
+        while khi < n - 2 and t[khi + 1] <= hi:
+            khi += 1
+        span = hi - lo
+        if span > 0.0:
+            out[i] = (_integral_to(hi, khi, t, y, cum) - _integral_to(lo, klo, t, y, cum)) / span
+        else:
+            out[i] = y[i]
+    return out
 
 
 def count_abs_cycles(t_s: np.ndarray, pressure_pa: np.ndarray) -> int:
@@ -63,22 +86,29 @@ def count_abs_cycles(t_s: np.ndarray, pressure_pa: np.ndarray) -> int:
     t, p = t[ok], p[ok]
     if p.size == 0:
         return 0
-    p = moving_mean(t, p, CYCLE_SMOOTHING_S)
+    return _hysteresis_cycles(moving_mean(t, p, CYCLE_SMOOTHING_S), CYCLE_DROP_PA, CYCLE_DROP_FRACTION)
+
+
+@njit(cache=True)
+def _hysteresis_cycles(p: np.ndarray, floor: float, fraction: float) -> int:
     cycles = 0
-    peak = float(p[0])
-    trough = None
-    for x in p.tolist():
-        if trough is None:
+    peak = p[0]
+    trough = 0.0
+    falling = False
+    for x in p:
+        if not falling:
             if x > peak:
                 peak = x
-            elif peak - x >= max(CYCLE_DROP_PA, CYCLE_DROP_FRACTION * peak):
+            elif peak - x >= max(floor, fraction * peak):
                 trough = x
+                falling = True
         else:
             if x < trough:
                 trough = x
-            elif x - trough >= max(CYCLE_DROP_PA, CYCLE_DROP_FRACTION * x):
+            elif x - trough >= max(floor, fraction * x):
                 cycles += 1
-                peak, trough = x, None
+                peak = x
+                falling = False
     return cycles
 
 
