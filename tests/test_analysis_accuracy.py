@@ -89,8 +89,11 @@ def test_lockup_flags_follow_the_truth(analysed):
     assert m["all_wheels_locked"] is True and m["first_axle_locked"] == "front"
     analysis, _ = analysed["demand_dry"]
     assert analysis.events[0].metrics["lockup_order"] == []
-    analysis, _ = analysed["ebs_dry_abs"]
-    assert analysis.events[0].metrics["abs_cycles"] > 0
+    for name in ("ebs_dry_abs", "ebs_wet_abs"):  # ABS cycles: one definition (physics.abs_cycle) for both
+        analysis, _ = analysed[name]
+        truth = read_log(analysis.path).metadata["truth_metrics"]
+        m = analysis.events[0].metrics
+        assert (m["abs_cycles_front"], m["abs_cycles_rear"]) == (truth["abs_cycles_front"], truth["abs_cycles_rear"])
 
 
 def test_imu_and_gnss_without_wheel_speeds(tmp_path):
