@@ -3,7 +3,9 @@ slip-target pressure controller per axle (pure functions; the engine keeps their
 
 What the ECU knows: the four wheel speeds, the IMU's longitudinal specific force, the line
 pressure of each circuit (its transducers) and the car's own constants (wheel inertias, radii,
-caliper gain, pitch gradient). It never reads the true vehicle speed.
+caliper gain, pitch gradient). It never reads the true vehicle speed. It reads the sensors' true
+values (the noise, bias and quantisation of ``simulation/sensors.py`` are applied to the log only):
+the accelerometer's own bias would be learnt into the offset like the grade.
 
 Speed reference (:func:`reference_speed_step`)
     The accelerometer reads a + g sin(grade) - g sin(pitch) (nose-down pitch adds to the reading;
