@@ -44,7 +44,7 @@ cases:
       parameters:
         brakes.balance_front: [0.55, 0.6, 0.65, 0.7, 0.75, 0.8, 0.85, 0.9, 0.5, 0.45]
         surface: [dry, wet]
-        initial_speed_kmh: [40, 60, 80, 100, 120]
+        initial_speed_kmh: [40, 60, 80, 100, 110]  # FENICE tops out at 110.5 km/h (motor speed limit)
 """
 
 
