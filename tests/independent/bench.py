@@ -40,11 +40,13 @@ class Case:
 
 
 def source_hash() -> str:
-    """Hash of the bench's own sources (model, faults, writers, bench): a reused case must come
-    from the same code."""
+    """Hash of the bench's own sources (model, faults, writers, bench) and of the FENICE vehicle
+    file its vehicle description starts from: a reused case must come from the same inputs."""
+    from .writers import FENICE_YAML
+
     h = hashlib.sha256()
-    for name in ("model.py", "faults.py", "writers.py", "bench.py"):
-        h.update((Path(__file__).parent / name).read_bytes())
+    for path in [Path(__file__).parent / n for n in ("model.py", "faults.py", "writers.py", "bench.py")] + [FENICE_YAML]:
+        h.update(path.read_bytes())
     return h.hexdigest()[:16]
 
 
