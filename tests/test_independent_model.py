@@ -333,3 +333,52 @@ def test_make_case_reuses_only_the_same_case(tmp_path):
     assert b.brakelab_log.stat().st_mtime_ns == stamp and b.truth == a.truth
     c = make_case(spec, f.with_(imu_scale=0.01), 3, tmp_path, reuse=True)  # same name, other faults: remade
     assert c.brakelab_log.stat().st_mtime_ns != stamp and c.truth == a.truth
+
+
+# --- scoring (the bench's own rules, on plain rows) ---------------------------------------------
+
+def _row(name, fmt="ros2", sd=0.0, mfdd=0.0, tstop=0.0, mdec=0.0, react=0.0, allow=0.02, mu=None, verdicts=(), event=True):
+    mu = mu or {"observable": True, "rel_err": 0.0, "z": 0.0}
+    return {"case": name, "format": fmt, "errors": {"stopping_distance_m": sd, "mfdd_mps2": mfdd, "time_to_stop_s": tstop,
+                                                    "mean_decel_mps2": mdec, "reaction_time_s": react},
+            "reaction_allowance_s": allow, "mu": mu, "verdicts": list(verdicts), "event": {} if event else None}
+
+
+def test_worst_case_picks_the_worst_and_judges_it():
+    from independent.score import worst_case
+
+    rows = [_row("a", sd=0.010, react=0.015, allow=0.02), _row("b", sd=-0.016, react=0.025, allow=0.06),
+            _row("c", mdec=0.019, react=-0.021, allow=0.02, mu={"observable": False, "rel_err": 0.03, "z": None})]
+    w = {x["quantity"]: x for x in worst_case(rows)}
+    assert w["stopping distance"]["where"] == "b [ros2]" and not w["stopping distance"]["ok"]  # |-1.6 %| > 1.5 %
+    assert w["mean deceleration"]["ok"] and w["mean deceleration"]["value"] == pytest.approx(0.019)
+    # reaction time against each log's own allowance: c misses by 1 ms, b is inside its 60 ms
+    assert w["reaction time"]["where"] == "c [ros2]" and not w["reaction time"]["ok"]
+    assert not w["peak mu, not observable (1 logs)"]["ok"]  # bound 3 % above the truth
+    assert w["peak mu, observable (2 logs)"]["ok"]
+    # a quantity a log does not produce counts against the target
+    rows[0]["errors"]["mfdd_mps2"] = None
+    assert not {x["quantity"]: x for x in worst_case(rows)}["MFDD"]["ok"]
+    assert not {x["quantity"]: x for x in worst_case(rows + [_row("d", event=False)])}["logs analysed (an event found)"]["ok"]
+
+
+def test_verdicts_may_differ_from_the_truth_only_within_the_reported_uncertainty():
+    from independent.score import judge_verdicts
+
+    truth = {"initial_speed_kmh": 80.0, "mean_decel_mps2": 10.1, "reaction_time_s": 0.1}
+
+    def judge(value, std=None):
+        metrics = {"mean_decel_mps2": value, "reaction_time_s": 0.1}
+        if std is not None:
+            metrics["mean_decel_mps2_std"] = std
+        return next(v for v in judge_verdicts(metrics, {}, truth) if v["metric"] == "mean_decel_mps2")
+
+    assert judge(10.3)["ok"] and judge(10.3)["status"] == "pass"
+    assert not judge(9.9)["ok"]                      # fail on a true pass, no uncertainty given
+    v = judge(9.9, std=0.2)                          # marginal, the truth within 2 std of the limit
+    assert v["status"] == "marginal" and v["ok"]
+    assert not judge(9.0, std=0.01)["ok"]            # confidently wrong
+    # the 40 km/h stopping-distance criterion is judged only at 40 km/h
+    assert "stopping_distance_m" not in {v["metric"] for v in judge_verdicts({"stopping_distance_m": 9.0}, {}, truth | {"stopping_distance_m": 9.5})}
+    assert "stopping_distance_m" in {v["metric"] for v in judge_verdicts(
+        {"stopping_distance_m": 9.0}, {}, {"initial_speed_kmh": 40.0, "stopping_distance_m": 9.5})}
