@@ -194,6 +194,9 @@ def test_faults_timing(ebs80):
     np.testing.assert_allclose(np.diff(s["ebs"].t_s), 0.1, atol=1e-12)
     first = s["ebs"].t_s[np.argmax(s["ebs"].values["triggered"])]
     assert 0 <= first - ebs80.trigger_s < 0.1
+    late = apply_faults(ebs80, QUIET.with_(ebs=Timing(10.0, after_trigger_s=0.001)), 3)["ebs"]
+    first_late = late.t_s[np.argmax(late.values["triggered"])]
+    assert first_late - ebs80.trigger_s == pytest.approx(0.001, abs=1e-9)
     # the IMU: stamp = measurement time + offset, value = the quantity 20 ms earlier
     t_meas = s["imu"].t_s - 0.01
     base = apply_faults(ebs80, QUIET, 3)["imu"]

@@ -167,6 +167,8 @@ def _faults() -> dict[str, FaultSpec]:
         "coarse_quantum": f.with_(name="coarse_quantum", imu=Timing(500.0, quantum=0.02), wheel=Timing(200.0, quantum=0.1),
                                   pressure=Timing(500.0, quantum=1.0)),
         "ebs10hz": f.with_(name="ebs10hz", ebs=Timing(10.0, phase_s=0.037)),
+        # the first sample reading "triggered" 1 ms after the trigger: the change is 99 ms wide
+        "ebs10hz_late": f.with_(name="ebs10hz_late", ebs=Timing(10.0, after_trigger_s=0.001)),
         "joint_order": f.with_(name="joint_order", joint_order=REORDERED),
         "wheel_cutoff": f.with_(name="wheel_cutoff", wheel_cutoff_radps=3.0),
     }
@@ -205,7 +207,7 @@ CI_MATRIX = (
     ("ebs60_mu14_sharp_wheel", "dropouts"),
     ("ebs80_mu10_flat_lowp", "clock_offset"),
     ("ebs80_mu12_lowp_slowramp", "coarse_quantum"),
-    ("ebs80_mu08_wet", "ebs10hz"),
+    ("ebs80_mu08_wet", "ebs10hz_late"),
     ("ebs120_coast_mu14_wheel", "corner_scale+3%_bias+0.3_radius-2%"),
 )
 

@@ -32,6 +32,7 @@ class Timing:
     quantum: float = 0.0          # resolution of the value (logged unit), 0: none
     dropouts: int = 0             # number of 50 ms gaps (placed at random around the stop)
     phase_s: float = 0.0          # first sample time
+    after_trigger_s: float | None = None  # instead of phase_s: a sample falls this long after the EBS trigger
 
 
 @dataclass(frozen=True)
@@ -86,10 +87,12 @@ def _quantise(x: np.ndarray, q: float) -> np.ndarray:
     return np.round(x / q) * q if q > 0 else x
 
 
-def _times(timing: Timing, t_end: float, rng: np.random.Generator, window: tuple[float, float], dropout_s: float) -> np.ndarray:
+def _times(timing: Timing, t_end: float, rng: np.random.Generator, window: tuple[float, float], dropout_s: float,
+           trigger_s: float) -> np.ndarray:
     period = 1.0 / timing.rate_hz
-    n = int(math.floor((t_end - timing.phase_s) / period)) + 1
-    t = timing.phase_s + np.arange(n) * period
+    phase = timing.phase_s if timing.after_trigger_s is None else math.fmod(trigger_s + timing.after_trigger_s, period)
+    n = int(math.floor((t_end - phase) / period)) + 1
+    t = phase + np.arange(n) * period
     if timing.jitter_s > 0:
         t = t + np.clip(rng.normal(0.0, timing.jitter_s, n), -0.4 * period, 0.4 * period)
     keep = np.ones(n, dtype=bool)
@@ -116,7 +119,7 @@ def apply_faults(run: Run, faults: FaultSpec, seed: int) -> dict[str, Samples]:
     # IMU: chassis-fixed, mounted pitched by imu_pitch_deg
     tm = faults.imu
     rng = _rng(seed, "imu")
-    t = _times(tm, t_end, rng, window, faults.dropout_s)
+    t = _times(tm, t_end, rng, window, faults.dropout_s, run.trigger_s)
     tv = t - tm.latency_s
     a = truth_at("a_mps2", tv)
     th = truth_at("pitch_rad", tv) + math.radians(faults.imu_pitch_deg)
@@ -131,7 +134,7 @@ def apply_faults(run: Run, faults: FaultSpec, seed: int) -> dict[str, Samples]:
     # wheel speeds: a wheel whose true radius is r (1 + e) spins 1/(1 + e) as fast as the model's
     tm = faults.wheel
     rng = _rng(seed, "wheel")
-    t = _times(tm, t_end, rng, window, faults.dropout_s)
+    t = _times(tm, t_end, rng, window, faults.dropout_s, run.trigger_s)
     tv = t - tm.latency_s
     vals = {}
     for i, w in enumerate(WHEELS):
@@ -143,7 +146,7 @@ def apply_faults(run: Run, faults: FaultSpec, seed: int) -> dict[str, Samples]:
     # line pressures
     tm = faults.pressure
     rng = _rng(seed, "pressure")
-    t = _times(tm, t_end, rng, window, faults.dropout_s)
+    t = _times(tm, t_end, rng, window, faults.dropout_s, run.trigger_s)
     tv = t - tm.latency_s
     out["pressure"] = Samples(t + tm.clock_offset_s, {
         k: _quantise(truth_at(col, tv) + rng.normal(0.0, faults.pressure_noise_bar, len(t)), tm.quantum)
@@ -151,6 +154,6 @@ def apply_faults(run: Run, faults: FaultSpec, seed: int) -> dict[str, Samples]:
     # EBS state: periodic only (no message at the change)
     tm = faults.ebs
     rng = _rng(seed, "ebs")
-    t = _times(tm, t_end, rng, window, faults.dropout_s)
+    t = _times(tm, t_end, rng, window, faults.dropout_s, run.trigger_s)
     out["ebs"] = Samples(t + tm.clock_offset_s, {"triggered": (t - tm.latency_s) >= run.trigger_s})
     return out
