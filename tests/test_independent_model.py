@@ -155,8 +155,7 @@ def test_truth_reaction_time_and_coast_down():
 
 
 def test_brake_layouts_differ_only_by_the_calipers():
-    axle = simulate_case(CASES["ebs80_mu14_wheel"].__class__(**{**CASES["ebs80_mu14_wheel"].as_dict(),
-                                                                  "tyre": CASES["ebs80_mu14_wheel"].tyre, "brake_layout": "axle"}))
+    axle = simulate_case(replace(CASES["ebs80_mu14_wheel"], brake_layout="axle"))
     wheel = simulate_case(CASES["ebs80_mu14_wheel"])
     assert np.array_equal(axle["tb_fl"], axle["tb_fr"])
     assert not np.array_equal(wheel["tb_fl"], wheel["tb_fr"])

@@ -194,7 +194,7 @@ def _resistance(v, on):
 
 @njit(cache=True)
 def _command(t, P):
-    """Line pressure commands [bar] and motor torque command per rear wheel [N m]."""
+    """Line pressure commands [bar] of the EBS: zero until the delay after the trigger, then a ramp."""
     t_trig = P[P_T_TRIG]
     if t < t_trig + P[P_DELAY]:
         frac = 0.0
@@ -564,5 +564,4 @@ def truth_metrics(run: Run) -> dict:
     m["all_wheels_locked"] = len(first) == 4
     order = sorted(first, key=first.get)
     m["first_axle_locked"] = "none" if not order else ("front" if order[0] in ("fl", "fr") else "rear")
-    # friction actually used (nominal-load peak of the surface is mu_peak)
     return m
