@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import re
@@ -39,9 +40,11 @@ class Case:
                 "truth": self.truth, "time_zero_s": self.time_zero_s}
 
 
+@functools.lru_cache(maxsize=1)
 def source_hash() -> str:
     """Hash of the bench's own sources (model, faults, writers, bench) and of the FENICE vehicle
-    file its vehicle description starts from: a reused case must come from the same inputs."""
+    file its vehicle description starts from: a reused case must come from the same inputs
+    (hashed once per process, as the code was loaded)."""
     from .writers import FENICE_YAML
 
     h = hashlib.sha256()
