@@ -17,13 +17,22 @@ largest error of the slip of eq. 2.12 and the 99th percentile and largest error 
 transient slip state; relative errors of stopping distance and MFDD, estimated peak mu against
 the surface's and whether it was observable. The runs log their truth at 1 kHz for this.
 
+Foreign logs (``--foreign [--level ci|full]``, issue 9): logs brakelab did not write. The
+independent bench (``tests/independent``: a second model of the car, sharing no code with
+brakelab's simulator or estimator) makes each case of its matrix (cases x sensor faults), records
+it as a ROS 2 bag with a mapping and in brakelab's format, and brakelab's analysis is run on both.
+One row per analysed log, then the WORST CASE per quantity against the issue's targets with a
+PASS/MISS column and the case that is worst.
+
     python benchmarks/bench_analysis.py [--minutes 10] [--repeat 3]
     python benchmarks/bench_analysis.py --accuracy [--campaign FILE ...]
+    python benchmarks/bench_analysis.py --foreign [--level ci|full] [--format brakelab|ros2|both] [--keep DIR]
 """
 
 from __future__ import annotations
 
 import argparse
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -126,15 +135,64 @@ def accuracy(campaigns: list[str], folder: Path) -> None:
               f"{c.get('mu_truth', float('nan')):7.3f} {mu_err:>8s} {m.get('mu_observable')}")
 
 
+def foreign(level: str, formats: tuple[str, ...], folder: Path, reuse: bool = False) -> list[dict]:
+    """Run brakelab on the independent bench's matrix; print per-log rows and the worst-case table."""
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+    from independent import matrix
+    from independent.score import score_matrix, worst_case
+
+    runs = matrix(level)
+    print(f"independent bench, level {level}: {len(runs)} cases x {len(formats)} formats")
+    head = (f"{'case':62s} {'fmt':8s} {'SD %':>7s} {'MFDD %':>7s} {'tstop %':>7s} {'mdec %':>7s} {'react ms':>8s} "
+            f"{'mu est':>6s} {'std':>6s} {'mu true':>7s} {'obs':>3s} {'z':>5s}  misses")
+    print(head)
+    print("-" * len(head))
+    t0 = time.perf_counter()
+
+    def show(r: dict) -> None:
+        e, mu = r["errors"], r["mu"]
+
+        def p(k):
+            return "-" if e.get(k) is None else f"{100 * e[k]:+.2f}"
+
+        rt = "-" if e.get("reaction_time_s") is None else f"{1e3 * e['reaction_time_s']:+.1f}"
+        z = mu.get("z")
+        print(f"{r['case'][:62]:62s} {r['format']:8s} {p('stopping_distance_m'):>7s} {p('mfdd_mps2'):>7s} "
+              f"{p('time_to_stop_s'):>7s} {p('mean_decel_mps2'):>7s} {rt:>8s} "
+              f"{'-' if mu.get('est') is None else format(mu['est'], '.3f'):>6s} "
+              f"{'-' if mu.get('std') is None else format(mu['std'], '.3f'):>6s} {mu.get('truth', float('nan')):7.3f} "
+              f"{'yes' if mu.get('observable') else 'no':>3s} {'-' if z is None else format(z, '.1f'):>5s}  "
+              f"{', '.join(r['misses']) or '-'}", flush=True)
+
+    rows = score_matrix(level, folder, formats, reuse=reuse, on_row=show)
+    print(f"({time.perf_counter() - t0:.0f} s)")
+    print()
+    print(f"WORST CASE over {len(rows)} analysed logs ({len(runs)} cases x {', '.join(formats)})")
+    head = f"{'quantity':34s} {'target':34s} {'worst':>22s} {'result':6s} worst case"
+    print(head)
+    print("-" * len(head))
+    for w in worst_case(rows):
+        print(f"{w['quantity']:34s} {w['target']:34s} {w['worst']:>22s} {'PASS' if w['ok'] else 'MISS':6s} {w['where']}")
+    return rows
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--minutes", type=float, default=10.0)
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--accuracy", action="store_true", help="print the accuracy table instead of timing")
     ap.add_argument("--campaign", action="append", default=[], help="campaign file whose runs to judge (repeatable)")
+    ap.add_argument("--foreign", action="store_true", help="judge brakelab on the independent bench's logs (issue 9)")
+    ap.add_argument("--level", choices=("ci", "full"), default="ci", help="matrix of --foreign")
+    ap.add_argument("--format", choices=("brakelab", "ros2", "both"), default="both", help="log format(s) of --foreign")
+    ap.add_argument("--keep", help="with --foreign: write the cases' logs into this folder (kept, and reused by the "
+                                   "next run when made by the same bench sources)")
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
-        if args.accuracy:
+        if args.foreign:
+            formats = ("brakelab", "ros2") if args.format == "both" else (args.format,)
+            foreign(args.level, formats, Path(args.keep) if args.keep else Path(tmp), reuse=bool(args.keep))
+        elif args.accuracy:
             accuracy(args.campaign, Path(tmp))
         else:
             speed(args.minutes, args.repeat, Path(tmp))
