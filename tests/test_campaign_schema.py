@@ -22,9 +22,11 @@ def write(tmp_path: Path, text: str, name: str = "c.yaml") -> Path:
     return path
 
 
-def raises_at(path: Path, line: int, rest: str):
-    """pytest.raises pinned to the whole message: '<file>:<line>: <rest>'."""
-    return pytest.raises(BrakelabInputError, match="^" + re.escape(f"{path}:{line}: {rest}") + "$")
+def raises_at(path: Path, line: int, rest: str, column: int | None = None):
+    """pytest.raises pinned to the whole message: '<file>:<line>:<column>: <rest>' (any column
+    unless given)."""
+    col = r"\d+" if column is None else str(column)
+    return pytest.raises(BrakelabInputError, match="^" + re.escape(f"{path}:{line}:") + col + re.escape(f": {rest}") + "$")
 
 
 def test_misspelt_key_names_file_line_and_suggests(tmp_path):
@@ -124,12 +126,12 @@ def test_unknown_surface_in_a_surface_change(tmp_path):
             surface_changes:
               - {from_x_m: 20, surface: wett}
         """)
-    where = f"{path}:5: cases.0.surface_changes.0.surface: unknown surface"
+    where = f"{path}:5:24: cases.0.surface_changes.0.surface: unknown surface"
     with pytest.raises(BrakelabInputError, match=re.escape(where) + r".*did you mean 'wet'\?"):
         plan_campaign(path)
 
 
-def test_scenario_consistency_error_points_at_the_case(tmp_path):
+def test_scenario_consistency_error_points_at_the_field_it_names(tmp_path):
     path = write(tmp_path, """\
         name: t
         cases:
@@ -137,7 +139,7 @@ def test_scenario_consistency_error_points_at_the_case(tmp_path):
             initial_speed_kmh: 40
             release_speed_kmh: 45
         """)
-    with raises_at(path, 3, "cases.0: release_speed_kmh must be below initial_speed_kmh"):
+    with raises_at(path, 5, "cases.0.release_speed_kmh: release_speed_kmh must be below initial_speed_kmh"):
         plan_campaign(path)
 
 
@@ -160,7 +162,7 @@ def test_criterion_needs_a_number(tmp_path):
           mean_decel_mps2: {min: ten}
         cases: [{name: a}]
         """)
-    with raises_at(path, 3, "criteria.mean_decel_mps2.min: Input should be a valid number"):
+    with raises_at(path, 3, "criteria.mean_decel_mps2.min: Input should be a valid number (found 'ten')"):
         load_campaign(path)
 
 
@@ -241,7 +243,7 @@ def test_identical_runs_are_rejected(tmp_path):
 
 def test_not_yaml_and_not_a_mapping(tmp_path):
     bad = write(tmp_path, "name: t\ncases: [\n", "bad.yaml")
-    with pytest.raises(BrakelabInputError, match=re.escape(f"{bad}:3: not valid YAML")):
+    with pytest.raises(BrakelabInputError, match=re.escape(f"{bad}:3:1: not valid YAML")):
         read_campaign_file(bad)
     seq = write(tmp_path, "- a\n- b\n", "seq.yaml")
     with pytest.raises(BrakelabInputError, match="a campaign file must be a mapping"):
@@ -258,7 +260,7 @@ def test_missing_vehicle_file(tmp_path):
         vehicle: fenise
         cases: [{name: a}]
         """)
-    where = f"{path}:2: vehicle: no such vehicle file or built-in vehicle"
+    where = f"{path}:2:1: vehicle: no such vehicle file or built-in vehicle"
     with pytest.raises(BrakelabInputError, match=re.escape(where) + r".*did you mean 'fenice'\?"):
         plan_campaign(path)
 
@@ -273,7 +275,7 @@ def test_line_of_falls_back_to_the_enclosing_key(tmp_path):
     source = read_campaign_file(path)
     assert source.line_of(("cases", 0, "demand_profile", 0, "t_s")) == 4
     assert source.line_of(("cases", 0, "no_such_key")) == 3
-    assert source.line_of(("nothing",)) is None
+    assert source.line_of(("nothing",)) == 1  # the document itself
 
 
 @pytest.mark.parametrize("name", BUNDLED)
