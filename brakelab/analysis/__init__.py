@@ -7,7 +7,17 @@ braking metrics of each event (``docs/metrics.md``).
 out. Analysis reads only what a real logger records; it never opens files.
 """
 
-from brakelab.analysis.metrics import METRIC_NAMES
-from brakelab.analysis.pipeline import AnalysisResult, EventResult, analyse_log, truth_columns
+import importlib
 
-__all__ = ["METRIC_NAMES", "AnalysisResult", "EventResult", "analyse_log", "truth_columns"]
+# Loaded on first use (PEP 562), so that importing one analysis module does not load them all.
+_EXPORTS = {"METRIC_NAMES": "brakelab.analysis.metrics", "AnalysisResult": "brakelab.analysis.pipeline",
+            "EventResult": "brakelab.analysis.pipeline", "analyse_log": "brakelab.analysis.pipeline",
+            "truth_columns": "brakelab.analysis.pipeline"}
+
+__all__ = list(_EXPORTS)
+
+
+def __getattr__(name: str):
+    if name in _EXPORTS:
+        return getattr(importlib.import_module(_EXPORTS[name]), name)
+    raise AttributeError(f"module 'brakelab.analysis' has no attribute {name!r}")

@@ -13,11 +13,11 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, StrictFloat, create_model, model_validator
 
+from brakelab.campaign.limits import MAX_RUNS  # noqa: F401  (re-exported)
 from brakelab.criteria import Criterion
 from brakelab.simulation.scenario import Scenario
 
 SCENARIO_FIELDS: tuple[str, ...] = tuple(Scenario.model_fields)
-MAX_RUNS = 100_000  # a campaign expanding to more runs is refused unless the limit is raised (--max-runs)
 
 
 class _Strict(BaseModel):

@@ -11,30 +11,39 @@ from pathlib import Path
 from typing import Any
 
 import typer
-from pydantic import ValidationError
 from rich.table import Table
 
-from brakelab.analysis.metrics import METRIC_NAMES
-from brakelab.analysis.pipeline import AnalysisResult, analyse_log
-from brakelab.criteria import Criterion
 from brakelab.cli.common import (EXIT_BAD_INPUT, EXIT_FAILED, console, err_console, escape, handle_errors,
                                  print_error, print_warning, say)
 from brakelab.cli.inspect import _progress
 from brakelab.errors import BrakelabDataError, BrakelabInputError, did_you_mean
-from brakelab.io.analysis_output import analysis_document, event_record, metrics_csv, write_analysis
-from brakelab.io.campaign_file import read_campaign_file
-from brakelab.io.log_reader import quantity_status, read_log
-from brakelab.io.mapping import Mapping, builtin_mapping, load_mapping
-from brakelab.io.validation import raise_for_validation
-from brakelab.io.vehicle_file import load_vehicle
+
+from brakelab.lazy import lazy_module
+
+from brakelab.lazy import lazy_module
+
+from brakelab.lazy import lazy_module
+
+_pydantic = lazy_module("pydantic")
+
+_criteria = lazy_module("brakelab.criteria")
+
+_metrics = lazy_module("brakelab.analysis.metrics")
+_pipeline = lazy_module("brakelab.analysis.pipeline")
+_output = lazy_module("brakelab.io.analysis_output")
+_campaign_file = lazy_module("brakelab.io.campaign_file")
+_log_reader = lazy_module("brakelab.io.log_reader")
+_mapping = lazy_module("brakelab.io.mapping")
+_validation = lazy_module("brakelab.io.validation")
+_vehicle_file = lazy_module("brakelab.io.vehicle_file")
 
 FORMATS = ("table", "json", "csv")
 
 
-def load_criteria(path: str | Path) -> dict[str, Criterion]:
+def load_criteria(path: str | Path) -> dict[str, _criteria.Criterion]:
     """Criteria from a YAML file: ``{metric: {max: x, min: y, equals: v, source: "..."}}``, at
     the top level or under a ``criteria:`` key (the form of a campaign's criteria)."""
-    source = read_campaign_file(path, "criteria file")
+    source = _campaign_file.read_campaign_file(path, "criteria file")
     data = source.data
     prefix: tuple = ()
     if isinstance(data, dict) and set(data) == {"criteria"}:
@@ -42,17 +51,17 @@ def load_criteria(path: str | Path) -> dict[str, Criterion]:
     if not isinstance(data, dict) or not data:
         raise BrakelabInputError("a criteria file is a mapping of metric names to limits", file=source.label,
                                  expected="{metric: {max: ..., min: ..., equals: ..., source: ...}}")
-    out: dict[str, Criterion] = {}
+    out: dict[str, _criteria.Criterion] = {}
     for name, spec in data.items():
         loc = prefix + (name,)
-        if name not in METRIC_NAMES:
+        if name not in _metrics.METRIC_NAMES:
             raise source.error("unknown metric", loc,
-                               suggestion=did_you_mean(str(name), METRIC_NAMES) or "metrics: " + ", ".join(METRIC_NAMES))
+                               suggestion=did_you_mean(str(name), _metrics.METRIC_NAMES) or "metrics: " + ", ".join(_metrics.METRIC_NAMES))
         try:
-            out[name] = Criterion.model_validate(spec)
-        except ValidationError as err:
+            out[name] = _criteria.Criterion.model_validate(spec)
+        except _pydantic.ValidationError as err:
             try:
-                raise_for_validation(err, Criterion, file=source.label,
+                _validation.raise_for_validation(err, _criteria.Criterion, file=source.label,
                                      line_of=lambda sub, loc=loc: source.line_of(loc + tuple(sub)))
             except BrakelabInputError as exc:  # name the metric in the field
                 field = ".".join(str(p) for p in loc) + (f".{exc.field}" if exc.field != "(top level)" else "")
@@ -61,13 +70,13 @@ def load_criteria(path: str | Path) -> dict[str, Criterion]:
     return out
 
 
-def nothing_found(log, mapping: Mapping | None) -> str:
+def nothing_found(log, mapping: _mapping.Mapping | None) -> str:
     """Why a log without any quantity cannot be analysed: what its mapping looked for and why
     each was not found."""
-    status = quantity_status(log, mapping)
+    status = _log_reader.quantity_status(log, mapping)
     mapped = [f"{name} ({s['reason']})" for name, s in status.items() if not s["found"] and s.get("topic")]
     unmapped = [name for name, s in status.items() if not s["found"] and not s.get("topic")]
-    label = (mapping or builtin_mapping()).label
+    label = (mapping or _mapping.builtin_mapping()).label
     text = f"{log.path}: no quantity found to analyse with the mapping {label}"
     if mapped:
         text += "; missing: " + ", ".join(mapped)
@@ -89,7 +98,7 @@ def _fmt(value: Any) -> str:
     return str(value)
 
 
-def _print_table(result: AnalysisResult) -> None:
+def _print_table(result: _pipeline.AnalysisResult) -> None:
     say(f"log: {result.path}  sha256: {result.sha256[:16]}...  vehicle: {result.vehicle.name} "
         f"({result.vehicle_source})")
     for warning in result.warnings:
@@ -99,12 +108,12 @@ def _print_table(result: AnalysisResult) -> None:
                       highlight=False, soft_wrap=True)
     if not result.events:
         return
-    records = [event_record(k, e) for k, e in enumerate(result.events)]
+    records = [_output.event_record(k, e) for k, e in enumerate(result.events)]
     table = Table(title="braking events", title_justify="left")
     table.add_column("metric")
     for rec in records:
         table.add_column(f"event {rec['event']} ({rec['trigger']}, {rec['t_start_s']:.2f} s)", justify="right")
-    for name in METRIC_NAMES:
+    for name in _metrics.METRIC_NAMES:
         table.add_row(name, *[_fmt(rec[name]) for rec in records])
     console.print(table)
     for rec in records:
@@ -123,7 +132,7 @@ def register(app: typer.Typer) -> None:
     def analyse_cmd(
         logs: list[Path] = typer.Argument(..., help="MCAP files or rosbag2 directories.", show_default=False),
         mapping: str = typer.Option(None, "--mapping", "-m",
-                                    help="Mapping file or bundled mapping name (default: brakelab's own logs)."),
+                                    help="_mapping.Mapping file or bundled mapping name (default: brakelab's own logs)."),
         vehicle: str = typer.Option(None, "--vehicle",
                                     help="Built-in vehicle or vehicle YAML file, for logs without brakelab metadata "
                                          "[default: fenice]."),
@@ -136,34 +145,34 @@ def register(app: typer.Typer) -> None:
         if fmt not in FORMATS:
             raise BrakelabInputError("unknown output format", field="--format", expected=" or ".join(FORMATS),
                                      found=fmt, suggestion=did_you_mean(fmt, FORMATS))
-        chosen = load_mapping(mapping) if mapping else None
-        given = load_vehicle(vehicle) if vehicle else None
-        fallback = given or load_vehicle("fenice")
+        chosen = _mapping.load_mapping(mapping) if mapping else None
+        given = _vehicle_file.load_vehicle(vehicle) if vehicle else None
+        fallback = given or _vehicle_file.load_vehicle("fenice")
         criteria = load_criteria(criteria_file) if criteria_file else None
-        results: list[AnalysisResult] = []
+        results: list[_pipeline.AnalysisResult] = []
         bad = False
         for path in logs:
             try:
                 with _progress(path, fmt == "table" and err_console.is_terminal) as progress:
-                    log = read_log(path, chosen, progress=progress)
+                    log = _log_reader.read_log(path, chosen, progress=progress)
                 if not log.signals:  # nothing mapped is in it: exit 2, not an empty pass
                     raise BrakelabDataError(nothing_found(log, chosen))
                 # a brakelab log records its vehicle: the default is only for logs that do not
                 veh = given if (given is not None or log.metadata.get("vehicle")) else fallback
-                result = analyse_log(log, veh, criteria)
+                result = _pipeline.analyse_log(log, veh, criteria)
             except (BrakelabDataError, BrakelabInputError) as exc:
                 print_error(exc)
                 bad = True
                 continue
             results.append(result)
             if fmt == "json":
-                typer.echo(json.dumps(analysis_document(result), allow_nan=False))
+                typer.echo(json.dumps(_output.analysis_document(result), allow_nan=False))
             elif fmt == "table":
                 _print_table(result)
         if fmt == "csv":
-            typer.echo(metrics_csv(results), nl=False)
+            typer.echo(_output.metrics_csv(results), nl=False)
         if out is not None and results:
-            for written in write_analysis(results, out, overwrite=force):
+            for written in _output.write_analysis(results, out, overwrite=force):
                 say(f"wrote {written}", err_console)
         if bad:
             raise typer.Exit(EXIT_BAD_INPUT)

@@ -11,7 +11,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from rich.table import Table
 from rich.text import Text
 
-from brakelab.campaign.schema import MAX_RUNS
+from brakelab.campaign.limits import MAX_RUNS
 from brakelab.cli.common import EXIT_FAILED, console, err_console, escape, handle_errors, say
 
 campaign_app = typer.Typer(help="Check and list campaign files without running them.", no_args_is_help=True)

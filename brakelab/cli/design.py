@@ -8,17 +8,21 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import pandas as pd
+
 import typer
 from rich.markup import escape
 from rich.table import Table
 
 from brakelab.cli.common import console, handle_errors, parse_overrides
-from brakelab.design import diagrams, plots
-from brakelab.io.vehicle_file import load_vehicle
-from brakelab.io.files import check_writable, write_files
-from brakelab.plotting import render
 from brakelab.units import kmh_to_mps
+
+from brakelab.lazy import lazy_module
+
+_diagrams = lazy_module("brakelab.design.diagrams")
+_plots = lazy_module("brakelab.design.plots")
+_vehicle_file = lazy_module("brakelab.io.vehicle_file")
+_files = lazy_module("brakelab.io.files")
+_plotting = lazy_module("brakelab.plotting")
 
 design_app = typer.Typer(help="Brake design diagrams (seed chapter 2).", no_args_is_help=True)
 
@@ -28,7 +32,7 @@ OutOpt = typer.Option(None, "--out", help="Directory for the figures (PNG and SV
 ForceOpt = typer.Option(False, "--force", help="Replace figure files that already exist in --out.")
 
 
-def _print_table(title: str, frame: pd.DataFrame) -> None:
+def _print_table(title: str, frame: "pandas.DataFrame") -> None:
     table = Table(title=escape(title), title_justify="left", header_style="bold")
     for col in frame.columns:
         table.add_column(escape(str(col)), justify="left" if frame[col].dtype == object else "right")
@@ -40,7 +44,7 @@ def _print_table(title: str, frame: pd.DataFrame) -> None:
 def _check_out(out: Path | None, stems: list[str], force: bool) -> None:
     """Fail before any work when a figure file exists and ``--force`` is not given."""
     if out is not None:
-        check_writable(out, [f"{s}.{fmt}" for s in stems for fmt in ("png", "svg")], overwrite=force)
+        _files.check_writable(out, [f"{s}.{fmt}" for s in stems for fmt in ("png", "svg")], overwrite=force)
 
 
 def _write_figures(out: Path | None, figures: dict, force: bool) -> None:
@@ -49,8 +53,8 @@ def _write_figures(out: Path | None, figures: dict, force: bool) -> None:
     files = {}
     for stem, fig in figures.items():
         for fmt in ("png", "svg"):
-            files[f"{stem}.{fmt}"] = render(fig, fmt)
-    for path in write_files(out, files, overwrite=force):
+            files[f"{stem}.{fmt}"] = _plotting.render(fig, fmt)
+    for path in _files.write_files(out, files, overwrite=force):
         console.print(f"wrote {path}", highlight=False)
 
 
@@ -69,12 +73,12 @@ def forces(
 ) -> None:
     """Maximum axle braking forces (Fig. 2.2) and the front-vs-rear force diagram (Fig. 2.3)."""
     _check_out(out, [f"axle_forces_mu{u:g}" for u in mu] + ["force_diagram"], force)
-    veh = load_vehicle(vehicle, parse_overrides(set_))
-    axle = [diagrams.axle_force_limits(veh, u) for u in mu]
-    fd = diagrams.force_diagram(veh, tuple(mu), kmh_to_mps(speed_kmh), soc)
+    veh = _vehicle_file.load_vehicle(vehicle, parse_overrides(set_))
+    axle = [_diagrams.axle_force_limits(veh, u) for u in mu]
+    fd = _diagrams.force_diagram(veh, tuple(mu), kmh_to_mps(speed_kmh), soc)
     for a in axle:
         _print_table(f"Maximum axle braking forces, mu {a.mu:g} (seed eq. 2.13, Fig. 2.2)", a.table())
-        e = diagrams.effective_lockup(veh, a.mu)
+        e = _diagrams.effective_lockup(veh, a.mu)
         console.print(
             f"quasi-static (eq. 2.13-2.17, F = T/r, no load sensitivity): balance {a.balance_front:.3f}, "
             f"{a.lockup_axle} axle locks first at {a.lockup_decel_mps2:.2f} m/s^2, braking efficiency "
@@ -94,8 +98,8 @@ def forces(
         f"{r.charge_power_w / 1e3:.1f} kW",
         highlight=False,
     )
-    figures = {f"axle_forces_mu{a.mu:g}": plots.axle_forces_figure(a) for a in axle}
-    figures["force_diagram"] = plots.force_diagram_figure(fd)
+    figures = {f"axle_forces_mu{a.mu:g}": _plots.axle_forces_figure(a) for a in axle}
+    figures["force_diagram"] = _plots.force_diagram_figure(fd)
     _write_figures(out, figures, force)
 
 
@@ -111,8 +115,8 @@ def balance(
     """Ideal balance against mu (eq. 2.16), braking efficiency of the installed balance
     (eq. 2.17), and the balance that maximises the worst-case efficiency over the range."""
     _check_out(out, ["balance"], force)
-    veh = load_vehicle(vehicle, parse_overrides(set_))
-    bd = diagrams.balance_diagram(veh, *mu_range)
+    veh = _vehicle_file.load_vehicle(vehicle, parse_overrides(set_))
+    bd = _diagrams.balance_diagram(veh, *mu_range)
     _print_table("Ideal balance and braking efficiency against mu (seed eq. 2.16, 2.17; 'eff. effective': the "
                  "installed distribution with load sensitivity and spin inertia, D / mu g)", bd.table())
     console.print(
@@ -121,7 +125,7 @@ def balance(
         f"{bd.best_worst_efficiency:.3f}",
         highlight=False,
     )
-    _write_figures(out, {"balance": plots.balance_figure(bd)}, force)
+    _write_figures(out, {"balance": _plots.balance_figure(bd)}, force)
 
 
 @design_app.command("slip-curves")
@@ -133,9 +137,9 @@ def slip_curves(
 ) -> None:
     """Friction against slip of the surfaces (Fig. 2.1)."""
     _check_out(out, ["slip_curves"], force)
-    sc = diagrams.slip_curves(tuple(surface or ()))
+    sc = _diagrams.slip_curves(tuple(surface or ()))
     _print_table("Friction against slip, Burckhardt model (seed Fig. 2.1)", sc.table())
-    _write_figures(out, {"slip_curves": plots.slip_curves_figure(sc)}, force)
+    _write_figures(out, {"slip_curves": _plots.slip_curves_figure(sc)}, force)
 
 
 def register(app: typer.Typer) -> None:

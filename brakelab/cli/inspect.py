@@ -16,23 +16,26 @@ from rich.text import Text
 from brakelab import __version__
 from brakelab.cli.common import EXIT_BAD_INPUT, console, err_console, handle_errors
 from brakelab.errors import BrakelabDataError, BrakelabInputError
-from brakelab.io.log_data import LogData
-from brakelab.io.log_reader import log_files, quantity_status, read_log
-from brakelab.io.mapping import Mapping, builtin_mapping, load_mapping
+
+from brakelab.lazy import lazy_module
+
+_log_data = lazy_module("brakelab.io.log_data")
+_log_reader = lazy_module("brakelab.io.log_reader")
+_mapping = lazy_module("brakelab.io.mapping")
 
 PROGRESS_MIN_BYTES = 16 * 2**20  # show a progress bar for logs larger than this
 _NUMERIC_COLUMNS = {"messages", "rate Hz", "first s", "last s", "samples"}
 
 
-def inspect_summary(data: LogData, mapping: Mapping | None) -> dict[str, Any]:
+def inspect_summary(data: _log_data.LogData, mapping: _mapping.Mapping | None) -> dict[str, Any]:
     """The JSON-ready description of a log read with ``mapping`` (None: built-in)."""
-    status = quantity_status(data, mapping)
+    status = _log_reader.quantity_status(data, mapping)
     firsts = [t["first_s"] for t in data.topics if t["first_s"] is not None]
     lasts = [t["last_s"] for t in data.topics if t["last_s"] is not None]
     return {
         "brakelab_version": __version__,
         "log": {"path": data.path, "sha256": data.sha256, "source": data.source},
-        "mapping": (mapping or builtin_mapping()).label,
+        "mapping": (mapping or _mapping.builtin_mapping()).label,
         "duration_s": max(lasts) - min(firsts) if firsts else None,
         "messages": sum(t["count"] for t in data.topics),
         "topics": data.topics,
@@ -140,8 +143,8 @@ def _print_rich(summary: dict[str, Any]) -> None:
 
 @contextlib.contextmanager
 def _progress(path: Path, enabled: bool):
-    """A progress callback for read_log: a transient bar on a terminal for long logs."""
-    if not enabled or sum(f.stat().st_size for f in log_files(path)[0]) < PROGRESS_MIN_BYTES:
+    """A progress callback for _log_reader.read_log: a transient bar on a terminal for long logs."""
+    if not enabled or sum(f.stat().st_size for f in _log_reader.log_files(path)[0]) < PROGRESS_MIN_BYTES:
         yield None
         return
     with Progress(
@@ -158,17 +161,17 @@ def register(app: typer.Typer) -> None:
     def inspect_cmd(
         logs: list[Path] = typer.Argument(..., help="MCAP files or rosbag2 directories.", show_default=False),
         mapping: str = typer.Option(
-            None, "--mapping", "-m", help="Mapping file, or a bundled mapping name (default: brakelab's own logs)."
+            None, "--mapping", "-m", help="_mapping.Mapping file, or a bundled mapping name (default: brakelab's own logs)."
         ),
         as_json: bool = typer.Option(False, "--json", help="Print one JSON object per log."),
     ) -> None:
         """List a log's topics (schemas, encodings, counts, rates) and the quantities analysis finds."""
-        chosen = load_mapping(mapping) if mapping else None
+        chosen = _mapping.load_mapping(mapping) if mapping else None
         failed = False
         for path in logs:
             try:
                 with _progress(path, not as_json and err_console.is_terminal) as progress:
-                    data = read_log(path, chosen, progress=progress)
+                    data = _log_reader.read_log(path, chosen, progress=progress)
             except (BrakelabDataError, BrakelabInputError) as exc:
                 err_console.print(f"[bold red]error:[/bold red] {escape(str(exc))}", highlight=False, soft_wrap=True)
                 failed = True

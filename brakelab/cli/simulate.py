@@ -9,8 +9,10 @@ from rich.table import Table
 
 from brakelab.cli.common import console, escape, handle_errors, parse_overrides, say
 from brakelab.errors import BrakelabInputError
-from brakelab.simulation.truth_metrics import ENERGY_SINKS
 
+from brakelab.lazy import lazy_module
+
+_truth_metrics = lazy_module("brakelab.simulation.truth_metrics")
 
 def _truth_table(result) -> Table:
     m = result.metrics
@@ -43,7 +45,7 @@ def _truth_table(result) -> Table:
         if m["energy_gravity_j"] > 0:
             row("  plus gravity (downhill)", "energy_gravity_j", "J", "{:.0f}")
         total = 0.0
-        for key, label in ENERGY_SINKS:
+        for key, label in _truth_metrics.ENERGY_SINKS:
             share = m[f"energy_sink_{key}_share"]
             total += share
             table.add_row(f"  -> {label}", f"{100 * share:.1f}", "%")
