@@ -65,11 +65,12 @@ def read_campaign_file(path: str | Path, what: str = "campaign file") -> Campaig
     """Read and parse a campaign file; the values are not validated here."""
     source = read_yaml_file(path, what)
     data = source.data
+    keys = "name, vehicle, cases, ..." if what == "campaign file" else "metric: {max: ..., min: ...}"
     if data is None:
-        raise BrakelabInputError(f"the {what} is empty", file=source.label, line=1, column=1, expected="name, vehicle, cases, ...")
+        raise BrakelabInputError(f"the {what} is empty", file=source.label, line=1, column=1, expected=keys)
     if not isinstance(data, dict):
         raise BrakelabInputError(
-            f"a {what} must be a mapping of keys (name, vehicle, cases, ...)",
+            f"a {what} must be a mapping of keys ({keys})",
             file=source.label, line=1, column=1, expected="mapping", found=type(data).__name__,
         )
     return CampaignSource(path=source.path, data=data, sha256=hashlib.sha256(source.raw).hexdigest(),
