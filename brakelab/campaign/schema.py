@@ -13,6 +13,7 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, StrictFloat, create_model, model_validator
 
+from brakelab.campaign.report_spec import ReportSpec, check_report_names
 from brakelab.criteria import Criterion
 from brakelab.simulation.scenario import Scenario
 
@@ -102,3 +103,13 @@ class Campaign(_Strict):
     defaults: ScenarioFields = ScenarioFields()  # type: ignore[valid-type]
     criteria: dict[str, Criterion] = {}
     cases: list[Case] = Field(min_length=1)
+    report: ReportSpec | None = None  # the question the report answers (brakelab.campaign.report_spec)
+
+    @model_validator(mode="after")
+    def _report_names(self) -> "Campaign":
+        if self.report is not None:
+            known = {"case", "repeat", *SCENARIO_FIELDS, *self.vehicle_overrides}
+            for case in self.cases:
+                known |= {*(case.sweep.parameters if case.sweep else {}), *case.spread, *case.vehicle_overrides}
+            check_report_names(self.report, known)
+        return self

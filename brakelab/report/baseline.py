@@ -28,7 +28,7 @@ from typing import Any, Literal
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
-from brakelab.criteria import KNOWN_METRICS
+from brakelab.criteria import KNOWN_METRICS, metric_unit
 from brakelab.errors import BrakelabInputError, did_you_mean
 from brakelab.io.validation import raise_for_validation
 from brakelab.report.results import RESULTS_FORMAT, CampaignResults, RunResult, plain
@@ -51,8 +51,13 @@ class Tolerance(BaseModel):
 
 
 # Defaults per metric: measurement-sized bands, and the direction that is better where one is.
+# Every key is a metric of brakelab.criteria.KNOWN_METRICS (a test checks it). Booleans and
+# strings (locked_*, stopped, mu_observable, first_axle_locked) are compared exactly; counts
+# within one cycle; durations within a few wheel-speed samples (5 ms at 200 Hz) and 5 %.
+_LOCKUP_DURATION = Tolerance(abs=0.02, rel=0.05, better="lower")
 DEFAULT_TOLERANCES: dict[str, Tolerance] = {
     "initial_speed_kmh": Tolerance(abs=0.2),
+    "final_speed_kmh": Tolerance(abs=0.5),
     "stopping_distance_m": Tolerance(abs=0.02, rel=0.005, better="lower"),
     "time_to_stop_s": Tolerance(abs=0.01, rel=0.005, better="lower"),
     "reaction_time_s": Tolerance(abs=0.005, better="lower"),
@@ -61,22 +66,26 @@ DEFAULT_TOLERANCES: dict[str, Tolerance] = {
     "mfdd_mps2": Tolerance(abs=0.05, rel=0.005, better="higher"),
     "mu_peak_est": Tolerance(abs=0.02),
     "mu_peak_std": Tolerance(abs=0.02),
+    "mu_used_max": Tolerance(abs=0.02),
     "braking_efficiency": Tolerance(abs=0.005, better="higher"),
     "brake_balance_front": Tolerance(abs=0.005),
-    "brake_balance_front_ideal": Tolerance(abs=0.005),
+    "ideal_brake_balance_front": Tolerance(abs=0.005),
     "adhesion_utilisation_front": Tolerance(abs=0.01),
     "adhesion_utilisation_rear": Tolerance(abs=0.01),
+    **{f"lockup_duration_s_{w}": _LOCKUP_DURATION for w in ("fl", "fr", "rl", "rr")},
     "abs_cycles": Tolerance(abs=1.0),
+    "abs_cycles_front": Tolerance(abs=1.0),
+    "abs_cycles_rear": Tolerance(abs=1.0),
     "energy_kinetic_j": Tolerance(rel=0.005),
+    "energy_absorbed_j": Tolerance(rel=0.01),
     "mean_brake_power_w": Tolerance(rel=0.01),
     "energy_friction_j": Tolerance(rel=0.01),
     "energy_regen_j": Tolerance(abs=50.0, rel=0.01, better="higher"),
     "regen_share": Tolerance(abs=0.005, better="higher"),
     "stopping_distance_eq22_m": Tolerance(abs=0.02, rel=0.005),
     "stopping_distance_eq23_m": Tolerance(abs=0.02, rel=0.005),
-    "max_disc_temperature_c": Tolerance(abs=2.0, rel=0.01, better="lower"),
-    "decel_loss_pct": Tolerance(abs=0.5, better="lower"),
 }
+STD_REL = 0.25  # an uncertainty (<metric>_std) may move by its metric's band plus 25 % of itself
 FALLBACK_TOLERANCE = Tolerance(abs=1e-9, rel=0.01)
 
 
@@ -95,7 +104,14 @@ class Tolerances:
     fallback: Tolerance = FALLBACK_TOLERANCE
 
     def of(self, metric: str) -> Tolerance:
-        return self.per_metric.get(metric, self.fallback)
+        """The metric's tolerance; ``<metric>_std`` gets its metric's band widened by
+        :data:`STD_REL` (no better direction); anything else the fallback."""
+        if metric in self.per_metric:
+            return self.per_metric[metric]
+        if metric.endswith("_std") and metric[:-4] in self.per_metric:
+            t = self.per_metric[metric[:-4]]
+            return Tolerance(abs=t.abs, rel=t.rel + STD_REL)
+        return self.fallback
 
 
 def read_tolerances(path: str | Path) -> Tolerances:
@@ -228,10 +244,10 @@ class Comparison:
         }
 
 
-def _describe(tol: Tolerance) -> str:
+def _describe(tol: Tolerance, unit: str = "") -> str:
     parts = []
     if tol.abs:
-        parts.append(f"{tol.abs:g}")
+        parts.append(f"{tol.abs:g}{' ' + unit if unit else ''}")
     if tol.rel:
         parts.append(f"{100 * tol.rel:g} %")
     text = " + ".join(parts) if parts else "exact"
@@ -269,8 +285,10 @@ def _compare_metrics(
         count += 1
         tol = tols.of(name)
         kind = _compare_value(name, a, b, tol)
+        if isinstance(a, bool) or isinstance(b, bool) or isinstance(a, str) or isinstance(b, str):
+            tol = Tolerance()  # booleans and strings: exact
         if kind is not None:
-            out.append(Difference(run.id, base.id, run.label(), f"{prefix}{name}", a, b, kind, _describe(tol)))
+            out.append(Difference(run.id, base.id, run.label(), f"{prefix}{name}", a, b, kind, _describe(tol, metric_unit(name))))
     return count
 
 
@@ -309,24 +327,28 @@ def compare(results: CampaignResults, baseline: CampaignResults, tolerances: Tol
                     "exact",
                 )
             )
-        values += _compare_metrics("", base.metrics, run.metrics, tols, run, base, diffs)
-        if len(base.events) != len(run.events):
-            diffs.append(
-                Difference(
-                    run.id, base.id, run.label(), "events", len(base.events), len(run.events), "regression", "exact"
+        # the run-level metrics are those of the first event: compare the events only, each metric once
+        if base.events or run.events:
+            many = max(len(base.events), len(run.events)) > 1
+            if len(base.events) != len(run.events):
+                diffs.append(
+                    Difference(
+                        run.id, base.id, run.label(), "events", len(base.events), len(run.events), "regression", "exact"
+                    )
                 )
-            )
-        for i, (eo, en) in enumerate(zip(base.events, run.events)):
-            values += _compare_metrics(f"event {i}: ", eo, en, tols, run, base, diffs)
-        was = {v.metric: v.status for v in base.verdicts}
+            for i, (eo, en) in enumerate(zip(base.events, run.events)):
+                values += _compare_metrics(f"event {i}: " if many else "", eo, en, tols, run, base, diffs)
+        else:
+            values += _compare_metrics("", base.metrics, run.metrics, tols, run, base, diffs)
+        was = {(v.event, v.metric): v.passed for v in base.verdicts}
         for v in run.verdicts:
-            if was.get(v.metric) == "pass" and v.status != "pass":
+            if was.get((v.event, v.metric)) and not v.passed:
                 diffs.append(
                     Difference(
                         run.id,
                         base.id,
                         run.label(),
-                        f"criterion {v.metric} {v.limit}",
+                        f"criterion {v.name} {v.limit}",
                         "pass",
                         v.status,
                         "regression",

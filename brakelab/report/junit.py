@@ -2,10 +2,15 @@
 GitHub, GitLab and Jenkins read).
 
 One ``testsuite`` per case of the campaign; a test case per (run, criterion), named after the
-metric and its limit, with class name ``<campaign>.<case>.<run id>``. A failure carries the
-measured value, the limit and the rule it comes from; a run that could not be simulated or
-analysed is an ``error``. With a baseline, a ``baseline`` suite has one test case per compared
-run that fails when any of its metrics regressed. Times are 0: no wall clock in the outputs.
+run's case and parameters, the metric and its limit with unit
+(``dry (repeat=1): stopping_distance_m <= 10 m``), class name ``<campaign>.<case>``. A run of
+several braking events has one test case per criterion, which fails with the count of events
+that failed ("failed in 12 of 30 events"), not one per event. A failure carries the measured
+value with its uncertainty and unit, the limit, the rule it comes from, and for a marginal or
+unavailable verdict the reason; a marginal verdict fails unless the criterion says
+``marginal: pass``. A run that could not be simulated, read or analysed is an ``error``; a run
+without criteria is no test case. With a baseline, a ``baseline`` suite has one test case per
+compared run that fails when any of its metrics regressed. Times are 0: no wall clock.
 """
 
 from __future__ import annotations
@@ -13,7 +18,9 @@ from __future__ import annotations
 import xml.etree.ElementTree as ET
 
 from brakelab.report.baseline import Comparison
-from brakelab.report.results import CampaignResults, RunResult, fmt_value
+from brakelab.report.results import CampaignResults, RunResult, criterion_groups, fmt_value, worst
+
+MAX_LISTED_EVENTS = 12
 
 
 def _testcase(parent: ET.Element, classname: str, name: str) -> ET.Element:
@@ -34,36 +41,66 @@ def _close_suite(suite: ET.Element) -> tuple[int, int, int]:
     return len(cases), failures, errors
 
 
+def event_ranges(events: list[int]) -> str:
+    """[0, 1, 2, 5] -> '0-2, 5' (event indices, shortened after MAX_LISTED_EVENTS ranges)."""
+    ranges: list[list[int]] = []
+    for e in sorted(events):
+        if ranges and e == ranges[-1][1] + 1:
+            ranges[-1][1] = e
+        else:
+            ranges.append([e, e])
+    parts = [f"{a}" if a == b else f"{a}-{b}" for a, b in ranges]
+    more = f", ... ({len(parts) - MAX_LISTED_EVENTS} more)" if len(parts) > MAX_LISTED_EVENTS else ""
+    return ", ".join(parts[:MAX_LISTED_EVENTS]) + more
+
+
 def _run_cases(suite: ET.Element, classname: str, run: RunResult) -> None:
-    if run.status != "done" or (run.error and not run.verdicts):
-        case = _testcase(suite, classname, "run")
-        what = "simulation" if run.status != "done" else "analysis"
+    if run.in_error:
+        case = _testcase(suite, classname, f"{run.label()}: run")
+        what = "simulation" if run.status != "done" else "log"
         err = ET.SubElement(
-            case, "error", {"type": f"{what} error", "message": f"{run.label()}: {run.error or run.status}"}
+            case, "error", {"type": f"{what} error", "message": f"{run.label()} is in error: {run.error or run.status}"}
         )
-        err.text = run.error or run.status
-        return
-    if not run.verdicts:
-        _testcase(suite, classname, "run (no criteria)")
-        return
-    for v in run.verdicts:
-        case = _testcase(suite, classname, f"{v.name} {v.limit}")
-        source = f" ({v.source})" if v.source else ""
-        if v.status == "pass":
-            ET.SubElement(case, "system-out").text = f"measured {fmt_value(v.value, 6)}, limit {v.limit}{source}"
+        err.text = f"run {run.id}: {run.label()}\n{run.error or run.status}"
+        if run.status != "done" or not run.verdicts:
+            return
+    for group in criterion_groups(run):
+        first = group[0]
+        source = f" ({first.source})" if first.source else ""
+        case = _testcase(suite, classname, f"{run.label()}: {first.metric} {first.limit_text}")
+        bad = [v for v in group if not v.passed]
+        if not bad:
+            shown = "; ".join(f"{v.value_text} ({v.status})" for v in group[:3]) + (" ..." if len(group) > 3 else "")
+            ET.SubElement(case, "system-out").text = (
+                f"run {run.id}: measured {shown}, limit {first.limit_text}{source}"
+            )
             continue
-        message = (
-            f"{v.metric} is unavailable, limit {v.limit}{source}"
-            if v.status == "unavailable"
-            else f"{v.metric} = {fmt_value(v.value, 6)}, limit {v.limit}{source}"
-        )
-        fail = ET.SubElement(
-            case, "failure", {"type": "unavailable" if v.status == "unavailable" else "criterion", "message": message}
-        )
-        fail.text = (
-            f"run {run.id}: {run.label()}\nmetric: {v.name}\nmeasured: {fmt_value(v.value, 6)}\n"
-            f"limit: {v.limit}\nsource: {v.source or 'campaign criterion'}\n{v.message}"
-        )
+        w = worst(bad)
+        kinds = sorted({v.status for v in bad})
+        if len(group) > 1:
+            events = event_ranges([v.event for v in bad if v.event is not None])
+            head = f"{first.metric} {'/'.join(kinds)} in {len(bad)} of {len(group)} braking events ({events}); worst {w.value_text}"
+        else:
+            head = f"{first.metric} = {w.value_text}: {w.status_text}"
+        message = f"{head}, limit {first.limit_text}{source}"
+        if len(group) > 1 and w.reason:
+            message += f"; {w.reason}"
+        kind = "criterion" if kinds == ["fail"] else "+".join(kinds)
+        fail = ET.SubElement(case, "failure", {"type": kind, "message": message})
+        lines = [
+            f"run {run.id}: {run.label()}",
+            f"metric: {first.metric}",
+            f"limit: {first.limit_text}",
+            f"source: {first.source or 'campaign criterion'}",
+        ]
+        for v in bad[:MAX_LISTED_EVENTS]:
+            where = f"event {v.event}: " if v.event is not None else ""
+            lines.append(f"{where}measured: {v.value_text}: {v.status_text}")
+        if len(bad) > MAX_LISTED_EVENTS:
+            lines.append(f"... {len(bad) - MAX_LISTED_EVENTS} more events")
+        if run.error:
+            lines.append(f"run in error: {run.error}")
+        fail.text = "\n".join(lines)
 
 
 def junit_xml(results: CampaignResults, comparison: Comparison | None = None) -> bytes:
@@ -78,7 +115,7 @@ def junit_xml(results: CampaignResults, comparison: Comparison | None = None) ->
             for key in ("name", "file", "sha256", "vehicle"):
                 if results.campaign.get(key) is not None:
                     ET.SubElement(props, "property", {"name": f"campaign.{key}", "value": str(results.campaign[key])})
-        _run_cases(suite, f"{results.name}.{run.case}.{run.id}", run)
+        _run_cases(suite, f"{results.name}.{run.case}", run)
     if comparison is not None:
         suite = _suite(root, f"{results.name}.baseline")
         by_run: dict[str, list] = {}
@@ -87,7 +124,7 @@ def junit_xml(results: CampaignResults, comparison: Comparison | None = None) ->
         for run in results.runs:
             if run.label() in comparison.missing_in_baseline:
                 continue
-            case = _testcase(suite, f"{results.name}.baseline.{run.id}", f"{run.label()} against the baseline")
+            case = _testcase(suite, f"{results.name}.baseline", f"{run.label()} against the baseline")
             regs = by_run.get(run.id)
             if regs:
                 lines = [

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 
-from brakelab.criteria import STATUSES
+from brakelab.criteria import STATUSES, metric_unit
 from brakelab.io import files
 
 RESULTS_FORMAT = "brakelab-report-results"
@@ -52,10 +52,41 @@ class CriterionResult:
         """'stopping_distance_m', or 'event 3: stopping_distance_m' in a run of several stops."""
         return self.metric if self.event is None else f"event {self.event}: {self.metric}"
 
+    @property
+    def unit(self) -> str:
+        return metric_unit(self.metric)
+
+    @property
+    def limit_text(self) -> str:
+        """The limit with the metric's unit: '<= 10 m'."""
+        u = self.unit
+        if not u or self.limit.startswith("==") or self.limit.endswith(u):
+            return self.limit
+        return f"{self.limit} {u}"
+
+    @property
+    def value_text(self) -> str:
+        """The judged value with its uncertainty and unit: '4.75 +- 0.03 m'; 'unavailable' without one."""
+        if self.value is None:
+            return "unavailable"
+        pm = f" +- {fmt_value(self.std, 2)}" if self.std else ""
+        u = f" {self.unit}" if self.unit and not isinstance(self.value, bool) else ""
+        return f"{fmt_value(self.value)}{pm}{u}"
+
+    @property
+    def status_text(self) -> str:
+        """'pass', 'FAIL', 'marginal (counts as pass)', 'unavailable', with the reason if any."""
+        word = {"pass": "pass", "fail": "FAIL", "marginal": "MARGINAL", "unavailable": "UNAVAILABLE"}[self.status]
+        if self.status == "marginal":
+            word += f" (counts as {'pass' if self.passed else 'fail'})"
+        return f"{word}: {self.reason}" if self.reason else word
+
     def to_json(self) -> dict[str, Any]:
         return plain(
             {
                 "metric": self.metric,
+                "unit": self.unit,
+                "passed": self.passed,
                 "event": self.event,
                 "limit": self.limit,
                 "source": self.source,
@@ -100,6 +131,15 @@ class RunResult:
     def passed(self) -> bool:
         """Simulated, analysed, and every criterion passed."""
         return not self.in_error and not self.failed_criteria
+
+    @property
+    def status_word(self) -> str:
+        """'pass', 'FAIL', 'ERROR' (not run, log damaged or not analysable) or 'no criteria'."""
+        if self.in_error:
+            return "ERROR"
+        if not self.verdicts:
+            return "no criteria"
+        return "pass" if self.passed else "FAIL"
 
     @property
     def key(self) -> str:
@@ -147,7 +187,10 @@ class RunResult:
             scenario=data.get("scenario") or {},
             metrics=data.get("metrics") or {},
             events=data.get("events") or [],
-            verdicts=[CriterionResult(**v) for v in data.get("verdicts") or []],
+            verdicts=[
+                CriterionResult(**{k: v for k, v in c.items() if k in CriterionResult.__dataclass_fields__})
+                for c in data.get("verdicts") or []
+            ],
             warnings=data.get("warnings") or [],
         )
 
@@ -177,6 +220,20 @@ class CampaignResults:
         """Runs that did not simulate or analyse, or failed a criterion."""
         return [r for r in self.runs if not r.passed]
 
+    @property
+    def has_criteria(self) -> bool:
+        return any(r.verdicts for r in self.runs)
+
+    @property
+    def overall(self) -> str:
+        """'PASS', 'FAIL', 'ERROR' (a run in error) or 'NO CRITERIA' (nothing judged, nothing in error).
+        Regressions against a baseline are the caller's to add."""
+        if any(r.in_error for r in self.runs):
+            return "ERROR"
+        if not self.has_criteria:
+            return "NO CRITERIA"
+        return "FAIL" if self.failed_runs else "PASS"
+
     def to_json(self) -> dict[str, Any]:
         return {
             "format": RESULTS_FORMAT,
@@ -187,6 +244,7 @@ class CampaignResults:
                 "runs": len(self.runs),
                 "runs_in_error": sum(r.in_error for r in self.runs),
                 "runs_passed": sum(r.passed for r in self.runs),
+                "overall": self.overall,
                 "criteria": self.verdict_counts,
             },
             "runs": [r.to_json() for r in self.runs],
@@ -201,6 +259,31 @@ class CampaignResults:
         )
 
 
+def worst(verdicts: list[CriterionResult]) -> CriterionResult:
+    """The verdict furthest on the wrong side of its limit (unavailable first, then fail,
+    then marginal; among numbers the largest excess)."""
+    rank = {"unavailable": 0, "fail": 1, "marginal": 2, "pass": 3}
+
+    def excess(v: CriterionResult) -> float:
+        if not isinstance(v.value, (int, float)) or isinstance(v.value, bool):
+            return 0.0
+        try:
+            op, num = v.limit.split()[0], float(v.limit.split()[1])
+        except (IndexError, ValueError):
+            return 0.0
+        return float(v.value) - num if op == "<=" else num - float(v.value) if op == ">=" else 0.0
+
+    return min(verdicts, key=lambda v: (rank[v.status], -excess(v)))
+
+
+def criterion_groups(run: RunResult) -> list[list[CriterionResult]]:
+    """The run's verdicts grouped per criterion (all events of a metric together), in order."""
+    groups: dict[tuple[str, str], list[CriterionResult]] = {}
+    for v in run.verdicts:
+        groups.setdefault((v.metric, v.limit), []).append(v)
+    return list(groups.values())
+
+
 def event_metric_names(runs: list[RunResult]) -> list[str]:
     """Names of the scalar event metrics of the runs (lists such as the lock-up order left
     out), in first-seen order."""
@@ -210,10 +293,15 @@ def event_metric_names(runs: list[RunResult]) -> list[str]:
 
 
 def results_csv(results: CampaignResults) -> bytes:
-    """One row per run and braking event: run columns, parameters, then event metrics."""
+    """One row per run and braking event: run columns, parameters, the verdict of each
+    criterion (``status:<metric>`` pass/fail/marginal/unavailable, ``reason:<metric>``), then
+    the event metrics (``<metric>_std`` beside a metric when the analysis gives one)."""
     params = list(dict.fromkeys(k for r in results.runs for k in r.parameters))
     metrics = event_metric_names(results.runs)
-    head = ["run_id", "case", *[f"param:{p}" for p in params], "seed", "status", "passed", "failed_criteria", "event"]
+    judged = list(dict.fromkeys(v.metric for r in results.runs for v in r.verdicts))
+    head = ["run_id", "case", *[f"param:{p}" for p in params], "seed", "status", "verdict", "passed", "failed_criteria",
+            "error", "event"]
+    head += [c for m in judged for c in (f"status:{m}", f"reason:{m}")]
     buf = io.StringIO()
     writer = csv.writer(buf, lineterminator="\n")
     writer.writerow(head + metrics)
@@ -224,11 +312,15 @@ def results_csv(results: CampaignResults) -> bytes:
             *[_csv(run.parameters.get(p)) for p in params],
             _csv(run.seed),
             run.status,
+            run.status_word,
             _csv(run.passed),
             ";".join(v.name for v in run.failed_criteria),
+            run.error or "",
         ]
         for i, event in enumerate(run.events or [{}]):
-            writer.writerow(base + [i if run.events else ""] + [_csv(event.get(m)) for m in metrics])
+            verdicts = {v.metric: v for v in run.verdicts if v.event in (None, i)}
+            cells = [c for m in judged for c in ((verdicts[m].status, verdicts[m].reason) if m in verdicts else ("", ""))]
+            writer.writerow(base + [i if run.events else ""] + cells + [_csv(event.get(m)) for m in metrics])
     return buf.getvalue().encode()
 
 

@@ -61,3 +61,47 @@ def group_stats(points: dict[float, list]) -> GroupStats:
         ci_low=col(lambda x, s: s.ci_low),
         ci_high=col(lambda x, s: s.ci_high),
     )
+
+
+def wilson_interval(failures: int, n: int, confidence: float = CONFIDENCE) -> tuple[float, float]:
+    """Wilson score interval of a binomial proportion (``failures`` of ``n``), e.g. P(fail);
+    (0, 1) when n is 0. Unlike the normal approximation it stays inside [0, 1] and is not
+    empty at 0 or n failures."""
+    if n <= 0:
+        return 0.0, 1.0
+    z = float(stats.norm.ppf(0.5 + confidence / 2))
+    p = failures / n
+    denom = 1.0 + z * z / n
+    centre = (p + z * z / (2 * n)) / denom
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
+    return max(0.0, centre - half), min(1.0, centre + half)
+
+
+def ecdf(values) -> tuple[np.ndarray, np.ndarray]:
+    """Sorted finite values and their empirical cumulative probabilities (i / n)."""
+    x = np.sort(np.asarray([v for v in values if v is not None and not isinstance(v, bool)], dtype=float))
+    x = x[np.isfinite(x)]
+    return x, np.arange(1, x.size + 1) / max(x.size, 1)
+
+
+@dataclass(frozen=True)
+class RankEffect:
+    """How strongly a spread parameter drives a metric: Spearman's rank correlation."""
+
+    parameter: str
+    metric: str
+    n: int
+    rho: float  # in [-1, 1]; NaN when a side is constant
+    p_value: float
+
+
+def rank_effect(parameter: str, metric: str, x, y) -> RankEffect:
+    """Spearman's rho between paired finite values of ``x`` and ``y``."""
+    a = np.asarray(x, dtype=float)
+    b = np.asarray(y, dtype=float)
+    keep = np.isfinite(a) & np.isfinite(b)
+    a, b = a[keep], b[keep]
+    if a.size < 3 or np.ptp(a) == 0 or np.ptp(b) == 0:
+        return RankEffect(parameter, metric, int(a.size), math.nan, math.nan)
+    res = stats.spearmanr(a, b)
+    return RankEffect(parameter, metric, int(a.size), float(res.statistic), float(res.pvalue))
