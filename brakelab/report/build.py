@@ -19,10 +19,9 @@ from brakelab.campaign.executors import InProcessExecutor
 from brakelab.errors import BrakelabInputError, did_you_mean
 from brakelab.io.manifest import MANIFEST_NAME, read_manifest
 from brakelab.report import runs as run_data
-from brakelab.report import views
+from brakelab.report import questions, views
 from brakelab.report.baseline import REPORT_DIR, RESULTS_NAME, Comparison, Tolerances, compare, read_baseline
 from brakelab.io.files import write_files
-from brakelab.plotting import render
 from brakelab.report.html import FigureEntry, ReportPage, RunView, report_html
 from brakelab.report.junit import junit_xml
 from brakelab.report.markdown import KEY_METRICS, summary_markdown
@@ -37,6 +36,7 @@ FILE_NAMES = {
     "junit": "junit.xml",
 }
 MAX_DEFAULT_RUN_VIEWS = 6  # failing runs drawn without --runs (each view costs about 1.5 s)
+MAX_RUN_VIEWS = 20  # run views in all: asked for, failing, extreme (the page stays small at 10,000 runs)
 
 
 def github_summary_path(ci: bool = False) -> str | None:
@@ -82,12 +82,14 @@ class ReportOutcome:
 
 
 def _select_views(results: CampaignResults, runs: str | Iterable[str] | None) -> tuple[list[tuple[str, str]], int]:
-    """(run id, why) to draw, and how many failing runs were left out over the default limit."""
+    """(run id, why) to draw, at most :data:`MAX_RUN_VIEWS`: the runs asked for, then the
+    failing ones (at most :data:`MAX_DEFAULT_RUN_VIEWS` of them), then the extreme ones; and
+    how many failing or asked-for runs were left out."""
     ids = [r.id for r in results.runs]
-    if runs == "all" or (not isinstance(runs, str) and runs is not None and list(runs) == ["all"]):
-        return [(r.id, "asked for (--runs all)") for r in results.runs], 0
     asked: list[str] = []
-    if runs:
+    if runs == "all" or (not isinstance(runs, str) and runs is not None and list(runs) == ["all"]):
+        asked = ids
+    elif runs:
         asked = [x.strip() for x in (runs.split(",") if isinstance(runs, str) else runs) if x.strip()]
         for rid in asked:
             if rid not in ids:
@@ -97,17 +99,19 @@ def _select_views(results: CampaignResults, runs: str | Iterable[str] | None) ->
                     found=rid,
                     suggestion=did_you_mean(rid, ids) or "run ids are listed in results.csv",
                 )
-    chosen: dict[str, str] = {}
-    failing = [r.id for r in results.runs if not r.passed]
-    omitted = max(0, len(failing) - MAX_DEFAULT_RUN_VIEWS)
-    for rid in failing[:MAX_DEFAULT_RUN_VIEWS]:
-        chosen[rid] = "failed a criterion or did not run"
-    for rid, why in views.sweep_extremes(results):
-        chosen.setdefault(rid, why)
+    chosen: dict[str, list[str]] = {}
     for rid in asked:
-        chosen[rid] = "asked for (--runs)" if rid not in chosen else chosen[rid] + "; asked for (--runs)"
+        chosen.setdefault(rid, ["asked for (--runs)"])
+    failing = [r.id for r in results.runs if not r.passed]
+    for rid in failing[:MAX_DEFAULT_RUN_VIEWS]:
+        chosen.setdefault(rid, []).insert(0, "failed a criterion or in error")
+    for rid, why in views.extreme_runs(results):
+        if rid in chosen or len(chosen) < MAX_RUN_VIEWS:
+            chosen.setdefault(rid, []).append(why)
+    left_out = len({*asked, *failing} - set(list(chosen)[:MAX_RUN_VIEWS]))
     order = {rid: i for i, rid in enumerate(ids)}
-    return sorted(chosen.items(), key=lambda kv: order[kv[0]]), omitted
+    picked = sorted(list(chosen.items())[:MAX_RUN_VIEWS], key=lambda kv: order[kv[0]])
+    return [(rid, "; ".join(why)) for rid, why in picked], left_out
 
 
 def write_report(
@@ -147,10 +151,15 @@ def write_report(
     by_id = {d.result.id: d for d in loaded}
 
     files: dict[str, bytes] = {}
-    md = summary_markdown(results, comparison)
+    answer = questions.answer(results, loaded)
+    md = summary_markdown(results, comparison, answer.markdown() if answer else None)
     repeats = views.repeat_rows(results)
     if "json" in fmts:
-        extra = {"repeats": repeats, "baseline": comparison.to_json() if comparison else None}
+        extra = {
+            "answer": answer.to_json() if answer else None,
+            "repeats": repeats,
+            "baseline": comparison.to_json() if comparison else None,
+        }
         files[FILE_NAMES["json"]] = results_json(results, extra)
     if "csv" in fmts:
         files[FILE_NAMES["csv"]] = results_csv(results)
@@ -161,9 +170,10 @@ def write_report(
     if "html" in fmts:
         number = 0
         campaign_figs = []
-        for caption, anchor, fig in views.campaign_figures(results, loaded):
+        drawn_runs = [by_id[rid] for rid, _ in selected]
+        for caption, anchor, fig in views.campaign_figures(results, loaded, answer, drawn_runs):
             number += 1
-            campaign_figs.append(FigureEntry(number, caption, render(fig, "png"), anchor))
+            campaign_figs.append(FigureEntry(number, caption, views.report_png(fig), anchor))
         run_views = []
         drawn = executor.map(views.rendered_run_figures, [by_id[rid] for rid, _ in selected])
         for (rid, why), figures in zip(selected, drawn):
@@ -172,7 +182,7 @@ def write_report(
                 number += 1
                 view.figures.append(FigureEntry(number, caption, png, anchor))
             run_views.append(view)
-        page = ReportPage(results, comparison, campaign_figs, repeats, run_views, omitted)
+        page = ReportPage(results, comparison, campaign_figs, repeats, run_views, omitted, answer=answer)
         files[FILE_NAMES["html"]] = report_html(page, KEY_METRICS)
 
     written = write_files(out / REPORT_DIR, files, overwrite=True)

@@ -34,7 +34,7 @@ class SweepPlot:
 
 
 def sweep_figure(p: SweepPlot, title: str) -> Figure:
-    """Mean over repeats with 95 % confidence intervals, against the swept parameter."""
+    """Mean over repeats with 95 % confidence intervals (none over single runs), against the swept parameter."""
     with style():
         fig = new_figure(7.0, 2.2 + 2.0 * len(p.metrics))
         axes = fig.subplots(len(p.metrics), 1, sharex=True, squeeze=False)[:, 0]
@@ -44,10 +44,11 @@ def sweep_figure(p: SweepPlot, title: str) -> Figure:
                 if s is None or not len(s.x):
                     continue
                 c, ls = COLOURS[i % len(COLOURS)], DASHES[(i // len(COLOURS)) % len(DASHES)]
+                many = bool(np.any(s.n > 1))  # an interval only over repeats, never over one run
                 ax.errorbar(
                     s.x,
                     s.mean,
-                    yerr=[s.mean - s.ci_low, s.ci_high - s.mean],
+                    yerr=[s.mean - s.ci_low, s.ci_high - s.mean] if many else None,
                     color=c,
                     ls=ls,
                     marker="o",
@@ -70,81 +71,6 @@ def sweep_figure(p: SweepPlot, title: str) -> Figure:
         handles, labels = axes[0].get_legend_handles_labels()
         if handles:
             fig.legend(handles, labels, loc="outside lower center", ncols=2, fontsize=7)
-    return fig
-
-
-@dataclass(frozen=True)
-class BarPlot:
-    """Grouped bars: one bar per category (strategy) in each group."""
-
-    metric: str
-    categories: tuple[str, ...]
-    groups: tuple[str, ...]  # tick labels: the values of ``group_by``, one per line
-    group_by: tuple[str, ...]
-    mean: np.ndarray  # (groups, categories), NaN where no run
-    ci_half: np.ndarray  # half width of the 95 % interval (0 with one run)
-
-
-def bar_figure(plots: list[BarPlot], title: str) -> Figure:
-    with style():
-        fig = new_figure(7.0, 1.4 + 2.6 * len(plots))
-        axes = fig.subplots(len(plots), 1, squeeze=False)[:, 0]
-        for ax, p in zip(axes, plots):
-            n = len(p.categories)
-            width = 0.8 / n
-            x = np.arange(len(p.groups))
-            for k, cat in enumerate(p.categories):
-                ax.bar(
-                    x + (k - (n - 1) / 2) * width,
-                    p.mean[:, k],
-                    width,
-                    yerr=p.ci_half[:, k],
-                    capsize=2,
-                    color=COLOURS[k % len(COLOURS)],
-                    label=cat,
-                    hatch=("", "//", "..", "xx")[k % 4],
-                    edgecolor="white",
-                    linewidth=0.4,
-                )
-            ax.set_xticks(x, p.groups, fontsize=7)
-            ax.set_ylabel(axis_label(p.metric))
-            ax.set_title(p.metric, fontsize=9, loc="left")
-            ax.grid(axis="x", visible=False)
-            if p.group_by:
-                ax.set_xlabel(" / ".join(p.group_by), fontsize=8)
-        fig.suptitle(title)
-        handles, labels = axes[0].get_legend_handles_labels()
-        fig.legend(handles, labels, loc="outside lower center", ncols=min(len(labels), 4))
-    return fig
-
-
-@dataclass(frozen=True)
-class FadeSeries:
-    label: str
-    stop: np.ndarray  # 1, 2, ...
-    values: dict[str, np.ndarray]  # metric -> per stop
-
-
-def fade_figure(series: list[FadeSeries], metrics: tuple[str, ...], title: str) -> Figure:
-    with style():
-        fig = new_figure(7.0, 1.6 + 2.1 * len(metrics))
-        axes = fig.subplots(len(metrics), 1, sharex=True, squeeze=False)[:, 0]
-        for ax, metric in zip(axes, metrics):
-            for i, s in enumerate(series):
-                if metric in s.values:
-                    ax.plot(
-                        s.stop,
-                        s.values[metric],
-                        color=COLOURS[i % len(COLOURS)],
-                        ls=DASHES[i % len(DASHES)],
-                        marker=".",
-                        label=s.label,
-                    )
-            ax.set_ylabel(axis_label(metric))
-            ax.set_title(metric, fontsize=9, loc="left")
-        axes[-1].set_xlabel("stop number [-]")
-        axes[0].legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7)
-        fig.suptitle(title)
     return fig
 
 

@@ -1,9 +1,9 @@
 """What the report shows: which figures, built from which data.
 
-Campaign view: metrics against each swept parameter (mean and 95 % interval over repeats,
-one line per combination of the other parameters; the ideal balance of eq. 2.16 marked on a
-balance sweep), regenerated energy per strategy, metrics over repeated stops, and the table
-of repeats. Run view: time series, friction against slip, energy flow.
+Campaign view: the answer to the campaign's question (:mod:`brakelab.report.questions`), the
+drawn runs overlaid on the trigger, metrics against a swept parameter for rule checks, the
+design check, and the table of repeats. Run view: time series, friction against slip,
+energy flow.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ from brakelab.design import diagrams
 from brakelab.design import plots as design_plots
 from brakelab.physics import closed_form as cf
 from brakelab.physics import tyre
-from brakelab.report import plots
+from brakelab.report import plots, questions
 from brakelab.plotting import render
 from brakelab.report.results import CampaignResults, RunResult, param_text, plain
 from brakelab.report.runs import RunData
@@ -27,8 +27,6 @@ from brakelab.report.stats import group_stats, summarise
 from brakelab.units import kmh_to_mps
 
 SWEEP_METRICS = ("stopping_distance_m", "braking_efficiency", "mean_decel_mps2")
-STRATEGY_METRICS = ("regen_share", "energy_regen_j")
-FADE_METRICS = ("mean_decel_mps2", "max_disc_temp_c", "stopping_distance_m")
 REPEAT_METRICS = (
     "stopping_distance_m",
     "mean_decel_mps2",
@@ -38,7 +36,6 @@ REPEAT_METRICS = (
     "regen_share",
     "mu_peak_est",
 )
-MIN_FADE_STOPS = 3
 SLIP_MIN_SPEED_MPS = 3.0  # slip points are drawn only faster than this (slip is ill-defined near standstill)
 SLIP_LINE_MIN_SPEED_MPS = 0.5  # the estimated slip's line stops below this (the car has stopped)
 
@@ -116,95 +113,27 @@ def sweep_plots(results: CampaignResults, loaded: list[RunData]) -> list[plots.S
     return out
 
 
-def strategy_plots(results: CampaignResults) -> list[plots.BarPlot]:
-    """Bars per blending strategy when the campaign compares strategies."""
-    done = [r for r in results.runs if r.status == "done" and r.metrics]
-    strategies = list(dict.fromkeys(str(r.scenario.get("strategy")) for r in done if r.scenario.get("strategy")))
-    if len(strategies) < 2:
-        return []
-    others = _swept(done)
-
-    def tick(r: RunResult) -> str:
-        return "\n".join(param_text(r.parameters.get(k)) for k in others) or "all runs"
-
-    groups = list(dict.fromkeys(tick(r) for r in done))
-    out = []
-    for metric in STRATEGY_METRICS:
-        if not any(_is_number(r.metrics.get(metric)) for r in done):
-            continue
-        mean = np.full((len(groups), len(strategies)), np.nan)
-        half = np.zeros_like(mean)
-        for gi, g in enumerate(groups):
-            for si, s in enumerate(strategies):
-                vals = [r.metrics.get(metric) for r in done if str(r.scenario.get("strategy")) == s and tick(r) == g]
-                summary = summarise(vals)
-                if summary is not None:
-                    mean[gi, si] = summary.mean
-                    half[gi, si] = summary.ci_high - summary.mean
-        out.append(plots.BarPlot(metric, tuple(strategies), tuple(groups), tuple(others), mean, half))
-    return out
-
-
-def _event_window_max(d: RunData, key: str, t0: float, t1: float) -> float | None:
-    sig = d.log.truth.get(key) if d.log is not None else None
-    if sig is None or not len(sig.t_s):
-        return None
-    m = (sig.t_s >= t0) & (sig.t_s <= t1)
-    return float(np.max(sig.values[m])) if m.any() else None
-
-
-def fade_series(loaded: list[RunData]) -> list[plots.FadeSeries]:
-    """Per-stop metrics of runs with repeated stops (disc temperature from truth when the
-    analysis gives none)."""
-    out = []
-    for d in loaded:
-        r = d.result
-        if len(r.events) < MIN_FADE_STOPS:
-            continue
-        values: dict[str, np.ndarray] = {}
-        for m in FADE_METRICS:
-            col = [e.get(m) for e in r.events]
-            if any(_is_number(v) for v in col):
-                values[m] = np.array([v if _is_number(v) else np.nan for v in col], dtype=float)
-        if "max_disc_temp_c" not in values:
-            temps = [_event_window_max(d, "/truth/wheels.disc_temp_c", *w) for w in event_windows(d)]
-            if any(t is not None for t in temps):
-                values["max_disc_temp_c"] = np.array([np.nan if t is None else t for t in temps], dtype=float)
-        if values:
-            n = max(len(v) for v in values.values())
-            out.append(plots.FadeSeries(r.label(), np.arange(1, n + 1), values))
-    return out
-
-
-def campaign_figures(results: CampaignResults, loaded: list[RunData]) -> Iterator[tuple[str, str, Figure]]:
-    """(caption, anchor, figure) of the campaign view, in order."""
-    for i, p in enumerate(sweep_plots(results, loaded)):
-        per = f", one line per {' and '.join(p.group_by)}" if p.group_by else ""
-        caption = (
-            f"Case {p.case}: {', '.join(p.metrics)} against {p.x_name}; mean over repeats with 95 % "
-            f"confidence intervals{per}."
-        )
-        if p.reference_lines:
-            caption += " Dotted: the ideal balance of eq. 2.16 at the surface's peak friction."
-        yield caption, f"sweep-{i}", plots.sweep_figure(p, f"Case {p.case}: metrics against {p.x_name}")
-    bars = strategy_plots(results)
-    if bars:
-        yield (
-            "Regenerated energy and its share of the braking energy per blending strategy, mean over the runs "
-            "of each group with 95 % intervals.",
-            "strategies",
-            plots.bar_figure(bars, "Regeneration per blending strategy"),
-        )
+def campaign_figures(
+    results: CampaignResults, loaded: list[RunData], answer: questions.Answer | None = None,
+    drawn: list[RunData] | None = None,
+) -> Iterator[tuple[str, str, Figure]]:
+    """(caption, anchor, figure) of the campaign view, in order: the answer to the campaign's
+    question first (:mod:`brakelab.report.questions`), then the drawn runs overlaid on the
+    trigger, the metrics against a swept parameter (rule checks only: the other views draw
+    their own), and the design check."""
+    if answer is not None:
+        yield from answer.figures
+    yield from questions.overlay_figure(drawn or [])
+    if answer is None or answer.view == "rule_check":
+        for i, p in enumerate(sweep_plots(results, loaded)):
+            per = f", one line per {' and '.join(p.group_by)}" if p.group_by else ""
+            many = any(bool(np.any(s.n > 1)) for g in p.groups.values() for s in g.values())
+            stat = "mean over repeats with 95 % confidence intervals" if many else "single runs (no interval)"
+            caption = f"Case {p.case}: {', '.join(p.metrics)} against {p.x_name}; {stat}{per}."
+            if p.reference_lines:
+                caption += " Dotted: the ideal balance of eq. 2.16 at the surface's peak friction."
+            yield caption, f"sweep-{i}", plots.sweep_figure(p, f"Case {p.case}: metrics against {p.x_name}")
     yield from design_figures(results, loaded)
-    fade = fade_series(loaded)
-    if fade:
-        metrics = tuple(dict.fromkeys(m for s in fade for m in s.values))
-        yield (
-            "Metrics of each stop of the runs with repeated stops (brake fade); the disc temperature is the hottest "
-            "disc during the stop (simulator truth: a car logs no disc temperature).",
-            "fade",
-            plots.fade_figure(fade, metrics, "Repeated stops"),
-        )
 
 
 def design_figures(results: CampaignResults, loaded: list[RunData]) -> Iterator[tuple[str, str, Figure]]:
@@ -214,13 +143,14 @@ def design_figures(results: CampaignResults, loaded: list[RunData]) -> Iterator[
     if first is None or not names:
         return
     surfaces = {tyre.resolve_surface(n).name: tyre.resolve_surface(n) for n in names}
-    mus = tuple(sorted({round(tyre.burckhardt_peak(s.c1, s.c2, s.c3)[1], 3) for s in surfaces.values()}))
+    mu_of = {name: round(tyre.burckhardt_peak(s.c1, s.c2, s.c3)[1], 3) for name, s in surfaces.items()}
+    mus = tuple(sorted(set(mu_of.values())))
     speed_kmh = max(float(r.scenario.get("initial_speed_kmh", 0.0)) for r in results.runs if r.scenario)
     veh = first.vehicle
     fd = diagrams.force_diagram(veh, mus, kmh_to_mps(speed_kmh))
     yield (
         f"Design check (seed Fig. 2.3, eq. 2.14): lock-up boundaries at the peak friction of this campaign's "
-        f"surfaces ({', '.join(surfaces)}: mu {', '.join(f'{m:g}' for m in mus)}) and the installed distribution of "
+        f"surfaces ({', '.join(f'{name} mu {mu:g}' for name, mu in mu_of.items())}) and the installed distribution of "
         f"the vehicle of run {first.result.id} (balance {veh.brakes.balance_front:g}), with the regen limit at "
         f"{speed_kmh:g} km/h.",
         "design-forces",
@@ -260,22 +190,20 @@ def repeat_rows(results: CampaignResults) -> list[dict[str, Any]]:
     return rows
 
 
-def sweep_extremes(results: CampaignResults) -> list[tuple[str, str]]:
-    """Per case with more than one run: the runs with the shortest and the longest stopping
-    distance (the ends of what the sweep spans)."""
-    out = []
+def extreme_runs(results: CampaignResults) -> list[tuple[str, str]]:
+    """Per case with more than one run: the runs at the ends of what the case spans, for each
+    judged metric (else the stopping distance): (run id, why), in case order."""
+    out: list[tuple[str, str]] = []
     for case, runs in _cases(results).items():
-        scored = [
-            (r.metrics["stopping_distance_m"], i, r)
-            for i, r in enumerate(runs)
-            if _is_number(r.metrics.get("stopping_distance_m"))
-        ]
-        if len(runs) < 2 or len(scored) < 2:
-            continue
-        lo, hi = min(scored)[2], max(scored)[2]
-        out.append((lo.id, f"shortest stopping distance of case {case}"))
-        if hi.id != lo.id:
-            out.append((hi.id, f"longest stopping distance of case {case}"))
+        judged = list(dict.fromkeys(v.metric for r in runs for v in r.verdicts)) or ["stopping_distance_m"]
+        for m in judged:
+            scored = [(r.metrics[m], i, r) for i, r in enumerate(runs) if _is_number(r.metrics.get(m))]
+            if len(runs) < 2 or len(scored) < 2:
+                continue
+            lo, hi = min(scored)[2], max(scored)[2]
+            out.append((lo.id, f"lowest {m} of case {case}"))
+            if hi.id != lo.id:
+                out.append((hi.id, f"highest {m} of case {case}"))
     return out
 
 
@@ -523,6 +451,24 @@ def run_figures(d: RunData) -> Iterator[tuple[str, str, Figure]]:
         )
 
 
+PNG_COLOURS = 64  # palette of the report's PNGs: line plots need few; a quarter of the bytes of RGBA
+
+
+def report_png(fig: Figure) -> bytes:
+    """The figure as a palette PNG (quantised to :data:`PNG_COLOURS` colours, no dithering,
+    deterministic): about a quarter of the size of the RGBA PNG, so that 20 run views and the
+    campaign figures keep report.html under 5 MB."""
+    import io  # noqa: PLC0415
+
+    from PIL import Image  # noqa: PLC0415 (matplotlib's own dependency)
+
+    image = Image.open(io.BytesIO(render(fig, "png"))).convert("RGB")
+    quantised = image.quantize(colors=PNG_COLOURS, method=Image.Quantize.FASTOCTREE, dither=Image.Dither.NONE)
+    out = io.BytesIO()
+    quantised.save(out, "PNG", compress_level=9)
+    return out.getvalue()
+
+
 def rendered_run_figures(d: RunData) -> list[tuple[str, str, bytes]]:
     """(caption, anchor, PNG) of one run's view (a picklable job for an executor)."""
-    return [(caption, anchor, render(fig, "png")) for caption, anchor, fig in run_figures(d)]
+    return [(caption, anchor, report_png(fig)) for caption, anchor, fig in run_figures(d)]
