@@ -18,6 +18,15 @@ defaults:
   manoeuvre: demand
   strategy: friction
   demand_profile: [{t_s: 0, value: 0}, {t_s: 1.5, value: 20}]
+report:
+  view: sweep
+  question: >
+    Which front brake balance gives the highest braking efficiency (peak deceleration over
+    mu g) on each surface, and which axle locks first on either side of it, against the
+    design tool's ideal balance (eq. 2.16) and first-axle prediction (eq. 2.17)?
+  x: brakes.balance_front
+  y: [efficiency_peak, first_axle_locked]
+  group: [surface]
 cases:
   - name: balance
     sweep:

@@ -19,6 +19,13 @@ defaults:
   manoeuvre: demand
   strategy: friction
   max_duration_s: 1200
+report:
+  view: fade
+  question: >
+    Does each stop keep 80 % of the cold stop's deceleration, when do the pads start to fade,
+    and how hot do the discs get?
+  y: [mean_decel_mps2]
+  limit_c: 800  # assumption: a steel FS disc is not meant for more than about 800 degC
 cases:
   - name: half_g_cool_5s
     initial_speed_kmh: 70

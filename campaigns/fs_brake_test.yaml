@@ -13,6 +13,9 @@ defaults:
   initial_speed_kmh: 40
 criteria:
   all_wheels_locked: {equals: true, source: "FSAE IN.14.3"}
+report:
+  view: rule_check
+  question: Do all four wheels lock at the inspection brake test (FSAE IN.14.3), with and without the driver?
 cases:
   - name: with_driver
     sweep:

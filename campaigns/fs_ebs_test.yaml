@@ -14,6 +14,11 @@ defaults:
   initial_speed_kmh: 40
 criteria:
   reaction_time_s: {max: 0.2, source: "FSAE DT.3.2.5"}
+report:
+  view: rule_check
+  question: >
+    Does the EBS meet every clause of FSAE DT.3.2.5 and the 10 m inspection limit, and with
+    what margin?
 cases:
   - name: dry
     surface: dry

@@ -6,6 +6,9 @@ description: >
   track with ABS on a 15 m/s^2 demand (more than the tyres can give, so ABS must act).
 vehicle: fenice
 seed: 1
+report:
+  view: rule_check
+  question: Do the four short stops meet their criteria, and by what margin?
 cases:
   - name: ebs_dry
     manoeuvre: ebs

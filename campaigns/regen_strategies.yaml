@@ -13,6 +13,14 @@ defaults:
   manoeuvre: demand
 criteria:
   rear_locked: {equals: false, source: "stability: a locked rear axle is unstable"}
+report:
+  view: comparison
+  question: >
+    How much energy does each blending strategy recover (kJ, Wh) and what share of the
+    braking energy is that, at the deceleration it actually reaches?
+  x: strategy
+  y: [energy_regen_kj, regen_share]
+  group: [initial_speed_kmh]
 cases:
   - name: friction
     strategy: friction

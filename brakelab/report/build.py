@@ -20,6 +20,7 @@ from brakelab.errors import BrakelabInputError, did_you_mean
 from brakelab.io.manifest import MANIFEST_NAME, read_manifest
 from brakelab.report import runs as run_data
 from brakelab.report import questions, views
+from brakelab.report.runs import RunData
 from brakelab.report.baseline import REPORT_DIR, RESULTS_NAME, Comparison, Tolerances, compare, read_baseline
 from brakelab.io.files import write_files
 from brakelab.report.html import FigureEntry, ReportPage, RunView, report_html
@@ -114,6 +115,64 @@ def _select_views(results: CampaignResults, runs: str | Iterable[str] | None) ->
     return [(rid, "; ".join(why)) for rid, why in picked], left_out
 
 
+def compose_report(
+    results: CampaignResults,
+    loaded: list[RunData],
+    comparison: Comparison | None,
+    formats: tuple[str, ...] = FORMATS,
+    runs: str | Iterable[str] | None = None,
+    executor: cf.Executor | None = None,
+) -> tuple[dict[str, bytes], str]:
+    """The report's files (name -> bytes) and the Markdown summary, from the results.
+
+    ``loaded`` holds the runs with what their views draw from (log, vehicle, analysis); it may
+    hold only some runs (e.g. those whose log was kept): a run without one gets no overlay line
+    and its run view says what it has. Only the selected run views (at most
+    :data:`MAX_RUN_VIEWS`) need a log.
+    """
+    executor = executor or InProcessExecutor()
+    selected, omitted = _select_views(results, runs)
+    by_id = {r.id: RunData(r) for r in results.runs}
+    by_id.update({d.result.id: d for d in loaded})
+
+    files: dict[str, bytes] = {}
+    answer = questions.answer(results, loaded)
+    md = summary_markdown(results, comparison, answer.markdown() if answer else None)
+    repeats = views.repeat_rows(results)
+    if "json" in formats:
+        extra = {
+            "answer": answer.to_json() if answer else None,
+            "repeats": repeats,
+            "baseline": comparison.to_json() if comparison else None,
+        }
+        files[FILE_NAMES["json"]] = results_json(results, extra)
+    if "csv" in formats:
+        files[FILE_NAMES["csv"]] = results_csv(results)
+    if "md" in formats:
+        files[FILE_NAMES["md"]] = md.encode()
+    if "junit" in formats:
+        files[FILE_NAMES["junit"]] = junit_xml(results, comparison)
+    if "html" in formats:
+        number = 0
+        campaign_figs = []
+        drawn_runs = [by_id[rid] for rid, _ in selected]
+        for caption, anchor, fig in views.campaign_figures(results, loaded, answer, drawn_runs):
+            number += 1
+            campaign_figs.append(FigureEntry(number, caption, views.report_png(fig), anchor))
+        run_views = []
+        drawn = executor.map(views.rendered_run_figures, [by_id[rid] for rid, _ in selected])
+        for (rid, why), figures in zip(selected, drawn):
+            view = RunView(by_id[rid].result, why)
+            for caption, anchor, png in figures:
+                number += 1
+                view.figures.append(FigureEntry(number, caption, png, anchor))
+            run_views.append(view)
+        page = ReportPage(results, comparison, campaign_figs, repeats, run_views, omitted, answer=answer)
+        files[FILE_NAMES["html"]] = report_html(page, KEY_METRICS)
+
+    return files, md
+
+
 def write_report(
     out_dir: str | Path,
     baseline: str | Path | CampaignResults | None = None,
@@ -147,44 +206,7 @@ def write_report(
         campaign=manifest.get("campaign", {}), brakelab_version=__version__, runs=[d.result for d in loaded]
     )
     comparison = compare(results, base, tolerances) if base is not None else None
-    selected, omitted = _select_views(results, runs)
-    by_id = {d.result.id: d for d in loaded}
-
-    files: dict[str, bytes] = {}
-    answer = questions.answer(results, loaded)
-    md = summary_markdown(results, comparison, answer.markdown() if answer else None)
-    repeats = views.repeat_rows(results)
-    if "json" in fmts:
-        extra = {
-            "answer": answer.to_json() if answer else None,
-            "repeats": repeats,
-            "baseline": comparison.to_json() if comparison else None,
-        }
-        files[FILE_NAMES["json"]] = results_json(results, extra)
-    if "csv" in fmts:
-        files[FILE_NAMES["csv"]] = results_csv(results)
-    if "md" in fmts:
-        files[FILE_NAMES["md"]] = md.encode()
-    if "junit" in fmts:
-        files[FILE_NAMES["junit"]] = junit_xml(results, comparison)
-    if "html" in fmts:
-        number = 0
-        campaign_figs = []
-        drawn_runs = [by_id[rid] for rid, _ in selected]
-        for caption, anchor, fig in views.campaign_figures(results, loaded, answer, drawn_runs):
-            number += 1
-            campaign_figs.append(FigureEntry(number, caption, views.report_png(fig), anchor))
-        run_views = []
-        drawn = executor.map(views.rendered_run_figures, [by_id[rid] for rid, _ in selected])
-        for (rid, why), figures in zip(selected, drawn):
-            view = RunView(by_id[rid].result, why)
-            for caption, anchor, png in figures:
-                number += 1
-                view.figures.append(FigureEntry(number, caption, png, anchor))
-            run_views.append(view)
-        page = ReportPage(results, comparison, campaign_figs, repeats, run_views, omitted, answer=answer)
-        files[FILE_NAMES["html"]] = report_html(page, KEY_METRICS)
-
+    files, md = compose_report(results, loaded, comparison, fmts, runs, executor)
     written = write_files(out / REPORT_DIR, files, overwrite=True)
     if summary_path:
         with open(summary_path, "a", encoding="utf-8") as stream:

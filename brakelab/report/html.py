@@ -217,8 +217,9 @@ def _answer_section(page: ReportPage, number: int) -> str:
     how = "declared by the campaign" if a.declared else "inferred: the campaign has no report: section"
     out.append(f"<p class='question'>{escape(a.question)}</p><p class='note'>View: {escape(a.view)} ({how}).</p>")
     out += [f"<p class='warning'><b>Warning:</b> {escape(w)}</p>" for w in a.warnings]
+    out += [_answer_table(t) for t in a.tables[:1]]  # the answer in numbers, then its figures
     out += [f.html() for f in page.campaign_figures if f.anchor.startswith("answer-")]
-    out += [_answer_table(t) for t in a.tables]
+    out += [_answer_table(t) for t in a.tables[1:]]
     out.append("</section>")
     return "\n".join(out)
 

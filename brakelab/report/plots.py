@@ -16,6 +16,7 @@ from brakelab.report.stats import GroupStats
 WHEELS = ("fl", "fr", "rl", "rr")
 KJ = 1.0e-3
 MAX_SPAN_LABELS = 8
+MAX_LEGEND = 16  # legend entries of a figure legend (more would not fit the figure)
 
 
 # --- campaign view ---------------------------------------------------------------------------
@@ -69,6 +70,8 @@ def sweep_figure(p: SweepPlot, title: str) -> Figure:
         axes[-1].set_xlabel(axis_label(p.x_name))
         fig.suptitle(title)
         handles, labels = axes[0].get_legend_handles_labels()
+        if len(handles) > MAX_LEGEND:  # a legend taller than the figure collapses the layout
+            handles, labels = handles[:MAX_LEGEND], labels[:MAX_LEGEND - 1] + [f"... {len(labels) - MAX_LEGEND + 1} more"]
         if handles:
             fig.legend(handles, labels, loc="outside lower center", ncols=2, fontsize=7)
     return fig

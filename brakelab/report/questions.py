@@ -201,7 +201,7 @@ def _spread_keys(runs: list[RunResult]) -> list[str]:
             if k == "repeat" or k in out:
                 continue
             vals = [r.parameters.get(k) for r in reps]
-            if all(_num(v) for v in vals) and len(set(vals)) > max(2, len(reps) // 2):
+            if all(_num(v) for v in vals) and len(set(vals)) > max(2, len(reps) // 2):  # drawn, not swept
                 out.append(k)
     return out
 
@@ -242,7 +242,7 @@ def answer(results: CampaignResults, loaded: list[RunData]) -> Answer | None:
         return None
     build = {"sweep": _sweep, "comparison": _comparison, "monte_carlo": _monte_carlo, "fade": _fade,
              "rule_check": _rule_check}[spec.view]
-    question = spec.question or _default_question(spec)
+    question = " ".join((spec.question or _default_question(spec)).split())
     ans = Answer(spec.view, question, declared)
     build(ans, spec, results, loaded)
     return ans
@@ -563,22 +563,23 @@ def _ecdf_figure(ans: Answer, results: CampaignResults, metrics: list[str], pfai
                 if not x.size:
                     continue
                 colour = COLOURS[k % len(COLOURS)]
+                lims = list(dict.fromkeys(l for r in runs for v in r.verdicts if v.metric == m for l in limits(v)
+                                          if l is not None))
+                pf = next((q for q in pfail if q["case"] == case and q["metric"] == m), None)
+                label = f"{case} ({x.size} runs)"
+                if pf and pf["n"] and lims:
+                    label += (f": P(fail) {100 * pf['p_fail']:.1f} % [{100 * pf['wilson_low']:.1f}, "
+                              f"{100 * pf['wilson_high']:.1f}] at {', '.join(f'{l:g}' for l in lims)}"
+                              f"{' ' + metric_unit(m) if metric_unit(m) else ''}")
                 ax.step(np.concatenate(([x[0]], x)), np.concatenate(([0.0], p)), where="post", color=colour,
-                        ls=DASHES[k % len(DASHES)], label=f"{case} ({x.size} runs)")
-                for lim in dict.fromkeys(l for r in runs for v in r.verdicts if v.metric == m for l in limits(v)
-                                         if l is not None):
+                        ls=DASHES[k % len(DASHES)], label=label)
+                for lim in lims:
                     ax.axvline(lim, color=colour, lw=1.2, ls=(0, (4, 2)))
-                    pf = next((q for q in pfail if q["case"] == case and q["metric"] == m), None)
-                    if pf and pf["n"]:
-                        ax.annotate(f"limit {lim:g}: P(fail) {100 * pf['p_fail']:.1f} % "
-                                    f"[{100 * pf['wilson_low']:.1f}, {100 * pf['wilson_high']:.1f}]",
-                                    (lim, 0.06 + 0.14 * k), fontsize=7, color=colour, ha="right",
-                                    xytext=(-3, 0), textcoords="offset points")
             ax.set_xlabel(_label(m))
             ax.set_ylabel("fraction of runs [-]")
             ax.set_ylim(0.0, 1.02)
-            ax.set_title(f"{m}: empirical cumulative distribution", fontsize=9, loc="left")
-            ax.legend(loc="lower right", fontsize=7)
+            ax.set_title(f"{m}: empirical cumulative distribution (dashed: limit)", fontsize=9, loc="left")
+            ax.legend(loc="best", fontsize=7)
         fig.suptitle("Distribution of each judged metric against its limit")
     return (f"{ans.question} The empirical cumulative distribution of each judged metric per case, its limit "
             "(dashed) and the probability of failure with its Wilson 95 % interval.", "answer-ecdf", fig)

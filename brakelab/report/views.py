@@ -45,7 +45,12 @@ def _is_number(v: Any) -> bool:
 
 
 def _swept(runs: list[RunResult]) -> list[str]:
-    keys = list(dict.fromkeys(k for r in runs for k in r.parameters if k != "repeat"))
+    """Parameters that take several values over the runs, Monte Carlo spreads left out (a
+    value drawn per run is not a sweep point: as an axis or a group it gave one legend entry
+    per run, a legend taller than the figure, and matplotlib's "constrained_layout not
+    applied" warning)."""
+    spread = set(questions._spread_keys(runs))
+    keys = list(dict.fromkeys(k for r in runs for k in r.parameters if k != "repeat" and k not in spread))
     return [k for k in keys if len({json.dumps(plain(r.parameters.get(k)), sort_keys=True) for r in runs}) > 1]
 
 
@@ -470,5 +475,8 @@ def report_png(fig: Figure) -> bytes:
 
 
 def rendered_run_figures(d: RunData) -> list[tuple[str, str, bytes]]:
-    """(caption, anchor, PNG) of one run's view (a picklable job for an executor)."""
+    """(caption, anchor, PNG) of one run's view (a picklable job for an executor); none for a
+    run whose log was not kept or could not be read (its view shows its verdicts and metrics)."""
+    if d.log is None:
+        return []
     return [(caption, anchor, report_png(fig)) for caption, anchor, fig in run_figures(d)]
