@@ -91,18 +91,20 @@ def test_junit_validates_and_failures_carry_value_limit_and_source(quick):
     xmlschema.XMLSchema(str(XSD)).validate(str(path))
     root = ET.parse(path).getroot()
     cases = root.findall(".//testcase")
-    n_verdicts = sum(len(r.verdicts) for r in outcome.results.runs)
-    assert len(cases) == n_verdicts
-    assert int(root.get("tests")) == n_verdicts
+    # one test case per run and criterion (the events of a run of several stops collapse into it)
+    n_criteria = sum(len({(v.metric, v.limit) for v in r.verdicts}) for r in outcome.results.runs)
+    assert len(cases) == int(root.get("tests")) == n_criteria
     failures = root.findall(".//failure")
-    assert int(root.get("failures")) == len(failures) == outcome.failed_criteria
-    for run in outcome.results.runs:
-        for v in run.failed_criteria:
-            case = next(
-                c for c in cases if c.get("classname").endswith(run.id) and c.get("name") == f"{v.name} {v.limit}"
-            )
-            text = case.find("failure").text
-            assert f"limit: {v.limit}" in text and "measured:" in text and "source:" in text
+    failed = [(r, v) for r in outcome.results.runs for v in r.failed_criteria]
+    assert int(root.get("failures")) == len(failures) == len({(r.id, v.metric) for r, v in failed}) >= 1
+    for run, v in failed:
+        # named after the case and parameters, the metric and its limit with the unit
+        name = f"{run.label()}: {v.metric} {v.limit_text}"
+        case = next(c for c in cases if c.get("classname") == f"quick.{run.case}" and c.get("name") == name)
+        text = case.find("failure").text
+        assert f"limit: {v.limit_text}" in text and "measured:" in text and "source:" in text
+        assert v.unit and v.limit_text.endswith(v.unit)  # time_to_stop_s <= 0.01 s
+        assert f"run {run.id}" in text
 
 
 def test_markdown_renders_tables(quick):
@@ -217,8 +219,10 @@ def _load_in_chromium(url: str, timeout_s: float = 60.0) -> tuple[list[dict], di
         session = call("Target.attachToTarget", {"targetId": target, "flatten": True})["sessionId"]
         for method in ("Runtime.enable", "Log.enable", "Page.enable"):
             call(method, session=session)
+        started = time.monotonic()
         send("Page.navigate", {"url": url}, session)
         wait_for(lambda m: m.get("method") == "Page.loadEventFired")
+        load_s = time.monotonic() - started  # navigation to the load event: parse, decode, lay out
         expr = (
             "JSON.stringify({images: Array.from(document.images).map(i => [i.complete, i.naturalWidth]),"
             " figures: document.querySelectorAll('figure img').length, title: document.title,"
@@ -227,6 +231,7 @@ def _load_in_chromium(url: str, timeout_s: float = 60.0) -> tuple[list[dict], di
         facts = json.loads(
             call("Runtime.evaluate", {"expression": expr, "returnByValue": True}, session)["result"]["value"]
         )
+        facts["load_s"] = load_s
         problems = [
             e
             for e in events

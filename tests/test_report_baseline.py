@@ -125,3 +125,43 @@ def test_baseline_of_another_campaign_is_a_usage_error(dirs):
     not_results.write_text(textwrap.dedent('{"format": "something else"}'))
     wrong = CliRunner().invoke(app, ["report", str(dirs["same"]), "--baseline", str(not_results)])
     assert wrong.exit_code == 2 and "not a brakelab results file" in wrong.output
+
+
+# --- issue 12 item 8: each metric once, real tolerance keys, exact booleans, duration bands ----
+
+
+def test_tolerance_keys_are_metrics_and_every_numeric_metric_has_a_band():
+    from brakelab.criteria import KNOWN_METRICS
+    from brakelab.report.baseline import DEFAULT_TOLERANCES
+
+    assert set(DEFAULT_TOLERANCES) <= set(KNOWN_METRICS), set(DEFAULT_TOLERANCES) - set(KNOWN_METRICS)
+    exact = {"stopped", "mu_observable", "all_wheels_locked", "front_locked", "rear_locked", "first_axle_locked",
+             "lockup_order", *(f"locked_{w}" for w in ("fl", "fr", "rl", "rr"))}  # booleans, strings, lists
+    assert set(KNOWN_METRICS) - exact - set(DEFAULT_TOLERANCES) == set()
+    for w in ("fl", "fr", "rl", "rr"):  # a lock-up duration moves by a few wheel-speed samples
+        assert DEFAULT_TOLERANCES[f"lockup_duration_s_{w}"].allows(0.30, 0.31)
+
+
+def test_each_metric_is_compared_once_and_booleans_exactly(dirs):
+    from brakelab.report.baseline import compare, read_baseline
+    from brakelab.report.results import event_metric_names
+
+    base = read_baseline(dirs["base"])
+    outcome = write_report(dirs["changed"], baseline=dirs["base"], formats="json")
+    c = outcome.comparison
+    # one braking event per run: its metrics are compared once, never again as "event 0: ..."
+    scalars = sum(len([k for k, v in r.events[0].items() if not isinstance(v, (list, dict))])
+                  for r in base.runs if len(r.events) == 1)
+    assert c.compared_values == scalars
+    assert not any(d.metric.startswith("event ") for d in c.differences)
+    keys = [(d.run_id, d.metric) for d in c.differences]
+    assert len(keys) == len(set(keys))
+    # a flipped boolean is a regression whatever the numeric bands say
+    edited = read_baseline(dirs["base"])
+    run = next(r for r in edited.runs if "mu_observable" in r.events[0])
+    run.events[0]["mu_observable"] = not run.events[0]["mu_observable"]
+    run.metrics["mu_observable"] = run.events[0]["mu_observable"]
+    again = read_baseline(dirs["base"])
+    flip = [d for d in compare(again, edited).differences if d.metric == "mu_observable"]
+    assert len(flip) == 1 and flip[0].kind == "regression" and flip[0].tolerance == "exact"
+    assert "mu_observable" in event_metric_names(edited.runs)

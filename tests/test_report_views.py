@@ -1,0 +1,351 @@
+"""The report answers the campaign's question (issue 12): the report: section, each view on a
+real (small) campaign, the four statuses with reasons and uncertainties in every output,
+JUnit names and collapsed failures, and a report of 10,000 runs that stays small and fast
+(issue 13 item 5). Campaigns are simulated, logged, read and analysed by the real pipeline."""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+import warnings
+import xml.etree.ElementTree as ET
+from dataclasses import replace
+from pathlib import Path
+
+import pytest
+import yaml
+from pydantic import ValidationError
+
+from brakelab.campaign.expand import plan_campaign
+from brakelab.campaign.runner import run_campaign
+from brakelab.campaign.schema import Campaign
+from brakelab.criteria import Criterion, evaluate_criteria
+from brakelab.errors import BrakelabInputError
+from brakelab.report import questions
+from brakelab.report.build import MAX_RUN_VIEWS, compose_report, write_report
+from brakelab.report.results import CampaignResults, CriterionResult, results_csv
+from brakelab.report.stats import rank_effect, wilson_interval
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def _run(tmp: Path, spec: dict, name: str) -> Path:
+    src = tmp / f"{name}.yaml"
+    src.write_text(yaml.safe_dump(spec, sort_keys=False))
+    out = tmp / name
+    run_campaign(plan_campaign(src), out, force=True, report=False)
+    return out
+
+
+# --- the report: section ------------------------------------------------------------------------
+
+
+def test_every_bundled_campaign_declares_its_question():
+    views = {}
+    for f in sorted((REPO / "campaigns").glob("*.yaml")):
+        plan = plan_campaign(f)
+        assert plan.campaign.report is not None, f.name
+        views[f.stem] = plan.campaign.report.view
+    assert views["brake_balance_sweep"] == "sweep"
+    assert views["regen_strategies"] == "comparison"
+    assert views["brake_fade"] == "fade"
+    assert views["fs_ebs_test"] == "rule_check"
+    assert views["fs_ebs_monte_carlo"] == "monte_carlo"
+    mc = plan_campaign(REPO / "campaigns" / "fs_ebs_monte_carlo.yaml")
+    assert len(mc.runs) == 1000 and {r.case for r in mc.runs} == {"dry", "wet"}
+    assert {"brakes.pad_friction", "initial_speed_kmh"} <= set(mc.runs[0].parameters)
+
+
+@pytest.mark.parametrize(
+    ("report", "match"),
+    [
+        ({"view": "histogram"}, "view"),
+        ({"view": "sweep"}, "needs x"),
+        ({"view": "sweep", "x": "brakes.balance_front", "y": ["stoping_distance_m"]}, "unknown metric"),
+        ({"view": "sweep", "x": "brakes.balance_front", "colour": "surface"}, "Extra inputs"),
+        ({"view": "sweep", "x": "brakes.balance_rear"}, "no case of the campaign sets or sweeps"),
+        ({"view": "rule_check", "limit_c": 800}, "fade view only"),
+        ({"view": "sweep", "x": "surface", "group": ["surface"]}, "both x and a group"),
+    ],
+)
+def test_report_section_is_validated_strictly(report, match):
+    spec = yaml.safe_load((REPO / "campaigns" / "brake_balance_sweep.yaml").read_text())
+    spec["report"] = report
+    with pytest.raises(ValidationError, match=match):
+        Campaign.model_validate(spec)
+
+
+def test_report_section_reaches_the_manifest(tmp_path):
+    spec = {
+        "name": "declared",
+        "seed": 1,
+        "report": {"view": "rule_check", "question": "Does it stop?"},
+        "cases": [{"name": "ebs", "manoeuvre": "ebs", "initial_speed_kmh": 30,
+                   "criteria": {"stopping_distance_m": {"max": 10}}}],
+    }
+    out = _run(tmp_path, spec, "declared")
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["campaign"]["report"] == {"view": "rule_check", "question": "Does it stop?"}
+    outcome = write_report(out, formats="md,json")
+    data = json.loads((out / "report" / "results.json").read_text())
+    assert data["answer"]["view"] == "rule_check" and data["answer"]["declared"] is True
+    assert "Does it stop?" in outcome.summary_markdown
+
+
+# --- statistics against closed forms ---------------------------------------------------------------
+
+
+def test_wilson_interval_matches_published_values():
+    # Newcombe (1998), Table I, method 3 (score interval without continuity correction)
+    assert wilson_interval(81, 263) == pytest.approx((0.2553, 0.3662), abs=1e-4)
+    assert wilson_interval(15, 148) == pytest.approx((0.0624, 0.1605), abs=1e-4)
+    assert wilson_interval(0, 20) == pytest.approx((0.0, 0.1611), abs=1e-4)
+    assert wilson_interval(1, 29) == pytest.approx((0.0061, 0.1718), abs=1e-4)
+    lo, hi = wilson_interval(0, 0)
+    assert (lo, hi) == (0.0, 1.0)
+
+
+def test_rank_effect_is_spearman():
+    x = [1.0, 2.0, 3.0, 4.0, 5.0]
+    assert rank_effect("p", "m", x, [v**3 for v in x]).rho == pytest.approx(1.0)
+    assert rank_effect("p", "m", x, [5, 6, 7, 8, 7]).rho == pytest.approx(0.8207826816681233)  # ties
+    assert math.isnan(rank_effect("p", "m", x, [1, 1, 1, 1, 1]).rho)
+
+
+# --- Monte Carlo ------------------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def monte_carlo(tmp_path_factory):
+    """The bundled Monte Carlo campaign with 14 repeats per surface instead of 500."""
+    spec = yaml.safe_load((REPO / "campaigns" / "fs_ebs_monte_carlo.yaml").read_text())
+    for case in spec["cases"]:
+        case["repeats"] = 14
+    out = _run(tmp_path_factory.mktemp("mc"), spec, "mc")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", UserWarning)  # no matplotlib warning leaks (issue 13 item 7)
+        outcome = write_report(out)
+    return out, outcome
+
+
+def test_monte_carlo_answer(monte_carlo):
+    out, outcome = monte_carlo
+    data = json.loads((out / "report" / "results.json").read_text())
+    answer = data["answer"]
+    assert answer["view"] == "monte_carlo" and answer["declared"]
+    runs = outcome.results.runs
+    for row in answer["p_fail"]:
+        case_runs = [r for r in runs if r.case == row["case"]]
+        failed = sum(any(not v.passed for v in r.verdicts if v.metric == row["metric"]) or r.in_error
+                     for r in case_runs)
+        assert (row["n"], row["failed"]) == (len(case_runs), failed)
+        assert (row["wilson_low"], row["wilson_high"]) == pytest.approx(wilson_interval(failed, len(case_runs)))
+    wet = next(r for r in answer["p_fail"] if r["case"] == "wet" and r["metric"] == "stopping_distance_m")
+    assert 0 < wet["failed"] < wet["n"]  # at 36..46 km/h on a wet track some runs stop beyond 10 m
+    # the entry speed drives the stopping distance: energy goes with v^2 (physics, not a fit)
+    ranking = next(t for t in answer["tables"] if t["title"].startswith("Spread parameters"))
+    rho = {(c, m, p): float(r) for c, m, p, r, *_ in ranking["rows"]}
+    assert rho[("wet", "stopping_distance_m", "initial_speed_kmh")] > 0.9
+    assert rho[("dry", "stopping_distance_m", "initial_speed_kmh")] > 0.9
+    assert abs(rho[("dry", "stopping_distance_m", "brakes.pad_friction")]) < 0.6
+    # the run table is collapsed: failing and extreme runs, not every run
+    table = next(t for t in answer["tables"] if t["title"] == "Failing and extreme runs")
+    assert len(table["rows"]) < len(runs)
+    failing = {r.id for r in runs if not r.passed}
+    assert failing <= {row[1] for row in table["rows"]}
+    html = (out / "report" / "report.html").read_text()
+    assert "P(fail)" in html and "Wilson" in html
+    assert html.index('id="answer-ecdf"') < html.index('id="verdicts"')  # the question comes first
+    assert html.count('<h3 id="run-') <= MAX_RUN_VIEWS
+
+
+def test_junit_names_units_and_collapsed_summary(monte_carlo):
+    out, outcome = monte_carlo
+    root = ET.parse(out / "report" / "junit.xml").getroot()
+    names = [c.get("name") for c in root.iter("testcase")]
+    assert all(not n.startswith(("run ", "run(")) for n in names)
+    assert "wet (brakes.pad_friction=" in names[-1] and "stopping_distance_m <= 10 m" in names[-1]
+    assert any(n.endswith("reaction_time_s <= 0.2 s") for n in names)
+    for fail in root.iter("failure"):
+        assert " m" in fail.get("message") and "limit <= 10 m" in fail.get("message")
+    md = (out / "report" / "summary.md").read_text()
+    section = md.split("## Failed criteria")[1].split("\n## ")[0]
+    failed_rows = [line for line in section.splitlines() if line.startswith("| wet | stopping_distance_m")]
+    assert len(failed_rows) == 1  # one row for all failing runs of the case and criterion, with the count
+    n_failed = sum(not r.passed for r in outcome.results.runs if r.case == "wet")
+    assert f"| {n_failed} of 14 |" in failed_rows[0]
+
+
+# --- four statuses, reasons and uncertainties in every output --------------------------------------
+
+
+def test_statuses_reasons_and_std_in_every_output(monte_carlo, tmp_path):
+    out, outcome = monte_carlo
+    run = outcome.results.runs[0]
+    # judge the run's own metrics with the real rule, adding an uncertainty and a damaged metric
+    metrics = dict(run.metrics, stopping_distance_m_std=0.4)
+    limit = run.metrics["stopping_distance_m"] + 0.5  # within 2 sigma: marginal
+    criteria = {
+        "stopping_distance_m": Criterion(max=limit, source="test"),
+        "mean_decel_mps2": Criterion(min=10.0, marginal="pass"),
+        "reaction_time_s": Criterion(max=0.2),
+    }
+    verdicts = evaluate_criteria(criteria, metrics, unavailable={"reaction_time_s": "a gap of 0.4 s in the IMU"})
+    assert [v.status for v in verdicts] == ["marginal", "pass", "unavailable"]
+    judged = replace(run, verdicts=[CriterionResult(v.metric, v.criterion.describe(), v.criterion.source, v.value,
+                                                    v.status, v.message, None, v.std, v.reason, v.criterion.marginal)
+                                    for v in verdicts])
+    broken = replace(outcome.results.runs[1], error="log not readable: chunk CRC mismatch", verdicts=[])
+    results = CampaignResults(outcome.results.campaign, "test", [judged, broken])
+    files, md = compose_report(results, [], None, ("html", "md", "csv", "junit", "json"))
+    html = files["report.html"].decode()
+    junit = files["junit.xml"].decode()
+    csv = files["results.csv"].decode()
+    for text in (html, md, junit):
+        assert "+- 0.4 m" in text  # the uncertainty beside the judged value, with its unit
+        assert "a gap of 0.4 s in the IMU" in text  # the reason of the unavailable verdict
+        assert "lies within 2 sigma" in text  # the reason of the marginal one
+        assert "chunk CRC mismatch" in text  # the run in error, with its reason
+    assert "marginal" in html and "unavailable" in html and "ERROR" in html
+    assert '<span class="badge pass">PASS</span>' not in html
+    assert "marginal" in csv.splitlines()[1] and "a gap of 0.4 s in the IMU" in csv
+    data = json.loads(files["results.json"])
+    assert data["summary"]["overall"] == "ERROR"
+    v = data["runs"][0]["verdicts"][0]
+    assert (v["status"], v["std"], v["unit"], v["passed"]) == ("marginal", 0.4, "m", False)
+    root = ET.fromstring(files["junit.xml"])
+    assert len(root.findall(".//error")) == 1
+    kinds = sorted(f.get("type") for f in root.iter("failure"))
+    assert kinds == ["marginal", "unavailable"]  # marginal fails in CI (marginal: fail, the default)
+
+
+# --- sweep, comparison, fade on small real campaigns ---------------------------------------------
+
+
+def test_balance_sweep_shows_the_first_axle_and_no_pass_without_criteria(tmp_path):
+    spec = yaml.safe_load((REPO / "campaigns" / "brake_balance_sweep.yaml").read_text())
+    spec["cases"][0]["sweep"]["parameters"] = {"brakes.balance_front": [0.55, 0.85], "surface": ["dry"],
+                                               "initial_speed_kmh": [50]}
+    out = _run(tmp_path, spec, "sweep")
+    outcome = write_report(out)
+    data = json.loads((out / "report" / "results.json").read_text())
+    table = data["answer"]["tables"][0]
+    row = dict(zip(table["head"], table["rows"][0]))
+    assert row["ideal balance (eq. 2.16)"] == "0.700"  # FENICE on mu 1.8 (shared/reference/fenice.md)
+    # the design tool's first axle agrees with the simulated one at both ends of the sweep
+    first = {r.parameters["brakes.balance_front"]: r.metrics["first_axle_locked"] for r in outcome.results.runs}
+    assert first == {0.55: "rear", 0.85: "front"}
+    assert row["first axle to lock switches between"] == "0.55..0.85"
+    # efficiency as the campaign defines it: peak deceleration over mu g
+    r = outcome.results.runs[1]
+    mu = questions.surface_mu("dry")
+    assert questions.quantity(r, "efficiency_peak") == pytest.approx(r.metrics["peak_decel_mps2"] / (mu * 9.80665))
+    # no criteria: no PASS anywhere, no JUnit test cases
+    html = (out / "report" / "report.html").read_text()
+    assert "NO CRITERIA" in html and ">PASS<" not in html
+    assert (out / "report" / "summary.md").read_text().splitlines()[0].endswith("NO CRITERIA")
+    root = ET.parse(out / "report" / "junit.xml").getroot()
+    assert root.get("tests") == "0" and not list(root.iter("testcase"))
+
+
+def test_comparison_warns_when_decelerations_differ(tmp_path):
+    spec = {
+        "name": "strategies",
+        "seed": 4,
+        "defaults": {"manoeuvre": "demand", "initial_speed_kmh": 40,
+                     "demand_profile": [{"t_s": 0, "value": 0}, {"t_s": 0.3, "value": 3}]},
+        "report": {"view": "comparison", "x": "strategy", "y": ["energy_regen_kj", "regen_share"]},
+        "cases": [{"name": "series", "strategy": "series"}, {"name": "one_pedal", "strategy": "one-pedal"}],
+    }
+    out = _run(tmp_path, spec, "cmp")
+    outcome = write_report(out, formats="json,html")
+    decel = {r.case: r.metrics["mean_decel_mps2"] for r in outcome.results.runs}
+    answer = json.loads((out / "report" / "results.json").read_text())["answer"]
+    differ = abs(decel["series"] - decel["one_pedal"]) > 0.1 * 3
+    assert differ == any("reach different decelerations" in w for w in answer["warnings"])
+    assert differ  # one-pedal adds the motor's drag torque to the demand (issue 12: 4.0-4.5 for 3)
+    html = (out / "report" / "report.html").read_text()
+    assert "kJ" in html and "Wh" in html and "95 % CI" not in html
+
+
+def test_fade_draws_limits_onset_and_warns_of_a_hot_disc(tmp_path):
+    spec = {
+        "name": "fade_small",
+        "seed": 5,
+        "defaults": {"manoeuvre": "demand", "strategy": "friction", "max_duration_s": 400},
+        "report": {"view": "fade", "y": ["mean_decel_mps2"], "limit_c": 500},
+        "cases": [{"name": "one_g", "initial_speed_kmh": 100, "release_speed_kmh": 40, "stops": 8, "cool_down_s": 0,
+                   "drive_accel_mps2": 8,
+                   "demand_profile": [{"t_s": 0, "value": 0}, {"t_s": 0.2, "value": 9.81}],
+                   "criteria": {"mean_decel_mps2": {"min": 7.38, "source": "80 % of the cold stop"}}}],
+    }
+    out = _run(tmp_path, spec, "fade")
+    outcome = write_report(out, formats="json,html,junit")
+    answer = json.loads((out / "report" / "results.json").read_text())["answer"]
+    row = dict(zip(answer["tables"][0]["head"], answer["tables"][0]["rows"][0]))
+    hottest = float(row["hottest disc [degC]"])
+    assert hottest > 500  # 8 hard stops without cooling
+    assert any("500 degC" in w and "material limit" in w for w in answer["warnings"])
+    onset = row["fade onset at stop"]
+    assert onset != "none" and row["limit [m/s^2]"] == "7.38"
+    # the stops keep their deceleration until the disc passes the pad's fade onset (450 degC)
+    run = outcome.results.runs[0]
+    first_fail = min((v.event for v in run.verdicts if not v.passed), default=None)
+    assert first_fail is None or first_fail + 1 >= int(onset)
+    # one JUnit test case for the criterion over all stops, failing with the count
+    root = ET.parse(out / "report" / "junit.xml").getroot()
+    assert len(list(root.iter("testcase"))) == 1
+    if first_fail is not None:
+        assert "braking events" in next(root.iter("failure")).get("message")
+
+
+# --- scale: 10,000 runs ----------------------------------------------------------------------------
+
+
+def _many(results: CampaignResults, loaded, n: int):
+    """``n`` runs made of the campaign's real runs, each with its own id and repeat index (what
+    the report sees of a 10,000-run campaign: results; logs for the runs it draws)."""
+    base = [(d.result, d) for d in loaded if d.result.metrics]
+    runs, data = [], []
+    for i in range(n):
+        r, d = base[i % len(base)]
+        clone = replace(r, id=f"{i:012x}", parameters={**r.parameters, "repeat": i})
+        runs.append(clone)
+        data.append(replace(d, result=clone))
+    return CampaignResults(results.campaign, results.brakelab_version, runs), data
+
+
+@pytest.mark.browser
+@pytest.mark.skipif(__import__("shutil").which("chromium") is None, reason="needs Debian's chromium")
+def test_a_report_of_10000_runs_is_small_and_loads_fast(monte_carlo, tmp_path):
+    from brakelab.io.manifest import read_manifest
+    from brakelab.report import runs as run_data
+    from test_report import _load_in_chromium
+
+    out, outcome = monte_carlo
+    loaded = [run_data.load_run(out, e) for e in read_manifest(out)["runs"]]
+    results, data = _many(outcome.results, loaded, 10_000)
+    t0 = time.perf_counter()
+    files, md = compose_report(results, data, None, ("html", "md", "csv", "junit"))
+    took = time.perf_counter() - t0
+    html = files["report.html"]
+    page = tmp_path / "report.html"
+    page.write_bytes(html)
+    assert len(html) <= 5_000_000, len(html)
+    assert html.decode().count('<h3 id="run-') <= MAX_RUN_VIEWS
+    assert len(md) < 65536
+    assert len(files["results.csv"].splitlines()) == 10_001  # the full table lives in the CSV
+    problems, facts = _load_in_chromium(page.resolve().as_uri())
+    assert problems == []
+    assert all(complete and width > 0 for complete, width in facts["images"])
+    assert facts["load_s"] < 2.0, facts["load_s"]
+    print(f"10,000 runs: report.html {len(html) / 1e6:.2f} MB, composed in {took:.1f} s, "
+          f"loaded in Chromium in {facts['load_s']:.2f} s")
+
+
+def test_run_ids_must_exist(monte_carlo):
+    out, outcome = monte_carlo
+    with pytest.raises(BrakelabInputError, match="no such run"):
+        compose_report(outcome.results, [], None, ("md",), runs="nonexistent")
+    assert results_csv(CampaignResults({}, "", [])).startswith(b"run_id,")
