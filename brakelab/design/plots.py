@@ -42,13 +42,18 @@ def axle_forces_figure(d: AxleForceLimits) -> Figure:
             ax.annotate(
                 f"{d.lockup_axle} lock-up at {d.lockup_decel_mps2:.1f} m/s$^2$\nefficiency {d.efficiency:.2f} (eq. 2.17)",
                 (d.lockup_decel_mps2, d.lockup_force_n * KN),
-                xytext=(-150, 18),
-                textcoords="offset points",
+                # in the empty lower right (the lines start at the origin): never on the title or a line label
+                xytext=(0.97, 0.06),
+                textcoords="axes fraction",
+                ha="right",
+                va="bottom",
+                bbox={"boxstyle": "round,pad=0.3", "fc": "white", "ec": "0.6", "lw": 0.6},
                 arrowprops={"arrowstyle": "->", "lw": 0.8},
             )
         ax.set_xlabel("deceleration $D_x$ [m/s$^2$]")
         ax.set_ylabel("axle braking force [kN]")
-        ax.set_title("Maximum axle braking forces against deceleration (seed Fig. 2.2)")
+        # a figure title: the secondary axis [g] sits where an axes title would go
+        fig.suptitle("Maximum axle braking forces against deceleration (seed Fig. 2.2)")
         ax.set_xlim(0.0, d.decel_mps2[-1])
         ax.set_ylim(0.0, None)
         ax.legend(loc="upper left")
