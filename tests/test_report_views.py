@@ -214,6 +214,13 @@ def test_statuses_reasons_and_std_in_every_output(monte_carlo, tmp_path):
     assert data["summary"]["overall"] == "ERROR"
     v = data["runs"][0]["verdicts"][0]
     assert (v["status"], v["std"], v["unit"], v["passed"]) == ("marginal", 0.4, "m", False)
+    from brakelab.report.build import ReportOutcome
+    from brakelab.report.text import outcome_lines
+
+    lines = "\n".join(outcome_lines(ReportOutcome(out, (), results, None, 1, 2, 0)))
+    assert lines.startswith(f"{results.name}: ERROR")
+    assert "1 marginal, 1 unavailable" in lines and "+- 0.4 m" in lines and "a gap of 0.4 s in the IMU" in lines
+    assert "MARGINAL" in lines and "UNAVAILABLE" in lines and "ERROR" in lines and "chunk CRC mismatch" in lines
     root = ET.fromstring(files["junit.xml"])
     assert len(root.findall(".//error")) == 1
     kinds = sorted(f.get("type") for f in root.iter("failure"))

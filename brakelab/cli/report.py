@@ -20,44 +20,12 @@ CI_HELP = (
 
 
 def print_outcome(outcome, out: Console) -> None:
-    """A few plain lines: verdict counts, regressions, files written (no markup: names and
-    messages are printed as they are)."""
-    res = outcome.results
-    counts = res.verdict_counts
-    out.print(
-        f"{res.name}: {len(res.runs)} runs, {sum(r.passed for r in res.runs)} passed; criteria "
-        f"{counts['pass']} passed, {counts['fail']} failed, {counts['unavailable']} unavailable; "
-        f"{outcome.runs_in_error} runs in error",
-        highlight=False, markup=False,
-    )
-    for r in res.runs:
-        for v in r.failed_criteria:
-            shown = "unavailable" if v.status == "unavailable" else f"{v.value}"
-            out.print(
-                f"  FAIL {r.id} {r.label()}: {v.name} = {shown}, limit {v.limit}"
-                + (f" ({v.source})" if v.source else ""),
-                highlight=False, markup=False,
-                soft_wrap=True,
-            )
-        if r.error:
-            out.print(f"  ERROR {r.id} {r.label()}: {r.error}", highlight=False, markup=False, soft_wrap=True)
-    if outcome.comparison is not None:
-        c = outcome.comparison
-        out.print(
-            f"baseline: {len(c.regressions)} regressions, {len(c.improvements)} improvements over "
-            f"{c.compared_runs} runs",
-            highlight=False, markup=False,
-        )
-        for d in c.regressions[:20]:
-            out.print(
-                f"  REGRESSION {d.run_id} {d.run_label}: {d.metric} {d.old} -> {d.new} (tolerance {d.tolerance})",
-                highlight=False, markup=False,
-                soft_wrap=True,
-            )
-        if len(c.regressions) > 20:
-            out.print(f"  ... {len(c.regressions) - 20} more in the report", highlight=False, markup=False)
-    for rel in outcome.outputs:
-        out.print(f"wrote {outcome.out_dir / rel}", highlight=False, markup=False)
+    """A few plain lines (``brakelab.report.text.outcome_lines``): verdict, counts of the four
+    statuses, failures with value +- std, unit and reason, runs in error, regressions, files."""
+    from brakelab.report.text import outcome_lines
+
+    for line in outcome_lines(outcome):
+        out.print(line, highlight=False, soft_wrap=True, markup=False)
 
 
 @handle_errors
