@@ -179,7 +179,11 @@ def _verdict_section(page: ReportPage, number: int) -> str:
     for case in dict.fromkeys(r.case for r in res.runs):
         runs = [r for r in res.runs if r.case == case]
         out.append(f"<h3>Case {escape(case)}</h3>")
-        if len(runs) > MAX_TABLE_RUNS:
+        if not any(r.verdicts for r in runs):
+            out.append(f"<p>{len(runs)} runs, no criteria"
+                       + (f"; {sum(r.in_error for r in runs)} in error" if any(r.in_error for r in runs) else "")
+                       + ".</p>")
+        elif len(runs) > MAX_TABLE_RUNS:
             out += _aggregate_case(runs)
         else:
             crit = list(dict.fromkeys((v.metric, v.limit_text, v.source) for r in runs for v in r.verdicts))

@@ -818,7 +818,7 @@ def overlay_figure(loaded: list[RunData], max_runs: int = 12) -> Iterator[tuple[
             t = sp["t_s"].to_numpy() - float(e.event.t_start_s)
             v = sp["v_est_mps"].to_numpy()
             a = -sp["a_est_mps2"].to_numpy()
-            keep = t >= 0
+            keep = (t >= 0) & (t <= float(e.t_end_s) - float(e.event.t_start_s))  # the braking event only
             t, v, a = t[keep], v[keep], a[keep]
             if t.size < 2:
                 continue
@@ -836,7 +836,8 @@ def overlay_figure(loaded: list[RunData], max_runs: int = 12) -> Iterator[tuple[
         fig.legend(*ax_v.get_legend_handles_labels(), loc="outside lower center", ncols=2, fontsize=6.5)
         fig.suptitle("Runs overlaid, aligned on the trigger")
     yield (f"Overlay of {len(picked)} runs (the runs drawn in the run views), aligned on the start of each run's "
-           "first braking event: estimated speed against distance, and estimated deceleration against time.",
+           "first braking event and drawn to its end: estimated speed against distance, and estimated deceleration "
+           "against time.",
            "overlay", fig)
 
 
