@@ -759,7 +759,6 @@ def _rule_check(ans: Answer, spec: ReportSpec, results: CampaignResults, loaded:
                     margins.append((m if math.isfinite(m) else None, v))
             worst_m = min((m for m in margins if m[0] is not None), key=lambda m: m[0], default=None)
             w = worst_m[1] if worst_m else min(vs, key=lambda v: v.passed)
-            status = "pass" if all(v.passed for v in vs) else w.status if not w.passed else "fail"
             status = next((v.status for v in vs if not v.passed), "pass")
             unit = metric_unit(metric)
             margin_text = "-"
@@ -786,7 +785,9 @@ def _rule_check(ans: Answer, spec: ReportSpec, results: CampaignResults, loaded:
         ax = fig.add_subplot()
         y = np.arange(len(bars))
         colour = {"pass": "#1b7a3a", "fail": "#b3261e", "marginal": "#c77700", "unavailable": "#777777"}
-        ax.barh(y, [b[1] for b in bars], xerr=[b[2] for b in bars], color=[colour[b[3]] for b in bars], capsize=2)
+        errs = [b[2] for b in bars]
+        ax.barh(y, [b[1] for b in bars], xerr=errs if any(errs) else None, color=[colour[b[3]] for b in bars],
+                capsize=2)
         ax.set_yticks(y, [b[0] for b in bars], fontsize=7)
         ax.invert_yaxis()
         ax.axvline(0.0, color="k", lw=1.0)
