@@ -5,7 +5,11 @@ Simulates (once, not timed as part of the report) a 100-run sweep of demand stop
 Then times ``write_report`` with 2 worker processes and in process, and splits the time into
 reading + analysing the logs, the tables (JSON, CSV, Markdown, JUnit) and the HTML figures.
 
-    python benchmarks/bench_report.py [--keep DIR]
+    python benchmarks/bench_report.py [--keep DIR] [--scale 10000]
+
+``--scale N`` also composes the report of N runs made of the campaign's runs (each with its
+own id; logs shared) and prints the size of report.html, summary.md and results.csv and the
+time it took (the report of a 10,000-run campaign, without simulating 10,000 runs).
 """
 
 from __future__ import annotations
@@ -51,6 +55,7 @@ cases:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--keep", type=Path, help="use/keep the campaign in this directory")
+    ap.add_argument("--scale", type=int, default=0, help="also compose the report of this many runs")
     args = ap.parse_args()
     work = args.keep or Path(tempfile.mkdtemp(prefix="bench-report-"))
     work.mkdir(parents=True, exist_ok=True)
@@ -87,8 +92,35 @@ def main() -> None:
             f"tables only (analysis included) {t_tables:.1f} s | figures and HTML about {t_full - t_tables:.1f} s | "
             f"{views} run views, report.html {html:.1f} MB | failed criteria {outcome.failed_criteria}"
         )
+    if args.scale:
+        scale(out, manifest, args.scale)
     if args.keep is None:
         shutil.rmtree(work, ignore_errors=True)
+
+
+def scale(out: Path, manifest: dict, n: int) -> None:
+    """Compose the report of ``n`` runs made of the campaign's analysed runs."""
+    from dataclasses import replace
+
+    from brakelab.report.build import compose_report
+    from brakelab.report.results import CampaignResults
+
+    loaded = [run_data.load_run(out, e) for e in manifest["runs"]]
+    base = [d for d in loaded if d.result.metrics]
+    data = []
+    for i in range(n):
+        d = base[i % len(base)]
+        data.append(replace(d, result=replace(d.result, id=f"{i:012x}", parameters={**d.result.parameters, "i": i})))
+    results = CampaignResults(manifest["campaign"], "bench", [d.result for d in data])
+    with make_backend(2) as backend:
+        t0 = time.perf_counter()
+        files, md = compose_report(results, data, None, ("html", "md", "csv", "junit"), executor=backend.executor)
+        took = time.perf_counter() - t0
+    views = files["report.html"].decode().count('<h3 id="run-')
+    print(
+        f"{n} runs: composed in {took:.1f} s on 2 processes | report.html {len(files['report.html']) / 1e6:.2f} MB, "
+        f"{views} run views | summary.md {len(md)} characters | results.csv {len(files['results.csv']) / 1e6:.1f} MB"
+    )
 
 
 if __name__ == "__main__":

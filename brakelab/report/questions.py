@@ -336,7 +336,7 @@ def _sweep(ans: Answer, spec: ReportSpec, results: CampaignResults, loaded: list
                         for x, m in zip(xs, mean):  # the marker tells which axle locked first
                             axles = [str(r.metrics.get("first_axle_locked")) for r in sel
                                      if float(r.parameters[spec.x]) == x]
-                            a = max(set(axles), key=axles.count) if axles else "none"
+                            a = max(dict.fromkeys(axles), key=axles.count) if axles else "none"  # ties: first seen
                             ax.plot([x], [m], AXLE_MARKERS.get(a, "o"), color=colour, ms=6, mec="k", mew=0.5)
                     else:
                         ax.plot(xs, mean_a, "o", color=colour, ms=3.5)
