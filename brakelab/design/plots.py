@@ -52,8 +52,8 @@ def axle_forces_figure(d: AxleForceLimits) -> Figure:
             )
         ax.set_xlabel("deceleration $D_x$ [m/s$^2$]")
         ax.set_ylabel("axle braking force [kN]")
-        # a figure title: the secondary axis [g] sits where an axes title would go
-        fig.suptitle("Maximum axle braking forces against deceleration (seed Fig. 2.2)")
+        # above the secondary axis [g] (its ticks and label), not on it
+        ax.set_title("Maximum axle braking forces against deceleration (seed Fig. 2.2)", pad=34)
         ax.set_xlim(0.0, d.decel_mps2[-1])
         ax.set_ylim(0.0, None)
         ax.legend(loc="upper left")
