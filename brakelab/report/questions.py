@@ -33,7 +33,7 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
-from brakelab.campaign.report_spec import REPORT_QUANTITIES, ReportSpec
+from brakelab.campaign.report_spec import ReportSpec
 from brakelab.criteria import metric_unit
 from brakelab.physics import closed_form as cf
 from brakelab.physics import tyre
@@ -423,8 +423,7 @@ def _comparison(ans: Answer, spec: ReportSpec, results: CampaignResults, loaded:
     cats = list(dict.fromkeys(str(_param(r, spec.x)) for r in runs))
     cols = spec.group[:1] or [k for k in _swept(runs) if k == "initial_speed_kmh"][:1]
     col_vals = list(dict.fromkeys(_group_text(r, cols) for r in runs)) or [""]
-    rest = [k for k in _swept(runs) if k not in cols and k != "demand_profile" and str(_param(runs[0], spec.x)) not in k
-            and k != spec.x]
+    rest = [k for k in _swept(runs) if k not in cols and k not in ("demand_profile", spec.x)]  # marker fill
     rest_vals = list(dict.fromkeys(_group_text(r, rest) for r in runs))
     demands = list(dict.fromkeys(_demand_level(r) for r in runs))
 
@@ -841,5 +840,3 @@ def overlay_figure(loaded: list[RunData], max_runs: int = 12) -> Iterator[tuple[
            "against time.",
            "overlay", fig)
 
-
-QUANTITY_DOCS = REPORT_QUANTITIES
