@@ -90,7 +90,7 @@ def _manifest(plan: CampaignPlan, entries: dict[str, dict[str, Any]], outputs: t
             "sha256": plan.source.sha256,
             "vehicle": plan.campaign.vehicle,
             "seed": plan.campaign.seed,
-            "report": plan.campaign.report.model_dump(exclude_defaults=True) if plan.campaign.report else None,
+            **({"report": plan.campaign.report.model_dump(exclude_defaults=True)} if plan.campaign.report else {}),
         },
         "counts": {"runs": len(runs), **counts},
         "runs": runs,
