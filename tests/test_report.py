@@ -103,8 +103,9 @@ def test_junit_validates_and_failures_carry_value_limit_and_source(quick):
         case = next(c for c in cases if c.get("classname") == f"quick.{run.case}" and c.get("name") == name)
         text = case.find("failure").text
         assert f"limit: {v.limit_text}" in text and "measured:" in text and "source:" in text
-        assert v.unit and v.limit_text.endswith(v.unit)  # time_to_stop_s <= 0.01 s
+        assert not v.unit or v.limit_text.endswith(f" {v.unit}")
         assert f"run {run.id}" in text
+    assert any(v.limit_text == "<= 0.01 s" for _, v in failed)  # the impossible criterion, with its unit
 
 
 def test_markdown_renders_tables(quick):

@@ -302,9 +302,12 @@ def test_fade_draws_limits_onset_and_warns_of_a_hot_disc(tmp_path):
     assert first_fail is None or first_fail + 1 >= int(onset)
     # one JUnit test case for the criterion over all stops, failing with the count
     root = ET.parse(out / "report" / "junit.xml").getroot()
-    assert len(list(root.iter("testcase"))) == 1
+    criterion_cases = [c for c in root.iter("testcase") if "mean_decel_mps2" in c.get("name")]
+    assert len(criterion_cases) == 1
     if first_fail is not None:
-        assert "braking events" in next(root.iter("failure")).get("message")
+        assert "braking events" in criterion_cases[0].find("failure").get("message")
+    # a run in error (e.g. a log that ends inside the last stop) is an error test case besides it
+    assert len(root.findall(".//error")) == int(run.in_error)
 
 
 # --- scale: 10,000 runs ----------------------------------------------------------------------------
