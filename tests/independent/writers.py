@@ -21,6 +21,9 @@ from .faults import WHEELS, FaultSpec, Samples
 REPO = Path(__file__).resolve().parents[2]
 FENICE_YAML = REPO / "brakelab" / "vehicle" / "data" / "fenice.yaml"  # data, read as YAML
 ROS_START_NS = 1_700_000_000_000_000_000  # wall clock of the car's computer at model t = 0
+# docs/log-format.md, format version 2: log times from 2026-01-01T00:00:00Z, t_s from that epoch
+BL_FORMAT_VERSION = "2"
+BL_EPOCH_NS = 1_767_225_600_000_000_000
 WRITER = "brakelab-independent-bench/1"
 
 # ---------------------------------------------------------------------------------------------
@@ -84,7 +87,7 @@ def vehicle_values(description: dict) -> dict:
 
 def _num(x) -> str:
     if x is None or (isinstance(x, float) and math.isnan(x)):
-        return "null"
+        raise ValueError("a missing number is left out of the message (format 2), not written")
     if isinstance(x, (bool, np.bool_)):
         return "true" if x else "false"
     x = float(x)
@@ -121,9 +124,12 @@ def _json_schema(topic: str) -> bytes:
     props: dict = {"t_s": {"type": "number", "description": "time of validity from the log epoch [s]"}}
     for name, unit, d, kind in fields:
         props[name] = {"type": "boolean", "description": d} if kind == "boolean" else \
-            {"type": ["number", "null"], "description": f"{d} [{unit}]"}
+            {"type": "number", "description": f"{d} [{unit}]"}
+    # format 2: one type per field; a number that could not be measured is left out (only t_s
+    # and booleans are required)
+    required = ["t_s"] + [name for name, _u, _d, kind in fields if kind == "boolean"]
     schema = {"$schema": "https://json-schema.org/draft/2020-12/schema", "title": topic, "description": desc,
-              "type": "object", "properties": props, "required": list(props), "additionalProperties": False}
+              "type": "object", "properties": props, "required": required, "additionalProperties": False}
     return json.dumps(schema, separators=(",", ":")).encode()
 
 
@@ -138,8 +144,9 @@ def write_brakelab_log(path: Path, samples: dict[str, Samples], run: model.Run, 
         for k in range(len(t)):
             if t[k] < 0:
                 continue
-            body = ",".join(f'"{name}":{_num(vals[k])}' for name, vals in cols)
-            rows.append((float(t[k]), order[topic], topic, f'{{"t_s":{_t(t[k])},{body}}}'))
+            body = ",".join(f'"{name}":{_num(vals[k])}' for name, vals in cols
+                            if not (isinstance(vals[k], float) and math.isnan(vals[k])))  # NaN: left out
+            rows.append((float(t[k]), order[topic], topic, f'{{"t_s":{_t(t[k])}' + (f",{body}}}" if body else "}")))
 
     s = samples
     add("/sensors/wheel_speed", s["wheel"].t_s, [(f"{w}_radps", s["wheel"].values[w]) for w in WHEELS])
@@ -152,7 +159,7 @@ def write_brakelab_log(path: Path, samples: dict[str, Samples], run: model.Run, 
         t_tr = np.arange(0.0, float(run.t_s[-1]) + 1e-9, 1.0 / truth_rate_hz)
         add("/truth/vehicle", t_tr, [(c, np.interp(t_tr, run.t_s, run[c])) for c in ("x_m", "v_mps", "a_mps2", "pitch_rad")]
             + [("mu_surface_peak", np.full(len(t_tr), run.case.tyre.mu_peak))])
-    rows.sort(key=lambda r: (round(r[0] * 1e9), r[1]))
+    rows.sort(key=lambda r: (round(r[0] * 1e9), r[1]))  # t_s written to 15 digits: the ns
     path = Path(path)
     with open(path, "wb") as f:
         w = Writer(f, chunk_size=256 * 1024, compression=CompressionType.ZSTD)
@@ -165,14 +172,14 @@ def write_brakelab_log(path: Path, samples: dict[str, Samples], run: model.Run, 
             channels[topic] = w.register_channel(topic=topic, message_encoding="json", schema_id=sid)
             seq[topic] = 0
         for t, _o, topic, body in rows:
-            ns = round(t * 1e9)
+            ns = BL_EPOCH_NS + round(t * 1e9)
             w.add_message(channel_id=channels[topic], log_time=ns, publish_time=ns, data=body.encode(), sequence=seq[topic])
             seq[topic] += 1
         tm = run.metrics
         truth_metrics = {k: tm.get(k) for k in ("initial_speed_kmh", "stopping_distance_m", "time_to_stop_s", "mfdd_mps2",
                                                   "mean_decel_mps2", "reaction_time_s", "peak_decel_mps2")}
         w.add_metadata("brakelab", {
-            "format_version": "1",
+            "format_version": BL_FORMAT_VERSION,
             "writer": WRITER,
             "vehicle": json.dumps(vehicle, separators=(",", ":")),
             "seed": str(int(seed)),
@@ -264,25 +271,33 @@ def write_ros2_bag(path: Path, samples: dict[str, Samples], faults: FaultSpec, t
     return path
 
 
-def ros2_mapping(faults: FaultSpec) -> dict:
-    """The mapping (docs/mappings.md) of :func:`write_ros2_bag`'s bag. The wheels are picked
-    by index in ``faults.joint_order`` (the format selects array entries by index only)."""
+def ros2_mapping(faults: FaultSpec, by_name: bool = True, declared_latency_s: dict[str, float] | None = None) -> dict:
+    """The mapping (docs/mappings.md) of :func:`write_ros2_bag`'s bag: the wheels selected by
+    joint name (``by_name``; else by their index in ``faults.joint_order``), each entry with the
+    latency the team declares (``declared_latency_s`` by channel imu/wheel/pressure/ebs;
+    default 0: every latency of the faults is unknown to the analysis)."""
+    lat = {"imu": 0.0, "wheel": 0.0, "pressure": 0.0, "ebs": 0.0} | (declared_latency_s or {})
     q = {
-        "accel_x_mps2": {"topic": ROS_TOPICS["imu"], "field": "linear_acceleration.x", "unit": "m/s^2", "time": "header"},
-        "accel_z_mps2": {"topic": ROS_TOPICS["imu"], "field": "linear_acceleration.z", "unit": "m/s^2", "time": "header"},
-        "pitch_rate_radps": {"topic": ROS_TOPICS["imu"], "field": "angular_velocity.y", "unit": "rad/s", "time": "header"},
+        "accel_x_mps2": {"topic": ROS_TOPICS["imu"], "field": "linear_acceleration.x", "unit": "m/s^2", "time": "header",
+                         "latency_s": lat["imu"]},
+        "accel_z_mps2": {"topic": ROS_TOPICS["imu"], "field": "linear_acceleration.z", "unit": "m/s^2", "time": "header",
+                         "latency_s": lat["imu"]},
+        "pitch_rate_radps": {"topic": ROS_TOPICS["imu"], "field": "angular_velocity.y", "unit": "rad/s", "time": "header",
+                             "latency_s": lat["imu"]},
     }
     for w in WHEELS:
-        q[f"wheel_speed_{w}_radps"] = {"topic": ROS_TOPICS["wheel"], "field": f"velocity[{faults.joint_order.index(w)}]",
-                                       "unit": "rad/s", "time": "header"}
-    q["brake_pressure_front_pa"] = {"topic": ROS_TOPICS["front"], "field": "data", "unit": "bar"}
-    q["brake_pressure_rear_pa"] = {"topic": ROS_TOPICS["rear"], "field": "data", "unit": "bar"}
-    q["ebs_triggered"] = {"topic": ROS_TOPICS["ebs"], "field": "data", "unit": "1"}
+        field_ = f"velocity[name={JOINT_NAMES[w]}]" if by_name else f"velocity[{faults.joint_order.index(w)}]"
+        q[f"wheel_speed_{w}_radps"] = {"topic": ROS_TOPICS["wheel"], "field": field_, "unit": "rad/s", "time": "header",
+                                       "latency_s": lat["wheel"]}
+    q["brake_pressure_front_pa"] = {"topic": ROS_TOPICS["front"], "field": "data", "unit": "bar", "latency_s": lat["pressure"]}
+    q["brake_pressure_rear_pa"] = {"topic": ROS_TOPICS["rear"], "field": "data", "unit": "bar", "latency_s": lat["pressure"]}
+    q["ebs_triggered"] = {"topic": ROS_TOPICS["ebs"], "field": "data", "unit": "1", "latency_s": lat["ebs"]}
     return {"description": "independent bench: FENICE model, ROS 2 stack", "quantities": q}
 
 
-def write_mapping(path: Path, faults: FaultSpec) -> Path:
-    Path(path).write_text(yaml.safe_dump(ros2_mapping(faults), sort_keys=False))
+def write_mapping(path: Path, faults: FaultSpec, by_name: bool = True) -> Path:
+    """The mapping in block style (brackets need no quotes there)."""
+    Path(path).write_text(yaml.safe_dump(ros2_mapping(faults, by_name), sort_keys=False, default_flow_style=False))
     return Path(path)
 
 
