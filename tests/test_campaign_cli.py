@@ -31,7 +31,7 @@ def tiny(tmp_path: Path) -> Path:
 
 
 def test_validate_prints_the_run_count_per_case():
-    result = runner.invoke(app, ["campaign", "validate", str(REPO / "campaigns" / "fs_ebs_test.yaml")])
+    result = runner.invoke(app, ["campaign", "validate", str(REPO / "brakelab" / "campaigns" / "fs_ebs_test.yaml")])
     assert result.exit_code == 0, result.output
     assert "valid, 6 runs" in result.output
     assert "dry: 3" in result.output and "wet: 1" in result.output and "single_failure: 2" in result.output

@@ -12,7 +12,7 @@ from brakelab.campaign.expand import load_campaign, plan_campaign
 from brakelab.errors import BrakelabInputError
 from brakelab.io.campaign_file import read_campaign_file
 
-CAMPAIGNS = Path(__file__).resolve().parents[1] / "campaigns"
+CAMPAIGNS = Path(__file__).resolve().parents[1] / "brakelab" / "campaigns"
 BUNDLED = ("fs_ebs_test", "fs_brake_test", "brake_balance_sweep", "regen_strategies", "brake_fade", "quick")
 
 

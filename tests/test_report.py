@@ -36,7 +36,7 @@ def quick(tmp_path_factory):
     1 m EBS stop) so that the failure paths of every format are exercised."""
     import yaml
 
-    spec = yaml.safe_load((REPO / "campaigns" / "quick.yaml").read_text())
+    spec = yaml.safe_load((REPO / "brakelab" / "campaigns" / "quick.yaml").read_text())
     spec["cases"][0]["criteria"]["time_to_stop_s"] = {"max": 0.01, "source": "test: impossible on purpose"}
     src = tmp_path_factory.mktemp("campaign") / "quick.yaml"
     src.write_text(yaml.safe_dump(spec, sort_keys=False))

@@ -43,7 +43,7 @@ def _run(tmp: Path, spec: dict, name: str) -> Path:
 
 def test_every_bundled_campaign_declares_its_question():
     views = {}
-    for f in sorted((REPO / "campaigns").glob("*.yaml")):
+    for f in sorted((REPO / "brakelab" / "campaigns").glob("*.yaml")):
         plan = plan_campaign(f)
         assert plan.campaign.report is not None, f.name
         views[f.stem] = plan.campaign.report.view
@@ -52,7 +52,7 @@ def test_every_bundled_campaign_declares_its_question():
     assert views["brake_fade"] == "fade"
     assert views["fs_ebs_test"] == "rule_check"
     assert views["fs_ebs_monte_carlo"] == "monte_carlo"
-    mc = plan_campaign(REPO / "campaigns" / "fs_ebs_monte_carlo.yaml")
+    mc = plan_campaign(REPO / "brakelab" / "campaigns" / "fs_ebs_monte_carlo.yaml")
     assert len(mc.runs) == 1000 and {r.case for r in mc.runs} == {"dry", "wet"}
     assert {"brakes.pad_friction", "initial_speed_kmh"} <= set(mc.runs[0].parameters)
 
@@ -70,7 +70,7 @@ def test_every_bundled_campaign_declares_its_question():
     ],
 )
 def test_report_section_is_validated_strictly(report, match):
-    spec = yaml.safe_load((REPO / "campaigns" / "brake_balance_sweep.yaml").read_text())
+    spec = yaml.safe_load((REPO / "brakelab" / "campaigns" / "brake_balance_sweep.yaml").read_text())
     spec["report"] = report
     with pytest.raises(ValidationError, match=match):
         Campaign.model_validate(spec)
@@ -119,7 +119,7 @@ def test_rank_effect_is_spearman():
 @pytest.fixture(scope="module")
 def monte_carlo(tmp_path_factory):
     """The bundled Monte Carlo campaign with 14 repeats per surface instead of 500."""
-    spec = yaml.safe_load((REPO / "campaigns" / "fs_ebs_monte_carlo.yaml").read_text())
+    spec = yaml.safe_load((REPO / "brakelab" / "campaigns" / "fs_ebs_monte_carlo.yaml").read_text())
     for case in spec["cases"]:
         case["repeats"] = 14
     out = _run(tmp_path_factory.mktemp("mc"), spec, "mc")
@@ -231,7 +231,7 @@ def test_statuses_reasons_and_std_in_every_output(monte_carlo, tmp_path):
 
 
 def test_balance_sweep_shows_the_first_axle_and_no_pass_without_criteria(tmp_path):
-    spec = yaml.safe_load((REPO / "campaigns" / "brake_balance_sweep.yaml").read_text())
+    spec = yaml.safe_load((REPO / "brakelab" / "campaigns" / "brake_balance_sweep.yaml").read_text())
     spec["cases"][0]["sweep"]["parameters"] = {"brakes.balance_front": [0.55, 0.85], "surface": ["dry"],
                                                "initial_speed_kmh": [50]}
     out = _run(tmp_path, spec, "sweep")

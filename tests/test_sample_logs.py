@@ -26,7 +26,7 @@ def test_sample_log_analyses_to_one_event(name):
 
 
 def test_sample_logs_are_current(tmp_path):
-    outcome = run_campaign(plan_campaign(REPO / "campaigns" / "quick.yaml"), tmp_path / "quick", report=False)
+    outcome = run_campaign(plan_campaign(REPO / "brakelab" / "campaigns" / "quick.yaml"), tmp_path / "quick", report=False)
     for run in outcome.manifest["runs"]:
         sample = REPO / "sample_logs" / f"{SAMPLES[run['case']]}.mcap"
         assert hashlib.sha256(sample.read_bytes()).hexdigest() == run["log_sha256"], (

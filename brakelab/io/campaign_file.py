@@ -62,7 +62,12 @@ class CampaignSource:
 
 
 def read_campaign_file(path: str | Path, what: str = "campaign file") -> CampaignSource:
-    """Read and parse a campaign file; the values are not validated here."""
+    """Read and parse a campaign file; the values are not validated here. A campaign file
+    (``what`` left as is) may be a bundled campaign's bare name (``quick``)."""
+    if what == "campaign file":
+        from brakelab.io.bundled_campaigns import resolve_campaign
+
+        path = resolve_campaign(path)
     source = read_yaml_file(path, what)
     data = source.data
     keys = "name, vehicle, cases, ..." if what == "campaign file" else "metric: {max: ..., min: ...}"
