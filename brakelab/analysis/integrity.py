@@ -86,6 +86,9 @@ class EventDamage:
                 self.unavailable[name] = reason
 
 
+RELEASE_END_TOLERANCE_S = 0.05  # a release this close to the end of the data may be the cut itself [s]
+
+
 def _s(t: float) -> str:
     """A time [s] as text, 2 decimals (no "-0.00")."""
     return f"{round(t, 2) + 0.0:.2f}"
@@ -155,7 +158,9 @@ def event_damage(log: LogData, signals: dict[str, Signal], ev: BrakingEvent, t_e
     core = [s for n, s in signals.items() if n in CORE_CHANNELS and len(s)]
     if not stopped and core:
         t_data_end = min(float(s.t_s[-1]) for s in core)
-        if ev.t_release_s + post_window_s > t_data_end:
+        # the actuation lasts to the end of the data (a release found before it, even with
+        # less than the post window of data after it, is a complete braking)
+        if ev.t_release_s >= t_data_end - RELEASE_END_TOLERANCE_S:
             truncated = log.damaged(TRUNCATED)
             speed = f" at {final_speed_kmh:.1f} km/h" if final_speed_kmh is not None else ""
             why = "the file is truncated" if truncated else "the braking lasts to the end of the data"
