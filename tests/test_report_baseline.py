@@ -137,7 +137,9 @@ def test_tolerance_keys_are_metrics_and_every_numeric_metric_has_a_band():
     assert set(DEFAULT_TOLERANCES) <= set(KNOWN_METRICS), set(DEFAULT_TOLERANCES) - set(KNOWN_METRICS)
     exact = {"stopped", "mu_observable", "all_wheels_locked", "front_locked", "rear_locked", "first_axle_locked",
              "lockup_order", *(f"locked_{w}" for w in ("fl", "fr", "rl", "rr"))}  # booleans, strings, lists
-    assert set(KNOWN_METRICS) - exact - set(DEFAULT_TOLERANCES) == set()
+    # an uncertainty <metric>_std gets its metric's band, widened (Tolerances.of)
+    stds = {m for m in KNOWN_METRICS if m.endswith("_std") and m[:-4] in DEFAULT_TOLERANCES}
+    assert set(KNOWN_METRICS) - exact - stds - set(DEFAULT_TOLERANCES) == set()
     for w in ("fl", "fr", "rl", "rr"):  # a lock-up duration moves by a few wheel-speed samples
         assert DEFAULT_TOLERANCES[f"lockup_duration_s_{w}"].allows(0.30, 0.31)
 
