@@ -13,7 +13,8 @@ from typing import Any
 import typer
 from rich.table import Table
 
-from brakelab.cli.common import (EXIT_BAD_INPUT, EXIT_FAILED, console, err_console, escape, handle_errors,
+from brakelab.cli.choices import TableJsonCsv
+from brakelab.cli.common import (table_box, EXIT_BAD_INPUT, EXIT_FAILED, console, err_console, escape, handle_errors,
                                  print_error, print_warning, say)
 from brakelab.cli.inspect import _progress
 from brakelab.errors import BrakelabDataError, BrakelabInputError, did_you_mean
@@ -102,19 +103,27 @@ def _print_table(result: _pipeline.AnalysisResult) -> None:
     say(f"log: {result.path}  sha256: {result.sha256[:16]}...  vehicle: {result.vehicle.name} "
         f"({result.vehicle_source})")
     for warning in result.warnings:
-        print_warning(warning, console)
+        print_warning(warning)
     for ev in result.rejected:
         console.print(f"[yellow]rejected[/yellow] {escape(f'braking at {ev.t_start_s:.3f} s ({ev.trigger}): {ev.reason}')}",
                       highlight=False, soft_wrap=True)
     if not result.events:
         return
     records = [_output.event_record(k, e) for k, e in enumerate(result.events)]
-    table = Table(title="braking events", title_justify="left")
-    table.add_column("metric")
+    table = Table(title="braking events", title_justify="left", box=table_box())
+    table.add_column("metric", no_wrap=True)
+    table.add_column("unit", no_wrap=True)
     for rec in records:
         table.add_column(f"event {rec['event']} ({rec['trigger']}, {rec['t_start_s']:.2f} s)", justify="right")
     for name in _metrics.METRIC_NAMES:
-        table.add_row(name, *[_fmt(rec[name]) for rec in records])
+        if name.endswith("_std") and name[:-4] in _metrics.METRIC_NAMES:
+            continue  # shown as +- beside its metric
+        cells = []
+        for rec in records:
+            std = rec.get(f"{name}_std")
+            cells.append(_fmt(rec[name]) + (f" +- {_fmt(std)}" if isinstance(std, (int, float)) and std and
+                                              rec[name] is not None else ""))
+        table.add_row(name, _criteria.metric_unit(name) or "-", *cells)
     console.print(table)
     for rec in records:
         for note in rec["notes"]:
@@ -132,19 +141,18 @@ def register(app: typer.Typer) -> None:
     def analyse_cmd(
         logs: list[Path] = typer.Argument(..., help="MCAP files or rosbag2 directories.", show_default=False),
         mapping: str = typer.Option(None, "--mapping", "-m",
-                                    help="_mapping.Mapping file or bundled mapping name (default: brakelab's own logs)."),
+                                    help="Mapping file or bundled mapping name (default: brakelab's own logs)."),
         vehicle: str = typer.Option(None, "--vehicle",
                                     help="Built-in vehicle or vehicle YAML file, for logs without brakelab metadata "
                                          "[default: fenice]."),
         out: Path = typer.Option(None, "--out", help="Write JSON, CSV and per-event time series here."),
-        fmt: str = typer.Option("table", "--format", help="table, json (one object per log) or csv."),
+        fmt: TableJsonCsv = typer.Option(TableJsonCsv.table, "--format", case_sensitive=False,
+                                         help="table, json (one object per log) or csv."),
         criteria_file: Path = typer.Option(None, "--criteria", help="YAML file of criteria on the metrics."),
         force: bool = typer.Option(False, "--force", help="Replace existing output files."),
     ) -> None:
         """Find braking events, estimate speed, slip and friction, and measure each event."""
-        if fmt not in FORMATS:
-            raise BrakelabInputError("unknown output format", field="--format", expected=" or ".join(FORMATS),
-                                     found=fmt, suggestion=did_you_mean(fmt, FORMATS))
+        fmt = fmt.value
         chosen = _mapping.load_mapping(mapping) if mapping else None
         given = _vehicle_file.load_vehicle(vehicle) if vehicle else None
         fallback = given or _vehicle_file.load_vehicle("fenice")

@@ -22,10 +22,28 @@ EXIT_OK = 0
 EXIT_FAILED = 1
 EXIT_BAD_INPUT = 2
 
-console = Console()
-err_console = Console(stderr=True)
+def _plain_width() -> int | None:
+    """Piped output and CI logs are not 80 columns wide: no wrapping there (None on a terminal)."""
+    import os
+    import sys
 
-__all__ = ["EXIT_OK", "EXIT_FAILED", "EXIT_BAD_INPUT", "console", "err_console", "escape", "print_error",
+    if sys.stdout.isatty() and os.environ.get("CI", "").lower() not in ("1", "true", "yes"):
+        return None
+    columns = os.environ.get("COLUMNS", "")
+    return int(columns) if columns.isdigit() and int(columns) > 0 else 250
+
+
+console = Console(width=_plain_width())
+err_console = Console(stderr=True, width=_plain_width())
+
+
+def table_box():
+    """Rounded boxes on a terminal; plain columns when piped or in CI (no box characters)."""
+    from rich import box
+
+    return box.ROUNDED if console.is_terminal and not is_ci() else None
+
+__all__ = ["table_box", "EXIT_OK", "EXIT_FAILED", "EXIT_BAD_INPUT", "console", "err_console", "escape", "print_error",
            "print_warning", "say", "handle_errors", "fail", "parse_overrides", "is_ci"]
 
 

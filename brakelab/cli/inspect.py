@@ -14,7 +14,8 @@ from rich.table import Table
 from rich.text import Text
 
 from brakelab import __version__
-from brakelab.cli.common import EXIT_BAD_INPUT, console, err_console, handle_errors
+from brakelab.cli.choices import TableOrJson
+from brakelab.cli.common import EXIT_BAD_INPUT, console, err_console, handle_errors, print_warning
 from brakelab.errors import BrakelabDataError, BrakelabInputError
 
 from brakelab.lazy import lazy_module
@@ -138,12 +139,12 @@ def _print_rich(summary: dict[str, Any]) -> None:
     for line in damage:
         console.print(f"[bold red]damage:[/bold red] {escape(line)}", highlight=False, soft_wrap=True)
     for warning in summary["warnings"]:
-        console.print(f"[yellow]warning:[/yellow] {escape(warning)}", highlight=False, soft_wrap=True)
+        print_warning(warning)
 
 
 @contextlib.contextmanager
 def _progress(path: Path, enabled: bool):
-    """A progress callback for _log_reader.read_log: a transient bar on a terminal for long logs."""
+    """A progress callback for read_log: a transient bar on a terminal for long logs."""
     if not enabled or sum(f.stat().st_size for f in _log_reader.log_files(path)[0]) < PROGRESS_MIN_BYTES:
         yield None
         return
@@ -161,11 +162,14 @@ def register(app: typer.Typer) -> None:
     def inspect_cmd(
         logs: list[Path] = typer.Argument(..., help="MCAP files or rosbag2 directories.", show_default=False),
         mapping: str = typer.Option(
-            None, "--mapping", "-m", help="_mapping.Mapping file, or a bundled mapping name (default: brakelab's own logs)."
+            None, "--mapping", "-m", help="Mapping file, or a bundled mapping name (default: brakelab's own logs)."
         ),
-        as_json: bool = typer.Option(False, "--json", help="Print one JSON object per log."),
+        fmt: TableOrJson = typer.Option(TableOrJson.table, "--format", case_sensitive=False,
+                                        help="table, or json (one JSON object per log)."),
+        as_json: bool = typer.Option(False, "--json", hidden=True, help="Same as --format json."),
     ) -> None:
         """List a log's topics (schemas, encodings, counts, rates) and the quantities analysis finds."""
+        as_json = as_json or fmt is TableOrJson.json
         chosen = _mapping.load_mapping(mapping) if mapping else None
         failed = False
         for path in logs:

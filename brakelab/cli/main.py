@@ -7,12 +7,15 @@ import importlib
 import typer
 
 from brakelab import __version__
+from brakelab.cli.choices import install_choice_suggestions
+
+install_choice_suggestions()
 
 app = typer.Typer(
     name="brakelab",
     help="Braking test tool for Formula Student electric driverless cars.",
     no_args_is_help=True,
-    add_completion=False,
+    add_completion=True,
     pretty_exceptions_enable=False,
     rich_markup_mode=None,  # help text is plain: "[km/h]" is a unit, not rich markup
 )

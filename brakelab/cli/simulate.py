@@ -7,6 +7,7 @@ from pathlib import Path
 import typer
 from rich.table import Table
 
+from brakelab.cli.choices import Manoeuvre, Strategy, Surface
 from brakelab.cli.common import console, escape, handle_errors, parse_overrides, say
 from brakelab.errors import BrakelabInputError
 
@@ -65,9 +66,9 @@ def register(app: typer.Typer) -> None:
         vehicle: str = typer.Option("fenice", "--vehicle", help="Built-in vehicle name or vehicle YAML file."),
         set_: list[str] = typer.Option(None, "--set", help="Override a vehicle value: section.key=value (repeatable)."),
         speed_kmh: float = typer.Option(80.0, "--speed-kmh", help="Initial speed [km/h]."),
-        surface: str = typer.Option("dry", "--surface", help="Surface name (dry, wet, asphalt_dry, ...)."),
-        manoeuvre: str = typer.Option("ebs", "--manoeuvre", help="ebs, demand, pedal or coast."),
-        strategy: str = typer.Option("friction", "--strategy", help="friction, parallel, series or one-pedal."),
+        surface: Surface = typer.Option(Surface.dry, "--surface", case_sensitive=False, help="Surface (dry and wet: the FS slicks)."),
+        manoeuvre: Manoeuvre = typer.Option(Manoeuvre.ebs, "--manoeuvre", case_sensitive=False, help="What the run does."),
+        strategy: Strategy = typer.Option(Strategy.friction, "--strategy", case_sensitive=False, help="Brake blending strategy."),
         abs_: bool = typer.Option(False, "--abs/--no-abs", help="Anti-lock braking."),
         grade_pct: float = typer.Option(0.0, "--grade-pct", help="Road grade, uphill positive [%]."),
         decel_mps2: float = typer.Option(8.0, "--decel-mps2", help="demand manoeuvre: requested deceleration [m/s^2]."),
@@ -81,6 +82,7 @@ def register(app: typer.Typer) -> None:
 
         if out.exists() and not force:
             raise BrakelabInputError("log already exists (use --force to overwrite)", field="--out", found=str(out))
+        manoeuvre, surface, strategy = manoeuvre.value, surface.value, strategy.value
         scenario = {
             "manoeuvre": manoeuvre, "initial_speed_kmh": speed_kmh, "surface": surface, "strategy": strategy,
             "abs": abs_, "grade_pct": grade_pct, "gnss": gnss,

@@ -6,7 +6,7 @@ import typer
 from rich.table import Table
 from rich.text import Text
 
-from brakelab.cli.common import console, escape, handle_errors, parse_overrides
+from brakelab.cli.common import table_box, console, escape, handle_errors, parse_overrides
 
 _UNIT_SUFFIXES = (
     ("_kgm2", "kg m^2"), ("_kgpm3", "kg/m^3"), ("_m2", "m^2"), ("_kg", "kg"), ("_m", "m"), ("_s", "s"),
@@ -14,7 +14,7 @@ _UNIT_SUFFIXES = (
     ("_ohm", "ohm"), ("_rpm", "rpm"), ("_radps", "rad/s"), ("_kmh", "km/h"), ("_mps", "m/s"), ("_mps2", "m/s^2"),
     ("_bar", "bar"), ("_bar_per_s", "bar/s"), ("_c", "degC"), ("_hz", "Hz"), ("_deg_per_g", "deg/g"),
     ("_jpkgk", "J/(kg K)"), ("_w_per_k", "W/K"), ("_w_per_k_per_mps", "W/(K m/s)"), ("_spm", "s/m"),
-    ("_nm_per_a", "N m/A"),
+    ("_nm_per_a", "N m/A"), ("_k", "K"),
 )
 
 
@@ -49,12 +49,18 @@ def register(app: typer.Typer) -> None:
         """Print a vehicle's parameters with units and sources."""
         from brakelab.io.vehicle_file import load_vehicle, vehicle_sources
 
-        vehicle = load_vehicle(name, parse_overrides(set_))
+        overrides = parse_overrides(set_)
+        vehicle = load_vehicle(name, overrides)
         sources = vehicle_sources(name)
-        table = Table(title=escape(f"vehicle {vehicle.name}: {vehicle.description}"))
-        table.add_column("parameter")
+        for key, value in overrides.items():  # an overridden value is the user's, not the file's source
+            for dotted in list(sources) + [key]:
+                if dotted == key or dotted.startswith(key + "."):
+                    sources[dotted] = f"--set {key}={value}"
+        table = Table(title=escape(f"vehicle {vehicle.name}: {vehicle.description}"), box=table_box())
+        # the parameter names are the keys --set takes: never cut
+        table.add_column("parameter", no_wrap=True, overflow="ignore", min_width=max(len(k) for k in sources) if sources else None)
         table.add_column("value", justify="right")
-        table.add_column("unit")
+        table.add_column("unit", no_wrap=True)
         table.add_column("source")
         data = vehicle.model_dump(mode="json", exclude={"name", "description"})
         for dotted, key, value in _rows("", data):
