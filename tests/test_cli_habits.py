@@ -100,3 +100,25 @@ def test_help_keeps_units_and_brackets(cmd):
     assert res.exit_code == 0
     if cmd != ["--help"]:
         assert "[" in res.output
+
+
+def test_a_directory_of_logs_is_many_logs_and_a_rosbag2_directory_one(tmp_path, shared_data):
+    import shutil
+
+    folder = tmp_path / "logs"
+    (folder / "day2").mkdir(parents=True)
+    for k, name in enumerate(sorted((REPO / "sample_logs").glob("*.mcap"))[:3]):
+        shutil.copy(name, (folder if k < 2 else folder / "day2") / name.name)
+    bag = shared_data / "rosbag2" / "rosbag2_tests" / "resources" / "mcap" / "cdr_test"
+    shutil.copytree(bag, folder / "bag")
+    res = runner.invoke(app, ["inspect", str(folder), "--format", "json"])
+    docs = [json.loads(line) for line in res.stdout.splitlines() if line.strip()]
+    assert len(docs) == 4  # three separate logs and the bag as one, never merged
+    ana = runner.invoke(app, ["analyse", str(folder), "--format", "json"])
+    per_log = [json.loads(line) for line in ana.stdout.splitlines() if line.strip()]
+    assert len([d for d in per_log if d.get("events")]) == 3
+    assert "Traceback" not in ana.output
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    res = runner.invoke(app, ["analyse", str(empty)])
+    assert res.exit_code == 2 and "no logs in this directory" in res.output

@@ -159,7 +159,7 @@ def register(app: typer.Typer) -> None:
         criteria = load_criteria(criteria_file) if criteria_file else None
         results: list[_pipeline.AnalysisResult] = []
         bad = False
-        for path in logs:
+        for path in _log_reader.expand_log_paths(logs):  # a directory of logs is many logs
             try:
                 with _progress(path, fmt == "table" and err_console.is_terminal) as progress:
                     log = _log_reader.read_log(path, chosen, progress=progress)

@@ -172,7 +172,7 @@ def register(app: typer.Typer) -> None:
         as_json = as_json or fmt is TableOrJson.json
         chosen = _mapping.load_mapping(mapping) if mapping else None
         failed = False
-        for path in logs:
+        for path in _log_reader.expand_log_paths(logs):  # a directory of logs is many logs
             try:
                 with _progress(path, not as_json and err_console.is_terminal) as progress:
                     data = _log_reader.read_log(path, chosen, progress=progress)

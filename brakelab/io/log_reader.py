@@ -952,6 +952,60 @@ def _natural_key(path: Path) -> list:
     return [int(part) if part.isdigit() else part for part in re.split(r"(\d+)", path.name)]
 
 
+def _mcap_profile(path: Path) -> str | None:
+    """The profile in an MCAP file's header record (None if it cannot be read)."""
+    try:
+        with path.open("rb") as f:
+            head = f.read(8 + 1 + 8 + 4 + 256)
+    except OSError:
+        return None
+    if len(head) < 21 or head[:8] != MCAP0_MAGIC or head[8] != 0x01:
+        return None
+    n = struct.unpack_from("<I", head, 17)[0]
+    return head[21:21 + n].decode("utf-8", "replace") if n <= 256 else None
+
+
+def _is_bag_directory(path: Path) -> bool:
+    """A rosbag2 directory: ``metadata.yaml``, or only ROS 2 (profile ``ros2``) MCAP files, no subfolders."""
+    if (path / "metadata.yaml").is_file():
+        return True
+    files = list(path.glob("*.mcap"))
+    return bool(files) and not any(p.is_dir() for p in path.iterdir()) and all(
+        _mcap_profile(f) == "ros2" for f in files)
+
+
+def expand_log_paths(paths: list[str | Path]) -> list[Path]:
+    """The logs named on a command line: a file or a rosbag2 directory (``metadata.yaml``, or
+    ROS 2 MCAP files only) is one log; any other directory is a directory of logs, each
+    ``.mcap`` file and each rosbag2 directory below it one log (hidden and temporary files
+    skipped), in natural order. A path that does not exist is kept, for :func:`log_files`."""
+    out: list[Path] = []
+    for raw in paths:
+        path = Path(raw)
+        if not path.is_dir() or _is_bag_directory(path):
+            out.append(path)
+            continue
+        found: list[Path] = []
+        bags: set[Path] = set()
+        for sub in sorted(path.rglob("*"), key=lambda p: [int(x) if x.isdigit() else x
+                                                          for x in re.split(r"(\d+)", str(p.relative_to(path)))]):
+            rel = sub.relative_to(path).parts
+            if any(part.startswith(".") for part in rel):
+                continue
+            if any(path.joinpath(*rel[:k]) in bags for k in range(1, len(rel))):
+                continue  # inside a rosbag2 directory: that directory is the log
+            if sub.is_dir() and _is_bag_directory(sub):
+                bags.add(sub)
+                found.append(sub)
+            elif sub.is_file() and sub.suffix == ".mcap":
+                found.append(sub)
+        if not found:
+            raise BrakelabInputError("no logs in this directory", file=str(path),
+                                     expected=".mcap files or rosbag2 directories (with metadata.yaml)")
+        out.extend(found)
+    return out
+
+
 def log_files(path: str | Path) -> tuple[list[Path], list[str]]:
     """The MCAP files of a log (a file, or a rosbag2 directory) in order, and warnings."""
     path = Path(path)
