@@ -45,6 +45,9 @@ KNOWN_METRICS: tuple[str, ...] = (
     "adhesion_utilisation_front_std", "adhesion_utilisation_rear_std",
     *(f"lockup_duration_s_{w}_std" for w in _WHEELS), "energy_kinetic_j_std", "energy_absorbed_j_std",
     "mean_brake_power_w_std", "stopping_distance_eq22_m_std", "stopping_distance_eq23_m_std",
+    "energy_regen_j_std", "regen_share_std",
+    # the pack current sensor's offset removed from energy_regen_j (brakelab.analysis.pack_current)
+    "pack_current_offset_a", "pack_current_offset_a_std",
 )
 
 Status = Literal["pass", "fail", "marginal", "unavailable"]

@@ -132,4 +132,5 @@ def test_random_channel_loss_and_truncation_never_raise(regen_log):
         result = analyse_log(dataclasses.replace(regen_log, signals=signals), FENICE)
         json.dumps(analysis_document(result), allow_nan=False)
         for ev in result.events:
-            assert all(v is not None or ev.unavailable.get(k) for k, v in ev.metrics.items())
+            assert all(v is not None or ev.unavailable.get(k) for k, v in ev.metrics.items()), \
+                [k for k, v in ev.metrics.items() if v is None and not ev.unavailable.get(k)]

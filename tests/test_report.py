@@ -59,7 +59,8 @@ def test_every_file_is_written_and_the_verdicts_agree(quick):
     verdicts = [v for r in data["runs"] for v in r["verdicts"]]
     assert verdicts, "quick.yaml has criteria on every case"
     failed = [v for v in verdicts if v["status"] != "pass"]
-    assert data["summary"]["criteria"]["fail"] + data["summary"]["criteria"]["unavailable"] == len(failed)
+    crit = data["summary"]["criteria"]
+    assert crit["fail"] + crit["unavailable"] + crit.get("marginal", 0) == len(failed)
     # the exit code follows the verdicts
     assert outcome.exit_code == (1 if failed or data["summary"]["runs_in_error"] else 0)
     # every manifest run is in the results, in plan order, with its log hash

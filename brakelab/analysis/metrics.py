@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from brakelab.analysis.estimation import WHEELS, Grid, SpeedEstimate
+from brakelab.analysis.pack_current import CurrentOffset, regen_energy
 from brakelab.analysis.friction import MU_NOISE, FrictionEstimate
 from brakelab.analysis.wheels import WheelEstimate
 from brakelab.criteria import KNOWN_METRICS
@@ -372,7 +373,7 @@ def abs_metrics(w: EventWindow, grid: Grid, out: MetricSet) -> None:
 
 
 def energy_metrics(w: EventWindow, grid: Grid, est: SpeedEstimate, wh: WheelEstimate | None, vehicle: Vehicle,
-                   has_pressure: bool, out: MetricSet) -> None:
+                   has_pressure: bool, out: MetricSet, current_offset: CurrentOffset | None = None) -> None:
     """Friction brake heat, regenerated energy at the accumulator, absorbed energy, regen share."""
     t = est.t_s
     k0, k1 = w.k_start, w.k_end
@@ -394,8 +395,17 @@ def energy_metrics(w: EventWindow, grid: Grid, est: SpeedEstimate, wh: WheelEsti
         out.miss("no brake line pressure channel", "energy_friction_j")
     u, i = grid.get("battery_voltage_v"), grid.get("battery_current_a")
     if u is None or i is None:
-        out.miss("no accumulator voltage and current channels", "energy_regen_j", "regen_share")
+        out.miss("no accumulator voltage and current channels", "energy_regen_j", "regen_share", "energy_regen_j_std",
+                 "regen_share_std", "pack_current_offset_a", "pack_current_offset_a_std")
         return
-    e_regen = max(_integral(t, -u * i, k0, k1), 0.0)  # current positive = discharge
-    out.put("energy_regen_j", e_regen)
-    out.put("regen_share", e_regen / absorbed if absorbed > 0 else None)
+    # current positive = discharge; the sensor's offset (found where the motors give no torque)
+    # removed, and its uncertainty carried (issue 9 item 5)
+    sl = slice(k0, k1 + 1)
+    reg = regen_energy(t[sl], u[sl], i[sl], current_offset,
+                       current_noise_std_a=vehicle.sensors.accumulator_current.noise_std)
+    out.put("energy_regen_j", reg.energy_j)
+    out.put("energy_regen_j_std", reg.std_j)
+    out.put("pack_current_offset_a", reg.offset_a)
+    out.put("pack_current_offset_a_std", reg.offset_std_a)
+    out.put("regen_share", reg.energy_j / absorbed if absorbed > 0 else None)
+    out.put("regen_share_std", reg.std_j / absorbed if absorbed > 0 else None)

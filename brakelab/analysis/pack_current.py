@@ -41,6 +41,7 @@ class CurrentOffset:
     values_a: np.ndarray  # offset measured in each interval [A]
     intervals_s: tuple[tuple[float, float], ...]
     std_a: float  # standard uncertainty of the offset between the intervals [A]
+    source: str = "rest intervals"  # or "declared" (the vehicle file's sensor bias, no rest found)
 
     @property
     def found(self) -> bool:
@@ -54,7 +55,7 @@ class CurrentOffset:
         """Standard uncertainty of :meth:`offset_at` [A]: the intervals' own, growing by
         :data:`DRIFT_A_PER_S` with the distance to the nearest rest interval."""
         t = np.asarray(t_s, dtype=float)
-        if not self.found:
+        if not self.found or self.source == "declared":
             return np.full(t.shape, self.std_a)
         dist = np.min(np.abs(t[:, None] - self.times_s[None, :]), axis=1) if t.ndim == 1 else np.abs(t - self.times_s[0])
         return np.hypot(self.std_a, DRIFT_A_PER_S * dist)
@@ -126,6 +127,12 @@ def estimate_current_offset(
 
 
 NO_TORQUE_NM = 1.0  # |motor torque| below this: the motors draw no current [N m]
+
+
+def declared_offset(bias_a: float, std_a: float) -> CurrentOffset:
+    """The offset the vehicle file declares for its current sensor (``sensors.accumulator_current``:
+    ``bias``, good to its ``noise_std``), for a log with no rest interval to measure it in."""
+    return CurrentOffset(np.array([0.0]), np.array([float(bias_a)]), (), float(std_a), "declared")
 
 
 def offset_from_signals(signals) -> CurrentOffset | None:

@@ -23,6 +23,7 @@ from brakelab.analysis.estimation import (WHEEL_SPEEDS, WHEELS, Grid, SpeedEstim
 from brakelab.analysis.events import BrakingEvent, EventSettings, find_events
 from brakelab.analysis.friction import PRIOR, FrictionEstimate, estimate_friction
 from brakelab.analysis.integrity import event_damage, strictly_increasing
+from brakelab.analysis.pack_current import MIN_REST_S, CurrentOffset, declared_offset, offset_from_signals
 from brakelab.analysis.metrics import (METRIC_NAMES, EventWindow, MetricSet, abs_metrics, energy_metrics,
                                        force_metrics, friction_metrics, lockup_metrics, motion_metrics)
 from brakelab.analysis.wheels import WheelEstimate, wheel_estimate
@@ -249,9 +250,10 @@ def _end_of_event(ev: BrakingEvent, est: SpeedEstimate, k_start: int, still: np.
 
 def analyse_event(signals: dict[str, Signal], ev: BrakingEvent, vehicle: Vehicle, t_data_end: float,
                   settings: EventSettings, speed: SpeedSettings, log: LogData | None = None,
-                  metadata_reason: str | None = None) -> EventResult:
+                  metadata_reason: str | None = None, current_offset: CurrentOffset | None = None) -> EventResult:
     """Estimate and measure one accepted event; with ``log``, the metrics its damage touches
-    (:func:`brakelab.analysis.integrity.event_damage`) are unavailable."""
+    (:func:`brakelab.analysis.integrity.event_damage`) are unavailable. ``current_offset``: the
+    pack current sensor's offset over the log (:func:`~brakelab.analysis.pack_current.offset_from_signals`)."""
     t1 = min(ev.t_release_s, ev.t_start_s + MAX_EVENT_S) + settings.post_window_s
     # two grids at GRID_HZ, each on the samples (after their latency) of what it estimates from:
     # the speed filter's on the IMU's, so the acceleration enters as measured (a stopping car's
@@ -307,7 +309,7 @@ def analyse_event(signals: dict[str, Signal], ev: BrakingEvent, vehicle: Vehicle
     force_metrics(wwindow, west, wh, mot, has_pressure, ms)
     lockup_metrics(wwindow, wh, wgrid.dt_s, ms)
     abs_metrics(wwindow, wgrid, ms)
-    energy_metrics(wwindow, wgrid, west, wh, vehicle, has_pressure, ms)
+    energy_metrics(wwindow, wgrid, west, wh, vehicle, has_pressure, ms, current_offset)
     notes = list(ev.notes)
     if ev.t_start_s - ev.t_calib_start_s < SHORT_CALIBRATION_S:
         notes.append(f"only {ev.t_start_s - ev.t_calib_start_s:.2f} s of free rolling before braking to calibrate "
@@ -357,8 +359,15 @@ def analyse_log(log: LogData, vehicle: Vehicle | None = None, criteria: Mapping[
     elif signals and not found:
         warnings.append("nothing to analyse: no braking event found (no actuation or deceleration above threshold)")
     t_end = max(float(s.t_s[-1]) for s in signals.values()) if signals else 0.0
+    offset = offset_from_signals(signals)  # once per log: rest intervals anywhere in it
+    if offset is not None and not offset.found:
+        spec = veh.sensors.accumulator_current
+        offset = declared_offset(spec.bias, spec.noise_std)
+        if any(s.startswith("battery_") for s in signals):
+            warnings.append(f"no rest interval (motors without torque for {MIN_REST_S:g} s) to measure the pack "
+                            f"current sensor's offset: the vehicle file's bias ({spec.bias:g} A) is used")
     for ev in (e for e in found if e.accepted):
-        res = analyse_event(signals, ev, veh, t_end, events, speed, log, metadata_reason)
+        res = analyse_event(signals, ev, veh, t_end, events, speed, log, metadata_reason, offset)
         if criteria:
             res.verdicts = evaluate_criteria(criteria, res.metrics, res.unavailable)
         results.append(res)

@@ -40,6 +40,6 @@ cases:
     surface: wet
     demand_profile: [{t_s: 0, value: 0}, {t_s: 0.2, value: 15}]
     criteria:
-      abs_cycles_front: {min: 3, source: "ABS modulates the front axle"}
+      mfdd_mps2: {min: 9.0, source: "team target (assumption): ABS holds the wet stop near the tyres' peak (mu 1.16, 11.4 m/s^2)"}
       lockup_duration_s_fl: {max: 0.3, source: "locked only below the ABS hand-over at 10 km/h"}
       rear_locked: false

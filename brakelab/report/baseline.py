@@ -82,6 +82,7 @@ DEFAULT_TOLERANCES: dict[str, Tolerance] = {
     "energy_friction_j": Tolerance(rel=0.01),
     "energy_regen_j": Tolerance(abs=50.0, rel=0.01, better="higher"),
     "regen_share": Tolerance(abs=0.005, better="higher"),
+    "pack_current_offset_a": Tolerance(abs=0.2),  # a sensor calibration: moves with the rest intervals found
     "stopping_distance_eq22_m": Tolerance(abs=0.02, rel=0.005),
     "stopping_distance_eq23_m": Tolerance(abs=0.02, rel=0.005),
 }
