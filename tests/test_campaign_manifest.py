@@ -89,12 +89,17 @@ def test_force_removes_only_what_the_manifest_owns(tmp_path):
     runs.mkdir()
     for name in ("a.mcap", ".a.mcap.tmp-123", "b.mcap", "mine.mcap"):
         (runs / name).write_text(name)
+    (tmp_path / "analysis").mkdir()
+    for name in ("a.json", ".b.json.tmp-7", "mine.json"):
+        (tmp_path / "analysis" / name).write_text(name)
     (tmp_path / "report.html").write_text("report")
     (tmp_path / "notes.txt").write_text("mine")
+    (tmp_path / ".manifest.json.tmp-4242").write_text("killed writer")
     write_manifest(tmp_path, manifest_with("a", "b", "c", outputs=["report.html"]))
     assert open_out_dir(tmp_path, resume=False, force=True) is None
     assert sorted(os.listdir(runs)) == ["mine.mcap"]
-    assert sorted(os.listdir(tmp_path)) == ["notes.txt", "runs"]
+    assert sorted(os.listdir(tmp_path / "analysis")) == ["mine.json"]
+    assert sorted(os.listdir(tmp_path)) == ["analysis", "notes.txt", "runs"]
 
 
 def test_resume_returns_the_manifest_and_removes_nothing(tmp_path):

@@ -2,7 +2,10 @@
 
 Anything with the ``concurrent.futures.Executor`` interface will do (``submit`` returning a
 ``concurrent.futures.Future``); a Dask client is used through ``Client.get_executor``. The
-work of one run, :func:`execute_run`, simulates and writes the log in the worker.
+work of one run, :func:`execute_run`, simulates, writes the log and analyses it in the worker,
+from the file it has just written, and returns compact results with the outcome. Workers
+without the campaign's disk (a cluster) write into a temporary directory of their own and
+send the log's bytes back with the outcome (``RunTask.return_log``).
 """
 
 from __future__ import annotations
@@ -11,14 +14,17 @@ import concurrent.futures as cf
 import contextlib
 import multiprocessing
 import os
+import shutil
 import signal
 import sys
+import tempfile
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, Literal
 
 from brakelab.errors import BrakelabInputError
-from brakelab.io.manifest import file_sha256
+from brakelab.io.manifest import file_sha256, is_out_dir_error, log_relpath
 from brakelab.io.mcap_log import write_log
 from brakelab.simulation.engine import simulate
 from brakelab.simulation.scenario import Scenario
@@ -27,31 +33,88 @@ from brakelab.vehicle.model import Vehicle
 
 @dataclass(frozen=True)
 class RunTask:
-    """What a worker needs for one run; ``log_path`` is absolute."""
+    """What a worker needs for one run.
+
+    ``out_dir``: the campaign directory, absolute (the log goes to ``runs/<id>.mcap`` in it);
+    ``entry``: the run's manifest entry (id, case, parameters, seed, criteria), to analyse the
+    log right after writing it (None: no analysis); ``keep_log``: ``all``, ``failed`` (only a
+    run that fails or is unavailable on a criterion, or could not be analysed) or ``none``;
+    ``return_log``: write into a temporary directory of the worker and return the bytes of a
+    kept log (a worker that does not share the campaign's disk).
+    """
 
     id: str
     vehicle: Vehicle
     scenario: Scenario
     seed: int
-    log_path: str
+    out_dir: str
+    entry: dict[str, Any] | None = None
+    keep_log: str = "all"
+    return_log: bool = False
+
+    @property
+    def log_path(self) -> str:
+        return str(Path(self.out_dir) / log_relpath(self.id))
 
 
 @dataclass(frozen=True)
 class RunOutcome:
+    """What a run gave. ``analysis``: the bytes of its ``analysis/<id>.json`` (None when not
+    analysed); ``log_kept``: the log stays (in ``runs/``, or in ``log_bytes`` for the client
+    to write); ``fatal``: the error is the output directory's (disk full, read-only), not the
+    run's: the campaign stops."""
+
     id: str
     status: Literal["done", "failed"]
     error: str | None = None
     log_sha256: str | None = None
+    analysis: bytes | None = None
+    passed: bool | None = None
+    log_kept: bool = True
+    log_bytes: bytes | None = None
+    fatal: bool = False
+    os_errno: int | None = None
+
+
+def _keep(policy: str, passed: bool | None) -> bool:
+    if policy == "all":
+        return True
+    if policy == "none":
+        return False
+    return passed is not True  # failed, unavailable, in error, or not analysed
 
 
 def execute_run(task: RunTask) -> RunOutcome:
-    """Simulate one run and write its log (temporary name, then renamed). Errors are returned."""
+    """Simulate one run, write its log (temporary name, then renamed), analyse it from the
+    file just written, keep it or not. Errors are returned, never raised."""
+    scratch = tempfile.mkdtemp(prefix="brakelab-run-") if task.return_log else None
+    out_dir = Path(scratch) if scratch else Path(task.out_dir)
+    path = out_dir / log_relpath(task.id)
     try:
+        if scratch:
+            path.parent.mkdir(parents=True)
         result = simulate(task.vehicle, task.scenario, seed=task.seed)
-        path = write_log(result, task.log_path, seed=task.seed)
-        return RunOutcome(task.id, "done", log_sha256=file_sha256(path))
+        write_log(result, path, seed=task.seed)
+        sha = file_sha256(path)
+        analysis = passed = None
+        if task.entry is not None:
+            from brakelab.report.runs import analyse_run, cache_record  # the report's own analysis of a run
+
+            entry = {**task.entry, "status": "done", "error": None, "log": log_relpath(task.id), "log_sha256": sha}
+            run = analyse_run(out_dir, entry).result
+            analysis, passed = cache_record(entry, run), run.passed
+        kept = _keep(task.keep_log, passed)
+        data = path.read_bytes() if scratch and kept else None
+        if not kept or scratch:
+            path.unlink()
+        return RunOutcome(task.id, "done", log_sha256=sha, analysis=analysis, passed=passed, log_kept=kept,
+                          log_bytes=data)
     except Exception as exc:  # a failed run is recorded, the campaign goes on
-        return RunOutcome(task.id, "failed", error=f"{type(exc).__name__}: {exc}")
+        return RunOutcome(task.id, "failed", error=f"{type(exc).__name__}: {exc}", fatal=is_out_dir_error(exc),
+                          os_errno=getattr(exc, "errno", None))
+    finally:
+        if scratch:
+            shutil.rmtree(scratch, ignore_errors=True)
 
 
 class InProcessExecutor(cf.Executor):
@@ -86,6 +149,7 @@ class Backend:
     executor: cf.Executor
     max_in_flight: int
     description: str
+    return_logs: bool = False  # the workers do not share the client's disk: logs come back with the outcome
 
 
 @contextlib.contextmanager

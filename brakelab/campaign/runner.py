@@ -1,14 +1,27 @@
-"""Run a campaign: expand it, simulate every run on an executor, keep the manifest current.
+"""Run a campaign: expand it, simulate and analyse every run on an executor, keep the manifest
+current.
 
 The manifest (``DIR/manifest.json``) lists every planned run in plan order with its status
-(pending, done, failed); it is rewritten atomically after each completed run, so a killed
-campaign loses no finished run. With ``resume``, a run whose log is still the complete file
-the manifest recorded (same sha256, readable MCAP summary) is not run again.
+(pending, done, failed). It is rewritten atomically as runs complete, at most about once a
+second (and at the end, on Ctrl-C and on a disk error), so a killed campaign loses at most the
+last second of runs. Each run is analysed by its worker right after its log is written; the
+compact results go to ``DIR/analysis/<run id>.json`` and the report builds from them.
+``keep_logs`` (``all``, ``failed``, ``none``) says which logs stay; the runs the report
+draws get their log back (re-simulated: a run's log is a function of its inputs).
+With ``resume``, a run is not run again when its log is still the complete file the manifest
+recorded (same sha256, readable MCAP summary), or, for a log not kept, when its analysis
+results are valid for that sha256.
+
+The output directory is locked while the campaign runs (:func:`brakelab.io.manifest.lock_out_dir`);
+a full disk or a read-only directory stops the campaign with a BrakelabInputError (exit 2)
+and leaves the last manifest written, which is consistent with the files.
 """
 
 from __future__ import annotations
 
 import concurrent.futures as cf
+import os
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -19,8 +32,11 @@ from brakelab.campaign.executors import InProcessExecutor, RunOutcome, RunTask, 
 from brakelab.campaign.expand import CampaignPlan, RunSpec, plan_campaign
 from brakelab.campaign.postprocess import PostProcessResult, post_process
 from brakelab.errors import BrakelabInputError
-from brakelab.io.manifest import (MANIFEST_FORMAT, MANIFEST_FORMAT_VERSION, file_sha256, log_is_complete, log_relpath,
-                                  open_out_dir, remove_run_logs, remove_temporaries, write_manifest)
+from brakelab.io.manifest import (KEEP_LOGS, MANIFEST_FORMAT, MANIFEST_FORMAT_VERSION, file_sha256, is_out_dir_error,
+                                  lock_out_dir, log_is_complete, log_relpath, manifest_dumps, open_out_dir, out_dir_error,
+                                  read_analysis, remove_run_logs, remove_temporaries, write_analysis, write_manifest)
+
+SAVE_INTERVAL_S = 1.0  # the manifest is rewritten at most this often while runs complete
 
 
 @dataclass(frozen=True)
@@ -65,21 +81,26 @@ def _entry(run: RunSpec) -> dict[str, Any]:
         "error": None,
         "log": None,
         "log_sha256": None,
+        "log_kept": False,
         "criteria": {name: c.model_dump(exclude_defaults=True) for name, c in run.criteria.items()},
     }
 
 
 def _still_valid(entry: dict[str, Any], out_dir: Path) -> bool:
-    """A done entry whose log is the file it recorded, complete."""
-    if entry.get("status") != "done" or not entry.get("log") or not entry.get("log_sha256"):
+    """A done entry whose log is the file it recorded, complete; or whose log was not kept and
+    whose analysis results are valid for the log it recorded."""
+    if entry.get("status") != "done" or not entry.get("log_sha256"):
         return False
+    if not entry.get("log"):
+        return entry.get("log_kept") is False and read_analysis(
+            out_dir, entry["id"], log_sha256=entry["log_sha256"], criteria=entry.get("criteria") or {},
+            version=__version__) is not None
     log = out_dir / entry["log"]
     return log.is_file() and file_sha256(log) == entry["log_sha256"] and log_is_complete(log)
 
 
-def _manifest(plan: CampaignPlan, entries: dict[str, dict[str, Any]], outputs: tuple[str, ...]) -> dict[str, Any]:
-    runs = [entries[run.id] for run in plan.runs]
-    counts = {status: sum(r["status"] == status for r in runs) for status in ("done", "failed", "pending")}
+def _manifest_head(plan: CampaignPlan, counts: dict[str, int], keep_logs: str, outputs: tuple[str, ...]
+                   ) -> dict[str, Any]:
     return {
         "format": MANIFEST_FORMAT,
         "format_version": MANIFEST_FORMAT_VERSION,
@@ -91,17 +112,46 @@ def _manifest(plan: CampaignPlan, entries: dict[str, dict[str, Any]], outputs: t
             "vehicle": plan.campaign.vehicle,
             "seed": plan.campaign.seed,
         },
-        "counts": {"runs": len(runs), **counts},
-        "runs": runs,
+        "counts": {"runs": len(plan.runs), **counts},
+        "keep_logs": keep_logs,
+        "runs": None,  # placeholder: filled by _Entries.manifest (keeps the key order)
         "outputs": list(outputs),
     }
 
 
-def _record(entry: dict[str, Any], run_id: str, outcome: RunOutcome) -> None:
-    entry["status"] = outcome.status
-    entry["error"] = outcome.error
-    entry["log"] = log_relpath(run_id) if outcome.status == "done" else None
-    entry["log_sha256"] = outcome.log_sha256
+class _Entries:
+    """The manifest's runs, with their encoded lines and counts kept current as runs complete
+    (a rewrite of the manifest joins lines; a progress update reads counters)."""
+
+    def __init__(self, plan: CampaignPlan) -> None:
+        self.plan = plan
+        self.by_id = {run.id: _entry(run) for run in plan.runs}
+        self.order = [run.id for run in plan.runs]
+        self.lines = {rid: manifest_dumps(e) for rid, e in self.by_id.items()}
+        self.counts = {"done": 0, "failed": 0, "pending": len(self.order)}
+
+    def update(self, run_id: str, values: dict[str, Any]) -> None:
+        entry = self.by_id[run_id]
+        self.counts[entry["status"]] -= 1
+        entry.update(values)
+        self.counts[entry["status"]] += 1
+        self.lines[run_id] = manifest_dumps(entry)
+
+    def manifest(self, keep_logs: str, outputs: tuple[str, ...]) -> tuple[dict[str, Any], list[str]]:
+        head = _manifest_head(self.plan, dict(self.counts), keep_logs, outputs)
+        head["runs"] = [self.by_id[rid] for rid in self.order]
+        return head, [self.lines[rid] for rid in self.order]
+
+
+def _record(run_id: str, outcome: RunOutcome) -> dict[str, Any]:
+    done = outcome.status == "done"
+    return {
+        "status": outcome.status,
+        "error": outcome.error,
+        "log": log_relpath(run_id) if done and outcome.log_kept else None,
+        "log_sha256": outcome.log_sha256,
+        "log_kept": done and outcome.log_kept,
+    }
 
 
 def _outcome(future: cf.Future, run_id: str) -> RunOutcome:
@@ -110,6 +160,20 @@ def _outcome(future: cf.Future, run_id: str) -> RunOutcome:
         return future.result()
     except Exception as exc:
         return RunOutcome(run_id, "failed", error=f"{type(exc).__name__}: {exc}")
+
+
+def _os_error(outcome: RunOutcome) -> OSError:
+    """The OSError a worker met writing into the output directory (it sends its text)."""
+    code = outcome.os_errno
+    return OSError(code, os.strerror(code)) if code else OSError(outcome.error)
+
+
+class _OutDirFailed(Exception):
+    """The output directory cannot take more (disk full, read-only): stop the campaign."""
+
+    def __init__(self, error: OSError) -> None:
+        super().__init__(str(error))
+        self.error = error
 
 
 def run_campaign(
@@ -123,6 +187,10 @@ def run_campaign(
     progress: Callable[[RunProgress], None] | None = None,
     report: bool = True,
     ci: bool = False,
+    keep_logs: str = "all",
+    return_logs: bool = False,
+    started: Callable[[int], None] | None = None,
+    report_progress: Callable[[str, int, int], None] | None = None,
 ) -> CampaignOutcome:
     """Run every run of ``campaign`` (a file or a plan) into ``out_dir``; see the module doc.
 
@@ -130,15 +198,29 @@ def run_campaign(
     ``max_in_flight``: runs submitted ahead (default 1 in process, else 8). A run that raises
     is recorded as failed and the others go on. On KeyboardInterrupt the runs not started are
     cancelled, those running are awaited and recorded, the manifest is written and the
-    interrupt re-raised.
+    interrupt re-raised. ``keep_logs``: ``all``, ``failed`` or ``none`` (see the module doc);
+    ``return_logs``: the workers do not share the output directory's disk and send the logs
+    back (a cluster); ``started(runs to do)``: called once the output directory is locked and
+    ready, before the first run; ``report_progress(phase, done, total)``: the report's phases.
     """
     plan = campaign if isinstance(campaign, CampaignPlan) else plan_campaign(campaign)
+    if keep_logs not in KEEP_LOGS:
+        raise BrakelabInputError("unknown --keep-logs value", field="--keep-logs", expected=", ".join(KEEP_LOGS),
+                                 found=keep_logs)
     out = Path(out_dir)
     executor = executor or InProcessExecutor()
     window = max_in_flight or (1 if isinstance(executor, InProcessExecutor) else 8)
+    with lock_out_dir(out):
+        return _run_locked(plan, out, executor, window, resume=resume, force=force, progress=progress,
+                           report=report, ci=ci, keep_logs=keep_logs, return_logs=return_logs, started=started,
+                           report_progress=report_progress)
 
+
+def _run_locked(plan: CampaignPlan, out: Path, executor: cf.Executor, window: int, *, resume: bool, force: bool,
+                progress, report: bool, ci: bool, keep_logs: str, return_logs: bool, started, report_progress
+                ) -> CampaignOutcome:
     old = open_out_dir(out, resume=resume, force=force)
-    entries = {run.id: _entry(run) for run in plan.runs}
+    entries = _Entries(plan)
     outputs: tuple[str, ...] = ()
     skipped = 0
     if old is not None:
@@ -150,69 +232,145 @@ def run_campaign(
                 suggestion="use another --out, or --force to replace it",
             )
         for previous in old.get("runs", []):
-            if previous.get("id") in entries and _still_valid(previous, out):
-                entries[previous["id"]].update(
-                    {key: previous[key] for key in ("status", "error", "log", "log_sha256")}
-                )
+            if previous.get("id") in entries.by_id and _still_valid(previous, out):
+                kept = {key: previous.get(key) for key in ("status", "error", "log", "log_sha256")}
+                entries.update(previous["id"], {**kept, "log_kept": bool(previous.get("log"))})
                 skipped += 1
-        remove_run_logs(out, [r for r in old.get("runs", []) if r.get("id") not in entries])
-        remove_temporaries(out, list(entries))  # half-written logs of the killed campaign
+        try:
+            remove_run_logs(out, [r for r in old.get("runs", []) if r.get("id") not in entries.by_id])
+            remove_temporaries(out, entries.order)  # half-written logs of the killed campaign
+        except OSError as exc:
+            if is_out_dir_error(exc):
+                raise out_dir_error(exc, out) from None
+            raise
         outputs = tuple(old.get("outputs", ()))
 
+    last_save = [0.0, 0.0]  # time of the last save, its duration
+
     def save() -> dict[str, Any]:
-        manifest = _manifest(plan, entries, outputs)
-        write_manifest(out, manifest)
+        t0 = time.perf_counter()
+        manifest, lines = entries.manifest(keep_logs, outputs)
+        try:
+            write_manifest(out, manifest, lines)
+        except OSError as exc:
+            if is_out_dir_error(exc):
+                raise _OutDirFailed(exc) from None
+            raise
+        last_save[:] = [time.perf_counter(), time.perf_counter() - t0]
         return manifest
+
+    def save_soon() -> None:
+        if time.perf_counter() - last_save[0] >= max(SAVE_INTERVAL_S, 10 * last_save[1]):
+            save()
 
     def notify() -> None:
         if progress is not None:
-            values = list(entries.values())
-            progress(RunProgress(
-                total=len(values),
-                done=sum(e["status"] == "done" for e in values),
-                failed=sum(e["status"] == "failed" for e in values),
-                skipped=skipped,
-            ))
+            c = entries.counts
+            progress(RunProgress(total=len(entries.order), done=c["done"], failed=c["failed"], skipped=skipped))
 
-    save()
-    notify()
-    todo = iter([
-        RunTask(run.id, run.vehicle, run.scenario, run.seed, str((out / log_relpath(run.id)).resolve()))
-        for run in plan.runs
-        if entries[run.id]["status"] != "done"
-    ])
-    in_flight: dict[cf.Future, str] = {}  # submitted and not yet recorded
+    analyse = report or keep_logs != "all"
+    base = str(out.resolve())
 
-    def collect(futures) -> None:
-        for future in futures:  # recorded before it leaves in_flight: an interrupt cannot lose it
-            run_id = in_flight[future]
-            _record(entries[run_id], run_id, _outcome(future, run_id))
-            del in_flight[future]
-        save()
-        notify()
+    def task(run: RunSpec, keep: str = keep_logs, analysed: bool = analyse) -> RunTask:
+        entry = entries.by_id[run.id]
+        meta = {key: entry[key] for key in ("id", "case", "parameters", "seed", "criteria")}
+        return RunTask(run.id, run.vehicle, run.scenario, run.seed, base, meta if analysed else None, keep,
+                       return_logs)
+
+    def store(outcome: RunOutcome) -> None:
+        """Write what the worker sent back (a log, its analysis) into the output directory."""
+        try:
+            if outcome.log_bytes is not None:
+                path = out / log_relpath(outcome.id)
+                tmp = path.with_name(f".{path.name}.tmp-client")
+                try:
+                    tmp.write_bytes(outcome.log_bytes)
+                    tmp.replace(path)
+                finally:
+                    tmp.unlink(missing_ok=True)
+            if outcome.analysis is not None:
+                write_analysis(out, outcome.id, outcome.analysis)
+        except OSError as exc:
+            if is_out_dir_error(exc):
+                raise _OutDirFailed(exc) from None
+            raise
 
     try:
-        while True:
-            while len(in_flight) < window and (task := next(todo, None)) is not None:
-                in_flight[executor.submit(execute_run, task)] = task.id
-            if not in_flight:
-                break
-            done, _ = cf.wait(in_flight, return_when=cf.FIRST_COMPLETED)
-            collect(done)
-    except KeyboardInterrupt:
-        for future in in_flight:
-            future.cancel()
-        try:
-            cf.wait(in_flight)  # runs already started finish; a second Ctrl-C stops waiting
-        except KeyboardInterrupt:
-            pass
-        collect([f for f in list(in_flight) if f.done() and not f.cancelled()])
-        raise
+        save()
+        notify()
+        todo_runs = [run for run in plan.runs if entries.by_id[run.id]["status"] != "done"]
+        if started is not None:
+            started(len(todo_runs))
+        todo = iter(todo_runs)
+        in_flight: dict[cf.Future, str] = {}  # submitted and not yet recorded
+        stop: list[OSError] = []  # the output directory failed: submit no more
 
-    manifest = save()
-    post = post_process(manifest, out, report=report, ci=ci, executor=executor)
-    if set(post.outputs) - set(outputs):
-        outputs = tuple(sorted(set(outputs) | set(post.outputs)))
+        def collect(futures) -> None:
+            for future in futures:  # recorded before it leaves in_flight: an interrupt cannot lose it
+                run_id = in_flight.pop(future)
+                outcome = _outcome(future, run_id)
+                if outcome.fatal:
+                    stop.append(_os_error(outcome))
+                    continue
+                try:
+                    store(outcome)
+                except _OutDirFailed as exc:
+                    stop.append(exc.error)
+                    continue
+                entries.update(run_id, _record(run_id, outcome))
+            notify()
+
+        try:
+            while True:
+                while not stop and len(in_flight) < window and (run := next(todo, None)) is not None:
+                    in_flight[executor.submit(execute_run, task(run))] = run.id
+                if not in_flight:
+                    break
+                done, _ = cf.wait(in_flight, return_when=cf.FIRST_COMPLETED)
+                collect(done)
+                if not stop:
+                    save_soon()
+        except KeyboardInterrupt:
+            for future in in_flight:
+                future.cancel()
+            try:
+                cf.wait(in_flight)  # runs already started finish; a second Ctrl-C stops waiting
+            except KeyboardInterrupt:
+                pass
+            collect([f for f in list(in_flight) if f.done() and not f.cancelled()])
+            save()
+            raise
         manifest = save()
-    simulated = sum(e["status"] != "pending" for e in entries.values()) - skipped
+        if stop:
+            raise _OutDirFailed(stop[0])
+
+        def regenerate(wanted: list[dict[str, Any]]) -> list[dict[str, Any]]:
+            """The logs of runs the report draws that were not kept, made again (same bytes)."""
+            by_id = {run.id: run for run in plan.runs}
+            fresh = []
+            for entry in wanted:
+                run = by_id.get(entry.get("id"))
+                if run is None or entry.get("status") != "done" or entry.get("log"):
+                    continue
+                outcome = execute_run(task(run, "all", False))
+                if outcome.fatal:
+                    raise _OutDirFailed(_os_error(outcome))
+                store(outcome)
+                if outcome.status == "done" and outcome.log_sha256 == entry["log_sha256"]:
+                    entries.update(run.id, {"log": log_relpath(run.id), "log_kept": True})
+                    fresh.append(entries.by_id[run.id])
+                else:  # not the log the analysis was made from: do not keep it
+                    (out / log_relpath(run.id)).unlink(missing_ok=True)
+            if fresh:
+                save()
+            return fresh
+
+        post = post_process(manifest, out, report=report, ci=ci, executor=executor, regenerate=regenerate,
+                            progress=report_progress)
+        if set(post.outputs) - set(outputs):
+            outputs = tuple(sorted(set(outputs) | set(post.outputs)))
+        manifest = save()
+    except _OutDirFailed as exc:
+        raise out_dir_error(exc.error, out) from None
+    simulated = sum(entries.by_id[rid]["status"] != "pending" for rid in entries.order) - skipped
     return CampaignOutcome(manifest=manifest, out_dir=out, simulated=simulated, skipped=skipped, post=post)

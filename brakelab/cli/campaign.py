@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+from enum import Enum
 from pathlib import Path
 
 import typer
@@ -11,6 +12,12 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from rich.table import Table
 
 from brakelab.cli.common import EXIT_FAILED, console, err_console, handle_errors
+
+class KeepLogs(str, Enum):
+    all = "all"
+    failed = "failed"
+    none = "none"
+
 
 campaign_app = typer.Typer(help="Check and list campaign files without running them.", no_args_is_help=True)
 
@@ -26,6 +33,11 @@ def run_command(
     quiet: bool = typer.Option(False, "--quiet", help="No progress bar (CI)."),
     report: bool = typer.Option(True, "--report/--no-report", help="Analyse the logs and write OUT/report/ at the end."),
     ci: bool = typer.Option(False, "--ci", help="CI mode (also when $CI is set): plain output, summary to $GITHUB_STEP_SUMMARY."),
+    keep_logs: KeepLogs = typer.Option(
+        KeepLogs.all, "--keep-logs", case_sensitive=False,
+        help="Logs to keep in OUT/runs/: all; failed (runs failing or unavailable on a criterion, and the runs the "
+             "report draws); none. Every run's results stay in OUT/analysis/.",
+    ),
 ) -> None:
     """Expand CAMPAIGN, simulate every run, record its log, analyse and report; exit 1 if a run or a criterion failed."""
     from brakelab.cli.common import is_ci
@@ -35,26 +47,44 @@ def run_command(
     from brakelab.campaign.executors import make_backend
     from brakelab.campaign.expand import plan_campaign
     from brakelab.campaign.runner import run_campaign
+    from brakelab.io.manifest import check_out_dir
 
     if jobs is not None and scheduler is not None:
         raise typer.BadParameter("give --jobs or --scheduler, not both")
     plan = plan_campaign(campaign)
+    check_out_dir(out, resume=resume, force=force)  # refused before anything is printed or started
     bar = None if quiet else Progress(
         TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
-        TextColumn("{task.fields[done]} done, {task.fields[failed]} failed, {task.fields[remaining]} to go"),
+        TextColumn("{task.fields[status]}"),
         TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn(), console=err_console,
     )
     with make_backend(jobs, scheduler) as backend, bar or contextlib.nullcontext():
-        show = None
+        show = started = report_show = None
         if bar is not None:
-            err_console.print(f"{plan.campaign.name}: {len(plan.runs)} runs on {backend.description}", highlight=False)
-            task = bar.add_task(plan.campaign.name, total=len(plan.runs), done=0, failed=0, remaining=len(plan.runs))
+            tasks: dict[str, int] = {}
+
+            def started(todo: int) -> None:
+                err_console.print(f"{plan.campaign.name}: {len(plan.runs)} runs ({todo} to do) on "
+                                  f"{backend.description}", highlight=False, markup=False)
+                tasks["runs"] = bar.add_task(plan.campaign.name, total=len(plan.runs), status="")
 
             def show(p) -> None:
-                bar.update(task, completed=p.done + p.failed, done=p.done, failed=p.failed, remaining=p.remaining)
+                if "runs" in tasks:
+                    bar.update(tasks["runs"], completed=p.done + p.failed,
+                               status=f"{p.done} done, {p.failed} failed, {p.remaining} to go")
+
+            def report_show(phase: str, done: int, total: int) -> None:
+                label = {"results": "report: run results", "figures": "report: figures", "files": "report: files"}
+                if phase not in tasks:
+                    for other in [k for k in tasks if k != "runs"]:
+                        bar.update(tasks[other], visible=False)
+                    tasks[phase] = bar.add_task(label.get(phase, phase), total=total, status="")
+                bar.update(tasks[phase], completed=done, total=total)
 
         outcome = run_campaign(plan, out, executor=backend.executor, max_in_flight=backend.max_in_flight,
-                               resume=resume, force=force, progress=show, report=report, ci=ci)
+                               resume=resume, force=force, progress=show, report=report, ci=ci,
+                               keep_logs=keep_logs.value, return_logs=backend.return_logs, started=started,
+                               report_progress=report_show)
     counts = outcome.manifest["counts"]
     console.print(
         f"{plan.campaign.name}: {counts['done']} done, {counts['failed']} failed "

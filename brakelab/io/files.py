@@ -31,8 +31,9 @@ def check_writable(out_dir: str | Path, names: Iterable[str], *, overwrite: bool
     return targets
 
 
-def write_files(out_dir: str | Path, files: Mapping[str, bytes], *, overwrite: bool) -> list[Path]:
-    """Write ``files`` (name -> bytes) into ``out_dir`` atomically (temporary name, rename).
+def write_files(out_dir: str | Path, files: Mapping[str, bytes | Iterable[bytes]], *, overwrite: bool) -> list[Path]:
+    """Write ``files`` (name -> bytes, or an iterable of bytes written piece by piece) into
+    ``out_dir`` atomically (temporary name, rename).
 
     Without ``overwrite`` nothing is written when any of them exists already.
     """
@@ -41,7 +42,12 @@ def write_files(out_dir: str | Path, files: Mapping[str, bytes], *, overwrite: b
     for path, data in zip(targets, files.values()):
         tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
         try:
-            tmp.write_bytes(data)
+            with open(tmp, "wb") as stream:
+                if isinstance(data, (bytes, bytearray, memoryview)):
+                    stream.write(data)
+                else:
+                    for piece in data:
+                        stream.write(piece)
             os.replace(tmp, path)
         except BaseException:
             tmp.unlink(missing_ok=True)

@@ -1,16 +1,26 @@
-"""A campaign's output directory: ``DIR/manifest.json`` and the logs in ``DIR/runs/``.
+"""A campaign's output directory: ``DIR/manifest.json``, the logs in ``DIR/runs/`` and each
+run's compact analysis results in ``DIR/analysis/``.
 
 The manifest is rewritten atomically (temporary file, fsync, ``os.replace``) so a killed
 campaign leaves either the previous or the next manifest, never half of one. Only the files a
-manifest lists (run logs, their temporary files, outputs) are ever removed.
+manifest lists (run logs, their analysis results, temporary files, outputs) are ever removed.
+
+While a campaign runs, ``DIR/.brakelab.lock`` (holding the PID) is locked with ``flock``: a
+second process on the same directory is refused with that PID (:func:`lock_out_dir`).
+A full disk, a read-only directory or a missing permission is a :class:`BrakelabInputError`
+naming the path (:func:`out_dir_error`), never an OSError traceback.
 """
 
 from __future__ import annotations
 
+import contextlib
+import errno
+import fcntl
 import hashlib
 import json
 import os
 import struct
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -21,13 +31,86 @@ from brakelab.errors import BrakelabInputError
 
 MANIFEST_NAME = "manifest.json"
 RUNS_DIR = "runs"
+ANALYSIS_DIR = "analysis"
+LOCK_NAME = ".brakelab.lock"
 MANIFEST_FORMAT = "brakelab-campaign-manifest"
 MANIFEST_FORMAT_VERSION = 1
+ANALYSIS_FORMAT = "brakelab-run-analysis"
+KEEP_LOGS = ("all", "failed", "none")
+
+# errors of the output directory itself (not of one run): the campaign stops, exit 2
+OUT_DIR_ERRNOS = frozenset({errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EACCES, errno.EPERM})
+
+
+def is_out_dir_error(exc: BaseException) -> bool:
+    """True for an OSError that no run can get past: disk full, quota, read-only, permission."""
+    return isinstance(exc, OSError) and exc.errno in OUT_DIR_ERRNOS
+
+
+def out_dir_error(exc: OSError, out_dir: str | Path) -> BrakelabInputError:
+    """The user-facing error for a write into the output directory that failed."""
+    what = {errno.ENOSPC: "the disk is full", errno.EDQUOT: "the disk quota is exceeded",
+            errno.EROFS: "the file system is read-only", errno.EACCES: "permission denied",
+            errno.EPERM: "operation not permitted"}.get(exc.errno, exc.strerror or str(exc))
+    where = exc.filename or out_dir
+    return BrakelabInputError(
+        f"cannot write into the output directory: {what} ({where})",
+        file=str(out_dir),
+        suggestion="free space or choose a writable --out; the manifest lists every run finished so far, "
+                   "--resume completes the campaign",
+    )
 
 
 def log_relpath(run_id: str) -> str:
     """Where the log of run ``run_id`` goes, relative to the output directory (POSIX)."""
     return f"{RUNS_DIR}/{run_id}.mcap"
+
+
+def analysis_relpath(run_id: str) -> str:
+    """Where the compact analysis results of run ``run_id`` go, relative to the output directory."""
+    return f"{ANALYSIS_DIR}/{run_id}.json"
+
+
+def analysis_record(result: dict[str, Any], log_sha256: str, criteria: dict[str, Any], version: str) -> bytes:
+    """The bytes of ``DIR/analysis/<run id>.json``: the RunResult JSON of one run, keyed by
+    what it was computed from (the log's sha256, the criteria, the brakelab version)."""
+    record = {"format": ANALYSIS_FORMAT, "brakelab_version": version, "log_sha256": log_sha256,
+              "criteria": criteria, "result": result}
+    return (json.dumps(record, allow_nan=False, ensure_ascii=False) + "\n").encode()
+
+
+def write_analysis(out_dir: str | Path, run_id: str, data: bytes) -> Path:
+    """Write a run's analysis record (bytes of :func:`analysis_record`) atomically."""
+    path = Path(out_dir) / analysis_relpath(run_id)
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    try:
+        tmp.write_bytes(data)
+        os.replace(tmp, path)
+    except FileNotFoundError:  # the analysis directory of an output directory made before it existed
+        path.parent.mkdir(parents=True, exist_ok=True)
+        return write_analysis(out_dir, run_id, data)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    return path
+
+
+def read_analysis(out_dir: str | Path, run_id: str, *, log_sha256: str | None, criteria: dict[str, Any],
+                  version: str) -> dict[str, Any] | None:
+    """The cached RunResult JSON of a run, or None when there is none or it is stale: made by
+    another brakelab version, from another log (sha256) or for other criteria, or unreadable."""
+    path = Path(out_dir) / analysis_relpath(run_id)
+    try:
+        record = json.loads(path.read_bytes())
+    except (OSError, ValueError):
+        return None
+    if not isinstance(record, dict) or record.get("format") != ANALYSIS_FORMAT:
+        return None
+    if (record.get("brakelab_version") != version or not log_sha256 or record.get("log_sha256") != log_sha256
+            or record.get("criteria") != criteria):
+        return None
+    result = record.get("result")
+    return result if isinstance(result, dict) and result.get("id") == run_id else None
 
 
 def file_sha256(path: str | Path) -> str:
@@ -49,30 +132,35 @@ def log_is_complete(path: str | Path) -> bool:
     return summary is not None and summary.statistics is not None
 
 
-def manifest_text(manifest: dict[str, Any]) -> str:
+def manifest_dumps(value: Any) -> str:
+    """One manifest value as compact-ish JSON (the C encoder: ``indent`` would select the
+    pure-Python one, which costs about 10 ms per write for 100 runs)."""
+    return json.dumps(value, allow_nan=False, ensure_ascii=False)
+
+
+def manifest_text(manifest: dict[str, Any], run_lines: list[str] | None = None) -> str:
     """The manifest as JSON, one top-level key and one run per line (readable and diffable).
 
-    Built with the C encoder: ``indent`` would select the pure-Python one, which costs about
-    10 ms per write for 100 runs, and the manifest is rewritten after every run.
+    ``run_lines``: the runs already encoded by :func:`manifest_dumps` (the runner keeps them,
+    as a run's entry changes once, so that a rewrite of 10,000 runs is a join, not 10,000
+    encodings).
     """
-    def dumps(value: Any) -> str:
-        return json.dumps(value, allow_nan=False, ensure_ascii=False)
-
     lines = []
     for key, value in manifest.items():
         if key == "runs" and value:
-            runs = ",\n".join(f"    {dumps(run)}" for run in value)
+            encoded = run_lines if run_lines is not None else [manifest_dumps(run) for run in value]
+            runs = ",\n".join(f"    {line}" for line in encoded)
             lines.append(f'  "runs": [\n{runs}\n  ]')
         else:
-            lines.append(f"  {dumps(key)}: {dumps(value)}")
+            lines.append(f"  {manifest_dumps(key)}: {manifest_dumps(value)}")
     return "{\n" + ",\n".join(lines) + "\n}\n"
 
 
-def write_manifest(out_dir: str | Path, manifest: dict[str, Any]) -> Path:
+def write_manifest(out_dir: str | Path, manifest: dict[str, Any], run_lines: list[str] | None = None) -> Path:
     """Write ``DIR/manifest.json`` atomically and return its path."""
     path = Path(out_dir) / MANIFEST_NAME
     tmp = path.with_name(f".{MANIFEST_NAME}.tmp-{os.getpid()}")
-    text = manifest_text(manifest)
+    text = manifest_text(manifest, run_lines)
     try:
         with open(tmp, "w", encoding="utf-8") as stream:
             stream.write(text)
@@ -107,14 +195,22 @@ def _temporaries(log: Path) -> list[Path]:
 
 
 def _owned_files(out_dir: Path, manifest: dict[str, Any]) -> list[Path]:
-    """Files of ``DIR`` the manifest owns: run logs and their temporary files, and outputs."""
+    """Files of ``DIR`` the manifest owns: run logs and analysis results with their temporary
+    files, and outputs."""
     files = []
     for run in manifest.get("runs", []):
-        log = out_dir / log_relpath(run["id"])
-        files.append(log)
-        files.extend(_temporaries(log))
+        for rel in (log_relpath(run["id"]), analysis_relpath(run["id"])):
+            path = out_dir / rel
+            files.append(path)
+            files.extend(_temporaries(path))
     files.extend(out_dir / rel for rel in manifest.get("outputs", []))
     return files
+
+
+def remove_manifest_temporaries(out_dir: str | Path) -> None:
+    """Remove ``.manifest.json.tmp-<pid>`` files a killed writer left (call under the lock)."""
+    for path in Path(out_dir).glob(f".{MANIFEST_NAME}.tmp-*"):
+        path.unlink(missing_ok=True)
 
 
 def remove_run_logs(out_dir: str | Path, runs: list[dict[str, Any]]) -> None:
@@ -127,8 +223,9 @@ def remove_temporaries(out_dir: str | Path, run_ids: list[str]) -> None:
     """Remove the temporary files a killed campaign left of these runs' logs (a log becomes a
     file of its own name only once complete, so a ``.<name>.tmp-<pid>`` is never a result)."""
     for run_id in run_ids:
-        for path in _temporaries(Path(out_dir) / log_relpath(run_id)):
-            path.unlink(missing_ok=True)
+        for rel in (log_relpath(run_id), analysis_relpath(run_id)):
+            for path in _temporaries(Path(out_dir) / rel):
+                path.unlink(missing_ok=True)
 
 
 def open_out_dir(out_dir: str | Path, *, resume: bool, force: bool) -> dict[str, Any] | None:
@@ -141,10 +238,43 @@ def open_out_dir(out_dir: str | Path, *, resume: bool, force: bool) -> dict[str,
     out = Path(out_dir)
     if resume and force:
         raise BrakelabInputError("--resume and --force exclude each other", field="--out", found=str(out))
+    manifest = check_out_dir(out, resume=resume, force=force)
+    try:
+        (out / RUNS_DIR).mkdir(parents=True, exist_ok=True)
+        (out / ANALYSIS_DIR).mkdir(exist_ok=True)
+        remove_manifest_temporaries(out)
+        if manifest is None or resume:
+            return manifest
+        for path in _owned_files(out, manifest):
+            path.unlink(missing_ok=True)
+        (out / MANIFEST_NAME).unlink()
+    except OSError as exc:
+        if is_out_dir_error(exc):
+            raise out_dir_error(exc, out) from None
+        raise
+    return None
+
+
+def _is_empty(out: Path) -> bool:
+    """No file but the lock file (and empty ``runs/`` and ``analysis/`` directories)."""
+    for child in out.iterdir():
+        if child.name == LOCK_NAME:
+            continue
+        if child.name in (RUNS_DIR, ANALYSIS_DIR) and child.is_dir() and not any(child.iterdir()):
+            continue
+        return False
+    return True
+
+
+def check_out_dir(out_dir: str | Path, *, resume: bool, force: bool) -> dict[str, Any] | None:
+    """Refuse an output directory that :func:`open_out_dir` would refuse, changing nothing;
+    return the manifest to resume from (or the one ``force`` replaces), or None."""
+    out = Path(out_dir)
+    if resume and force:
+        raise BrakelabInputError("--resume and --force exclude each other", field="--out", found=str(out))
     if out.exists() and not out.is_dir():
         raise BrakelabInputError("the output path is a file", file=str(out), expected="a directory")
-    if not out.exists() or not any(out.iterdir()):
-        (out / RUNS_DIR).mkdir(parents=True, exist_ok=True)
+    if not out.exists() or _is_empty(out):
         return None
     if not (resume or force):
         raise BrakelabInputError(
@@ -159,10 +289,49 @@ def open_out_dir(out_dir: str | Path, *, resume: bool, force: bool) -> dict[str,
             file=str(out),
             suggestion="choose an empty or new --out directory",
         )
-    (out / RUNS_DIR).mkdir(exist_ok=True)
-    if resume:
-        return manifest
-    for path in _owned_files(out, manifest):
-        path.unlink(missing_ok=True)
-    (out / MANIFEST_NAME).unlink()
-    return None
+    return manifest
+
+
+@contextlib.contextmanager
+def lock_out_dir(out_dir: str | Path) -> Iterator[Path]:
+    """Hold ``DIR/.brakelab.lock`` (created with the directory when missing) for a campaign.
+
+    The lock is an exclusive ``flock``; the file holds the PID of its holder. A second process
+    gets a BrakelabInputError naming that PID. The file is removed on release.
+    """
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise BrakelabInputError("the output path is a file", file=str(out), expected="a directory")
+    path = out / LOCK_NAME
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        while True:
+            fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                holder = os.pread(fd, 32, 0).decode(errors="replace").strip() or "unknown"
+                os.close(fd)
+                raise BrakelabInputError(
+                    f"the output directory is in use by another brakelab process (PID {holder}); nothing was changed",
+                    file=str(out), suggestion="wait for it to finish, or choose another --out",
+                ) from None
+            try:  # the holder before us may have removed the file after we opened it: lock the new one
+                same = os.stat(path).st_ino == os.fstat(fd).st_ino
+            except FileNotFoundError:
+                same = False
+            if same:
+                break
+            os.close(fd)
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+    except OSError as exc:
+        if is_out_dir_error(exc):
+            raise out_dir_error(exc, out) from None
+        raise
+    try:
+        yield path
+    finally:
+        with contextlib.suppress(OSError):
+            path.unlink()
+        os.close(fd)

@@ -1,4 +1,8 @@
-"""Assemble a campaign report: read the manifest and logs, analyse, judge, compare, write.
+"""Assemble a campaign report: read the manifest and each run's results, judge, compare, write.
+
+Each run's results come from ``DIR/analysis/<run id>.json`` when valid (written by the
+campaign's workers, or by an earlier report), else from reading and analysing its log (then
+cached); see :mod:`brakelab.report.runs`. Logs are read again only for the run views.
 
 :func:`write_report` is the library entry point (``brakelab report`` and the end of
 ``brakelab run`` call it). Everything written depends only on the manifest, the logs, the
@@ -9,7 +13,7 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import os
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from functools import partial
 from pathlib import Path
@@ -26,7 +30,7 @@ from brakelab.plotting import render
 from brakelab.report.html import FigureEntry, ReportPage, RunView, report_html
 from brakelab.report.junit import junit_xml
 from brakelab.report.markdown import KEY_METRICS, summary_markdown
-from brakelab.report.results import CampaignResults, results_csv, results_json
+from brakelab.report.results import CampaignResults, results_csv, results_json_chunks
 
 FORMATS = ("html", "md", "json", "csv", "junit")
 FILE_NAMES = {
@@ -110,6 +114,29 @@ def _select_views(results: CampaignResults, runs: str | Iterable[str] | None) ->
     return sorted(chosen.items(), key=lambda kv: order[kv[0]]), omitted
 
 
+def load_runs(out: Path, entries: list[dict], executor: cf.Executor,
+              progress: Callable[[int], None] | None = None) -> list[run_data.RunData]:
+    """Every manifest entry as RunData, in order: from the cached results in this process; the
+    runs without valid ones are read and analysed on ``executor`` (and cached)."""
+    loaded: list[run_data.RunData | None] = []
+    missing: list[int] = []
+    for k, entry in enumerate(entries):
+        data = run_data.cached_run(out, entry)
+        loaded.append(data)
+        if data is None:
+            missing.append(k)
+        elif progress is not None and k % 50 == 0:
+            progress(k + 1 - len(missing))
+    fresh = executor.map(partial(run_data.load_run, out), [entries[k] for k in missing])
+    for n, (k, data) in enumerate(zip(missing, fresh)):
+        loaded[k] = data
+        if progress is not None:
+            progress(len(entries) - len(missing) + n + 1)
+    if progress is not None:
+        progress(len(entries))
+    return loaded  # type: ignore[return-value]
+
+
 def write_report(
     out_dir: str | Path,
     baseline: str | Path | CampaignResults | None = None,
@@ -118,6 +145,8 @@ def write_report(
     runs: str | Iterable[str] | None = None,
     summary_path: str | Path | None = None,
     executor: cf.Executor | None = None,
+    regenerate: Callable[[list[dict]], list[dict]] | None = None,
+    progress: Callable[[str, int, int], None] | None = None,
 ) -> ReportOutcome:
     """Analyse the campaign in ``out_dir`` and write ``out_dir/report/`` (see the module doc).
 
@@ -125,7 +154,10 @@ def write_report(
     results); ``runs``: run ids to draw as well (``"all"`` for every run); ``summary_path``:
     a file the Markdown summary is appended to (``$GITHUB_STEP_SUMMARY``); ``executor``:
     where the logs are analysed and the run views drawn (default: this process; the campaign
-    runner passes its own). The results do not depend on it.
+    runner passes its own). The results do not depend on it. ``regenerate(entries)``: makes
+    the logs of runs to draw whose log was not kept and returns their updated manifest
+    entries (the campaign runner re-simulates them); ``progress(phase, done, total)``: called
+    as the phases go (``results``: runs loaded; ``figures``: figures drawn; ``files``).
     """
     executor = executor or InProcessExecutor()
     out = Path(out_dir)
@@ -138,20 +170,29 @@ def write_report(
             suggestion="run 'brakelab run CAMPAIGN --out DIR' first",
         )
     base = read_baseline(baseline) if isinstance(baseline, (str, Path)) else baseline
-    loaded = list(executor.map(partial(run_data.load_run, out), manifest.get("runs", [])))
+    tell = progress or (lambda phase, done, total: None)
+    entries = manifest.get("runs", [])
+    loaded = load_runs(out, entries, executor, lambda done: tell("results", done, len(entries)))
     results = CampaignResults(
         campaign=manifest.get("campaign", {}), brakelab_version=__version__, runs=[d.result for d in loaded]
     )
     comparison = compare(results, base, tolerances) if base is not None else None
     selected, omitted = _select_views(results, runs)
     by_id = {d.result.id: d for d in loaded}
+    if regenerate is not None and "html" in fmts:
+        wanted = [e for e in entries if e.get("id") in dict(selected) and e.get("status") == "done"
+                  and not e.get("log")]
+        for entry in regenerate(wanted) if wanted else []:
+            old = by_id[entry["id"]].result
+            old.log = entry.get("log")
+            by_id[entry["id"]] = run_data.RunData(old, out_dir=out, entry=entry)
 
     files: dict[str, bytes] = {}
     md = summary_markdown(results, comparison)
     repeats = views.repeat_rows(results)
     if "json" in fmts:
         extra = {"repeats": repeats, "baseline": comparison.to_json() if comparison else None}
-        files[FILE_NAMES["json"]] = results_json(results, extra)
+        files[FILE_NAMES["json"]] = results_json_chunks(results, extra)  # written run by run
     if "csv" in fmts:
         files[FILE_NAMES["csv"]] = results_csv(results)
     if "md" in fmts:
@@ -161,12 +202,15 @@ def write_report(
     if "html" in fmts:
         number = 0
         campaign_figs = []
+        tell("figures", 0, len(selected) + 1)
         for caption, anchor, fig in views.campaign_figures(results, loaded):
             number += 1
             campaign_figs.append(FigureEntry(number, caption, render(fig, "png"), anchor))
+        tell("figures", 1, len(selected) + 1)
         run_views = []
         drawn = executor.map(views.rendered_run_figures, [by_id[rid] for rid, _ in selected])
-        for (rid, why), figures in zip(selected, drawn):
+        for k, ((rid, why), figures) in enumerate(zip(selected, drawn)):
+            tell("figures", k + 2, len(selected) + 1)
             view = RunView(by_id[rid].result, why)
             for caption, anchor, png in figures:
                 number += 1
@@ -175,7 +219,9 @@ def write_report(
         page = ReportPage(results, comparison, campaign_figs, repeats, run_views, omitted)
         files[FILE_NAMES["html"]] = report_html(page, KEY_METRICS)
 
+    tell("files", 0, len(files))
     written = write_files(out / REPORT_DIR, files, overwrite=True)
+    tell("files", len(files), len(files))
     if summary_path:
         with open(summary_path, "a", encoding="utf-8") as stream:
             stream.write(md + "\n")

@@ -11,9 +11,11 @@ from __future__ import annotations
 import csv
 import io
 import json
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import Any
 
+import orjson
 
 from brakelab.criteria import STATUSES
 from brakelab.io import files
@@ -267,7 +269,31 @@ def param_text(value: Any) -> str:
 
 def results_json(results: CampaignResults, extra: dict[str, Any] | None = None) -> bytes:
     """``results.json`` bytes (keys in a fixed order, two-space indent)."""
-    data = results.to_json()
-    if extra:
-        data.update(plain(extra))
-    return (json.dumps(data, indent=2, allow_nan=False, ensure_ascii=False) + "\n").encode()
+    return b"".join(results_json_chunks(results, extra))
+
+
+def results_json_chunks(results: CampaignResults, extra: dict[str, Any] | None = None) -> Iterator[bytes]:
+    """``results.json`` piece by piece, one run at a time, so that writing the results of
+    10,000 runs never holds their text at once (two-space indent; orjson, which writes the
+    shortest float that reads back, as Python's json does, with exponents as ``1e-7``)."""
+    head = results.to_json()
+    head.pop("runs")
+    tail = plain(extra) if extra else {}
+
+    def dumps(value: Any, depth: int) -> bytes:
+        text = orjson.dumps(value, option=orjson.OPT_INDENT_2)
+        return text.replace(b"\n", b"\n" + b"  " * depth) if depth else text
+
+    keys = list(head) + ["runs"] + list(tail)
+    yield b"{"
+    for i, key in enumerate(keys):
+        yield (b"," if i else b"") + b"\n  " + orjson.dumps(key) + b": "
+        if key != "runs":
+            yield dumps(head[key] if key in head else tail[key], 1)
+        elif not results.runs:
+            yield b"[]"
+        else:
+            for k, run in enumerate(results.runs):
+                yield (b",\n    " if k else b"[\n    ") + dumps(run.to_json(), 2)
+            yield b"\n  ]"
+    yield b"\n}\n"

@@ -1,4 +1,13 @@
-"""Load a campaign's runs for the report: read each log, analyse it, judge its criteria.
+"""Load a campaign's runs for the report: the compact analysis results, or read each log,
+analyse it and judge its criteria.
+
+Each run's results are cached in ``DIR/analysis/<run id>.json`` (the campaign's worker writes
+them right after the run, :func:`analyse_run` from the log it has just written; see
+:mod:`brakelab.io.manifest`). :func:`load_run` takes them when they were made by this brakelab
+version, from the log the manifest records (sha256, checked against the file when it was kept)
+and for the run's criteria; otherwise it reads and analyses the log and writes the cache. The
+log itself is read again only when a view asks for it (:class:`RunData` loads it lazily).
+A run whose log was not kept (``--keep-logs``) is reported from its cached results alone.
 
 The analysis is :func:`brakelab.analysis.pipeline.analyse_log` with the run's criteria from
 the manifest (judged per braking event by :func:`brakelab.criteria.evaluate_criteria`;
@@ -12,31 +21,59 @@ A log that changed since the campaign wrote it is analysed with a warning.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from pydantic import ValidationError
 
+from brakelab import __version__
 from brakelab.analysis.pipeline import AnalysisResult, analyse_log
 from brakelab.criteria import Criterion, evaluate_criteria
 from brakelab.errors import BrakelabDataError, BrakelabInputError
 from brakelab.io.log_data import LogData
 from brakelab.io.log_reader import read_log
+from brakelab.io.manifest import analysis_record, file_sha256, read_analysis, write_analysis
 from brakelab.report.results import CriterionResult, RunResult, plain
 from brakelab.vehicle.model import Vehicle
 
 MANIFEST_LABEL = "manifest.json"
 
 
-@dataclass
 class RunData:
-    """A run's results with what the run view draws from."""
+    """A run's results with what the run view draws from: the log, the vehicle it records and
+    the full analysis. Built from cached results, those three are read from the log (when it
+    was kept) the first time a view asks for them, so a report of 10,000 runs holds only the
+    compact results of each."""
 
-    result: RunResult
-    log: LogData | None = None
-    vehicle: Vehicle | None = None
-    analysis: AnalysisResult | None = None
+    def __init__(self, result: RunResult, log: LogData | None = None, vehicle: Vehicle | None = None,
+                 analysis: AnalysisResult | None = None, *, out_dir: Path | None = None,
+                 entry: dict[str, Any] | None = None) -> None:
+        self.result = result
+        self._log, self._vehicle, self._analysis = log, vehicle, analysis
+        self._pending = (out_dir, entry) if out_dir is not None and entry is not None else None
+
+    def _load(self) -> None:
+        if self._pending is None:
+            return
+        out_dir, entry = self._pending
+        self._pending = None
+        full = analyse_run(out_dir, entry)
+        self._log, self._vehicle, self._analysis = full.log, full.vehicle, full.analysis
+
+    @property
+    def log(self) -> LogData | None:
+        self._load()
+        return self._log
+
+    @property
+    def vehicle(self) -> Vehicle | None:
+        self._load()
+        return self._vehicle
+
+    @property
+    def analysis(self) -> AnalysisResult | None:
+        self._load()
+        return self._analysis
 
 
 def _entry_result(entry: dict[str, Any]) -> RunResult:
@@ -62,8 +99,76 @@ def _criteria(entry: dict[str, Any]) -> dict[str, Criterion]:
         ) from None
 
 
-def load_run(out_dir: Path, entry: dict[str, Any]) -> RunData:
-    """One manifest entry, read and analysed."""
+def _cache_key(entry: dict[str, Any]) -> dict[str, Any]:
+    return {"log_sha256": entry.get("log_sha256"), "criteria": entry.get("criteria") or {}, "version": __version__}
+
+
+def cache_record(entry: dict[str, Any], result: RunResult) -> bytes:
+    """The bytes of ``DIR/analysis/<run id>.json`` for ``result`` of manifest entry ``entry``."""
+    key = _cache_key(entry)
+    return analysis_record(result.to_json(), key["log_sha256"], key["criteria"], key["version"])
+
+
+def cached_run(out_dir: Path, entry: dict[str, Any]) -> RunData | None:
+    """A manifest entry from its cached results, or None when there are none valid (see the
+    module doc); the log, when kept, is read only if a view asks for it."""
+    if entry.get("status") != "done" or not entry.get("log_sha256"):
+        return None
+    out_dir = Path(out_dir)
+    run_id = str(entry.get("id"))
+    cached = read_analysis(out_dir, run_id, **_cache_key(entry))
+    if cached is None:
+        return None
+    kept = bool(entry.get("log"))
+    if kept:
+        path = out_dir / str(entry["log"])
+        if not path.is_file() or file_sha256(path) != entry["log_sha256"]:
+            return None
+    result = RunResult.from_json(cached)
+    base = _entry_result(entry)  # what the manifest says wins over what the cache says
+    for name in ("case", "parameters", "seed", "status", "log", "log_sha256"):
+        setattr(result, name, getattr(base, name))
+    return RunData(result, out_dir=out_dir, entry=entry) if kept else RunData(result)
+
+
+def load_run(out_dir: Path, entry: dict[str, Any], *, cache: bool = True) -> RunData:
+    """One manifest entry: from its cached results when valid (see the module doc), else read
+    and analysed (and, with ``cache``, the results cached). The RunData holds the compact
+    results; the log and the full analysis are read again if a view asks for them."""
+    out_dir = Path(out_dir)
+    if cache and (data := cached_run(out_dir, entry)) is not None:
+        return data
+    if not entry.get("log") and entry.get("status") == "done" and entry.get("log_kept") is False:
+        result = _entry_result(entry)
+        result.error = "the log was not kept (--keep-logs) and no valid analysis result for it is in analysis/"
+        return RunData(result)
+    data = analyse_run(out_dir, entry)
+    r = RunResult.from_json(data.result.to_json())  # the same values as from the cache
+    if cache and r.error is None and r.log_sha256 and data.log is not None and data.log.sha256 == r.log_sha256:
+        try:
+            write_analysis(out_dir, r.id, cache_record(entry, r))
+        except OSError:  # a read-only campaign directory: the report goes on without the cache
+            pass
+    return RunData(r, out_dir=out_dir, entry=entry) if data.log is not None else RunData(r)
+
+
+def analyse_run(out_dir: Path, entry: dict[str, Any]) -> RunData:
+    """One manifest entry, its log read and analysed (no cache).
+
+    Messages name the log by its path relative to ``out_dir`` (as the manifest does), so the
+    results do not depend on where the campaign directory or a worker's copy of it lies.
+    """
+    data = _analyse_run(Path(out_dir), entry)
+    r = data.result
+    if r.log:
+        where = str(Path(out_dir) / r.log)
+        if r.error:
+            r.error = r.error.replace(where, r.log)
+        r.warnings = [w.replace(where, r.log) for w in r.warnings]
+    return data
+
+
+def _analyse_run(out_dir: Path, entry: dict[str, Any]) -> RunData:
     result = _entry_result(entry)
     criteria = _criteria(entry)
     if result.status != "done":
