@@ -1,22 +1,36 @@
-"""Campaign throughput: a 100-run sweep of 80 km/h stops, physics and logs (no analysis).
+"""Campaign throughput.
 
-Runs the same campaign with ``--jobs 1`` (in process) and ``--jobs 2`` (two worker processes,
-started once and reused), side by side and interleaved, and prints the wall times, the best
-of each and their ratio. Other load on the machine spoils the ratio: the plain-Python
-scaling printed first says how much of the second core was free.
-Target (issue 3): under 20 s with 2 jobs, and at least 1.7x faster than 1 job.
+Default: a 100-run sweep of 80 km/h stops, physics and logs (no analysis), with ``--jobs 1``
+(in process) and ``--jobs 2`` (two worker processes, started once and reused), side by side
+and interleaved; prints the wall times, the best of each and their ratio. Other load on the
+machine spoils the ratio: the plain-Python scaling printed first says how much of the second
+core was free. Target (issue 3): under 20 s with 2 jobs, and at least 1.7x faster than 1 job.
+
+``--end-to-end --runs N [N ...]``: the Monte Carlo of issue 13 (FS EBS stop, pad friction and
+entry speed spread, dry and wet, stopping distance <= 10 m), run as a user runs it:
+``brakelab run CAMPAIGN --out DIR --jobs J`` in a subprocess, from a clean out dir: simulate,
+log, analyse, report. Prints the wall time, the peak memory of the whole process tree
+(sampled every 50 ms: the sum of RSS over the CLI and its workers, and the sum of PSS, which
+counts pages the forked workers share with the parent once) and the disk used. Targets
+(issue 13): 1000 runs with ``--jobs 2`` <= 30 s and <= 600 MB; 10,000 runs <= 5 min and
+<= 1 GB; with ``--keep-logs failed``, 10,000 runs under 200 MB on disk.
 
     python benchmarks/bench_campaign.py [--jobs N ...] [--rounds K]
+    python benchmarks/bench_campaign.py --end-to-end --runs 100 1000 [--jobs 2] [--keep-logs failed]
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
+import math
 import os
 import shutil
+import subprocess
+import sys
 import tempfile
 import textwrap
+import threading
 import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
@@ -72,11 +86,139 @@ def timed_run(plan, out: Path, jobs: int) -> float:
     return elapsed
 
 
+def monte_carlo_campaign(runs: int) -> str:
+    """The issue-13 Monte Carlo with ``runs`` runs: dry and wet cases of at most 1000 repeats."""
+    cases = max(2, 2 * math.ceil(runs / 2000))
+    lines = [
+        "name: monte_carlo_ebs",
+        "seed: 13",
+        "defaults: {manoeuvre: ebs}",
+        "criteria:",
+        '  stopping_distance_m: {max: 10, source: "FS EBS inspection: safe state within 10 m"}',
+        "cases:",
+    ]
+    for k in range(cases):
+        surface = "dry" if k % 2 == 0 else "wet"
+        repeats = runs // cases + (1 if k < runs % cases else 0)
+        speeds = "[38, 42]" if surface == "dry" else "[38, 44]"
+        lines += [
+            f"  - name: {surface}_{k // 2}",
+            f"    surface: {surface}",
+            f"    repeats: {repeats}",
+            "    spread:",
+            "      brakes.pad_friction: {normal_std: 0.02}",
+            f"      initial_speed_kmh: {{uniform: {speeds}}}",
+        ]
+    return "\n".join(lines) + "\n"
+
+
+def _tree(pid: int) -> list[int]:
+    """``pid`` and all its descendants (from /proc)."""
+    children: dict[int, list[int]] = {}
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                with open(f"/proc/{entry}/stat") as f:
+                    ppid = int(f.read().rsplit(")", 1)[1].split()[1])
+            except (OSError, IndexError, ValueError):
+                continue
+            children.setdefault(ppid, []).append(int(entry))
+    out, todo = [], [pid]
+    while todo:
+        p = todo.pop()
+        out.append(p)
+        todo.extend(children.get(p, []))
+    return out
+
+
+def _memory_kb(pids: list[int]) -> tuple[int, int]:
+    """(sum of RSS, sum of PSS) of ``pids`` [kB]."""
+    rss = pss = 0
+    for p in pids:
+        try:
+            with open(f"/proc/{p}/smaps_rollup") as f:
+                for line in f:
+                    if line.startswith("Rss:"):
+                        rss += int(line.split()[1])
+                    elif line.startswith("Pss:"):
+                        pss += int(line.split()[1])
+        except OSError:
+            continue
+    return rss, pss
+
+
+def end_to_end(runs: int, jobs: int, keep_logs: str, tmp: Path) -> dict[str, float]:
+    """One ``brakelab run`` of the Monte Carlo from a clean out dir: time, peak memory, disk."""
+    campaign = tmp / f"monte_carlo_{runs}.yaml"
+    campaign.write_text(monte_carlo_campaign(runs))
+    out = tmp / f"out_{runs}"
+    shutil.rmtree(out, ignore_errors=True)
+    cmd = [sys.executable, "-c", "from brakelab.cli.main import app; app()", "run", str(campaign), "--out", str(out),
+           "--jobs", str(jobs), "--quiet", "--keep-logs", keep_logs]
+    peak = [0, 0]
+    start = time.perf_counter()
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+    def sample() -> None:
+        while proc.poll() is None:
+            rss, pss = _memory_kb(_tree(proc.pid))
+            peak[0], peak[1] = max(peak[0], rss), max(peak[1], pss)
+            time.sleep(0.05)
+
+    sampler = threading.Thread(target=sample, daemon=True)
+    sampler.start()
+    stdout, stderr = proc.communicate()
+    wall = time.perf_counter() - start
+    sampler.join()
+    if proc.returncode not in (0, 1):
+        raise SystemExit(f"brakelab run failed ({proc.returncode}):\n{stdout}\n{stderr}")
+    disk = sum(p.stat().st_size for p in out.rglob("*") if p.is_file())
+    logs = sum(p.stat().st_size for p in (out / "runs").iterdir())
+    html = (out / "report" / "report.html").stat().st_size
+    results = (out / "report" / "results.json").stat().st_size
+    kept = len(list((out / "runs").iterdir()))
+    shutil.rmtree(out)
+    return {"wall_s": wall, "rss_mb": peak[0] / 1024, "pss_mb": peak[1] / 1024, "disk_mb": disk / 1e6,
+            "logs_mb": logs / 1e6, "kept": kept, "html_mb": html / 1e6, "results_mb": results / 1e6}
+
+
+TARGETS = {1000: (30.0, 600.0), 10000: (300.0, 1000.0)}  # runs: (wall time [s], peak memory [MB])
+
+
+def main_end_to_end(args) -> None:
+    jobs = args.jobs[0] if args.jobs != [1, 2] else 2
+    load = ", ".join(f"{x:.2f}" for x in os.getloadavg())
+    print(f"end to end: brakelab run --jobs {jobs} --keep-logs {args.keep_logs} on {os.cpu_count()} cores "
+          f"(load average before: {load})")
+    with tempfile.TemporaryDirectory() as tmp:
+        # warm-up: numba compiles (or loads its cache) once, outside the timings
+        end_to_end(2, 1, "all", Path(tmp))
+        print(f"{'runs':>6} {'wall s':>8} {'ms/run':>7} {'RSS MB':>7} {'PSS MB':>7} {'disk MB':>8} {'logs MB':>8} "
+              f"{'kept':>5} {'html MB':>8} {'json MB':>8}  target")
+        for runs in args.runs:
+            r = end_to_end(runs, jobs, args.keep_logs, Path(tmp))
+            target = TARGETS.get(runs)
+            verdict = ""
+            if target:
+                ok = r["wall_s"] <= target[0] and r["pss_mb"] <= target[1]
+                verdict = f"<= {target[0]:g} s, <= {target[1]:g} MB: {'met' if ok else 'NOT met'}"
+            print(f"{runs:>6} {r['wall_s']:>8.1f} {r['wall_s'] / runs * 1e3:>7.1f} {r['rss_mb']:>7.0f} "
+                  f"{r['pss_mb']:>7.0f} {r['disk_mb']:>8.1f} {r['logs_mb']:>8.1f} {r['kept']:>5} {r['html_mb']:>8.2f} "
+                  f"{r['results_mb']:>8.2f}  {verdict}", flush=True)
+        print(f"load average after: {', '.join(f'{x:.2f}' for x in os.getloadavg())}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--jobs", type=int, nargs="+", default=[1, 2])
     parser.add_argument("--rounds", type=int, default=2, help="timings per setting; the best is compared")
+    parser.add_argument("--end-to-end", action="store_true", help="time brakelab run (simulate, analyse, report)")
+    parser.add_argument("--runs", type=int, nargs="+", default=[100, 1000], help="campaign sizes (--end-to-end)")
+    parser.add_argument("--keep-logs", default="all", choices=("all", "failed", "none"), help="(--end-to-end)")
     args = parser.parse_args()
+    if args.end_to_end:
+        main_end_to_end(args)
+        return
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "bench.yaml"
         path.write_text(textwrap.dedent(CAMPAIGN))

@@ -172,9 +172,10 @@ def make_backend(jobs: int | None = None, scheduler: str | None = None) -> Itera
             threads = max(1, sum(client.nthreads().values()))
             executor = client.get_executor(pure=False)
             try:
-                yield Backend(executor, 2 * threads, f"dask scheduler {scheduler} ({threads} worker threads)")
+                yield Backend(executor, 2 * threads, f"dask scheduler {scheduler} ({threads} worker threads)",
+                              return_logs=True)
             finally:
-                executor.shutdown(wait=False)
+                executor.shutdown(wait=True)  # every future settled before the client closes
         return
     jobs = (os.cpu_count() or 1) if jobs is None else jobs
     if jobs < 1:

@@ -365,8 +365,9 @@ def _run_locked(plan: CampaignPlan, out: Path, executor: cf.Executor, window: in
                 save()
             return fresh
 
-        post = post_process(manifest, out, report=report, ci=ci, executor=executor, regenerate=regenerate,
-                            progress=report_progress)
+        # workers without the campaign's disk cannot read its logs: the report is made here
+        post = post_process(manifest, out, report=report, ci=ci, executor=None if return_logs else executor,
+                            regenerate=regenerate, progress=report_progress)
         if set(post.outputs) - set(outputs):
             outputs = tuple(sorted(set(outputs) | set(post.outputs)))
         manifest = save()

@@ -15,7 +15,6 @@ import concurrent.futures as cf
 import os
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
-from functools import partial
 from pathlib import Path
 
 from brakelab import __version__
@@ -127,9 +126,9 @@ def load_runs(out: Path, entries: list[dict], executor: cf.Executor,
             missing.append(k)
         elif progress is not None and k % 50 == 0:
             progress(k + 1 - len(missing))
-    fresh = executor.map(partial(run_data.load_run, out), [entries[k] for k in missing])
-    for n, (k, data) in enumerate(zip(missing, fresh)):
-        loaded[k] = data
+    futures = [executor.submit(run_data.load_run, out, entries[k]) for k in missing]
+    for n, (k, future) in enumerate(zip(missing, futures)):
+        loaded[k] = future.result()
         if progress is not None:
             progress(len(entries) - len(missing) + n + 1)
     if progress is not None:
@@ -208,7 +207,9 @@ def write_report(
             campaign_figs.append(FigureEntry(number, caption, render(fig, "png"), anchor))
         tell("figures", 1, len(selected) + 1)
         run_views = []
-        drawn = executor.map(views.rendered_run_figures, [by_id[rid] for rid, _ in selected])
+        # list(): a Dask executor's map is a generator that cancels what is left when it is
+        # collected, which after its client closed printed "IOLoop is closed": run it to its end
+        drawn = list(executor.map(views.rendered_run_figures, [by_id[rid] for rid, _ in selected]))
         for k, ((rid, why), figures) in enumerate(zip(selected, drawn)):
             tell("figures", k + 2, len(selected) + 1)
             view = RunView(by_id[rid].result, why)
