@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -263,3 +264,232 @@ def test_ctrl_c_keeps_the_finished_runs_and_exits_130(tmp_path):
     # inside a submit may be left unrecorded (pending), never half-written
     names = {p.name for p in (out / "runs").iterdir()}
     assert {Path(r["log"]).name for r in done} <= names <= {f"{r['id']}.mcap" for r in manifest["runs"]}
+
+
+# --- at scale: analysis where the log is made, --keep-logs, the cache, the lock, disk errors ---
+
+# five short runs; the wet stop from 60 km/h fails its 10 m limit
+JUDGED = """\
+    name: judged
+    seed: 6
+    defaults: {trigger_time_s: 0.1, hold_time_s: 0.1, manoeuvre: ebs}
+    criteria:
+      stopping_distance_m: {max: 10, source: "FS EBS inspection"}
+    cases:
+      - name: dry
+        surface: dry
+        sweep: {mode: zip, parameters: {initial_speed_kmh: [30, 40]}}
+        repeats: 2
+      - name: wet
+        surface: wet
+        initial_speed_kmh: 60
+    """
+
+
+def results_runs(out: Path) -> list[dict]:
+    return json.loads((out / "report" / "results.json").read_text())["runs"]
+
+
+@pytest.fixture(scope="module")
+def judged(tmp_path_factory):
+    """JUDGED run in process with the report and every log kept: (campaign file, out dir)."""
+    base = tmp_path_factory.mktemp("judged")
+    path = write(base, JUDGED, "judged.yaml")
+    outcome = run_campaign(path, base / "all")
+    assert not outcome.ok and outcome.post.failed_criteria == 1
+    return path, base / "all"
+
+
+def test_the_worker_analyses_each_run_and_the_report_builds_from_its_results(judged, tmp_path):
+    path, out = judged
+    manifest = json.loads(manifest_text(out))
+    assert manifest["keep_logs"] == "all"
+    for run in manifest["runs"]:
+        record = json.loads((out / "analysis" / f"{run['id']}.json").read_text())
+        assert record["format"] == "brakelab-run-analysis"
+        assert record["log_sha256"] == run["log_sha256"] and record["criteria"] == run["criteria"]
+        assert record["result"]["id"] == run["id"] and run["log_kept"] is True
+    # the same report from the logs alone (runs made elsewhere): byte-identical results
+    copy = tmp_path / "copy"
+    shutil.copytree(out, copy)
+    shutil.rmtree(copy / "analysis")
+    from brakelab.report.build import write_report
+
+    write_report(copy, formats="json,csv,md,junit")
+    for name in ("results.json", "results.csv", "summary.md", "junit.xml"):
+        assert (copy / "report" / name).read_bytes() == (out / "report" / name).read_bytes(), name
+    assert sorted(os.listdir(copy / "analysis")) == sorted(os.listdir(out / "analysis")), "the report cached them"
+
+
+def test_a_stale_analysis_result_is_not_used(judged, tmp_path):
+    path, out = judged
+    copy = tmp_path / "copy"
+    shutil.copytree(out, copy)
+    run = json.loads(manifest_text(copy))["runs"][0]
+    cache = copy / "analysis" / f"{run['id']}.json"
+    record = json.loads(cache.read_text())
+    record["result"]["metrics"]["stopping_distance_m"] = 99.0  # a tampered result ...
+    for key, value in (("brakelab_version", "0.0.0"), ("log_sha256", "0" * 64), ("criteria", {})):
+        cache.write_text(json.dumps({**record, key: value}))  # ... made for another version, log or criteria
+        from brakelab.report.build import write_report
+
+        write_report(copy, formats="json")
+        assert results_runs(copy)[0]["metrics"]["stopping_distance_m"] != 99.0, key
+        assert json.loads(cache.read_text())["brakelab_version"] == record["brakelab_version"]  # rewritten
+
+
+def test_keep_logs_failed_keeps_the_failing_and_drawn_runs_and_resume_does_no_work(judged, tmp_path):
+    path, full = judged
+    out = tmp_path / "failed"
+    outcome = run_campaign(path, out, keep_logs="failed")
+    manifest = json.loads(manifest_text(out))
+    assert manifest["keep_logs"] == "failed"
+    runs = results_runs(out)
+    failing = {r["id"] for r in runs if not r["passed"]}
+    assert failing and {r["id"] for r in manifest["runs"] if r["case"] == "wet"} == failing
+    kept = {p.stem for p in (out / "runs").iterdir()}
+    assert failing <= kept < {r["id"] for r in manifest["runs"]}
+    for entry in manifest["runs"]:  # the manifest says what was kept; every kept log is the one analysed
+        assert entry["log_kept"] == (entry["id"] in kept) and bool(entry["log"]) == entry["log_kept"]
+        if entry["log_kept"]:
+            assert file_sha256(out / entry["log"]) == entry["log_sha256"]
+    html = (out / "report" / "report.html").read_text()
+    assert "not kept" not in html, "every run the report draws has its log back"
+    # the results are those of the campaign that kept every log, but for where the log is
+    for a, b in zip(runs, results_runs(full)):
+        assert {**a, "log": None} == {**b, "log": None}
+    assert outcome.post.failed_criteria == 1
+    # --resume with nothing new: nothing simulated, nothing changed
+    before = {p.relative_to(out): p.read_bytes() for p in out.rglob("*") if p.is_file() and "report" not in p.parts}
+    again = run_campaign(path, out, resume=True, keep_logs="failed")
+    assert (again.simulated, again.skipped) == (0, 5)
+    assert {p.relative_to(out): p.read_bytes() for p in out.rglob("*")
+            if p.is_file() and "report" not in p.parts} == before
+
+
+def test_keep_logs_none_keeps_no_log_and_the_report_says_so(judged, tmp_path):
+    path, full = judged
+    out = tmp_path / "none"
+    run_campaign(path, out, keep_logs="none")
+    assert os.listdir(out / "runs") == []
+    runs = results_runs(out)
+    assert [r["verdicts"] for r in runs] == [r["verdicts"] for r in results_runs(full)]
+    assert "its log was not kept" in (out / "report" / "report.html").read_text()
+    # a run whose log was not kept and whose results are gone is in error, never a pass
+    victim = runs[0]["id"]
+    (out / "analysis" / f"{victim}.json").unlink()
+    from brakelab.report.build import write_report
+
+    outcome = write_report(out, formats="json")
+    entry = next(r for r in outcome.results.runs if r.id == victim)
+    assert entry.in_error and not entry.passed and "not kept" in entry.error
+    # and --resume runs it again (the others are kept from their results)
+    again = run_campaign(path, out, resume=True, keep_logs="none", report=False)
+    assert (again.simulated, again.skipped) == (1, 4)
+
+
+def test_a_rerun_of_the_report_reads_no_log(judged, tmp_path, monkeypatch):
+    path, out = judged
+    copy = tmp_path / "copy"
+    shutil.copytree(out, copy)
+    import brakelab.report.runs as runs_module
+
+    def no_reading(*args, **kwargs):
+        raise AssertionError("a log was analysed again")
+
+    monkeypatch.setattr(runs_module, "analyse_log", no_reading)
+    from brakelab.report.build import write_report
+
+    write_report(copy, formats="json,csv,md,junit")
+    assert (copy / "report" / "results.json").read_bytes() == (out / "report" / "results.json").read_bytes()
+
+
+def test_a_second_process_on_the_out_dir_is_refused_with_the_pid(small, tmp_path):
+    from brakelab.io.manifest import lock_out_dir
+
+    path, _ = small
+    out = tmp_path / "locked"
+    with lock_out_dir(out):
+        with pytest.raises(BrakelabInputError, match=f"in use by another brakelab process \\(PID {os.getpid()}\\)"):
+            run_campaign(path, out, report=False)
+        proc = subprocess.run([*CLI, "run", str(path), "--out", str(out), "--quiet", "--no-report"], cwd=REPO,
+                              capture_output=True, text=True, timeout=120)
+        assert proc.returncode == 2 and f"PID {os.getpid()}" in proc.stderr and "Traceback" not in proc.stderr
+    assert not (out / ".brakelab.lock").exists(), "the lock file goes with its holder"
+    assert run_campaign(path, out, report=False).ok
+
+
+def test_a_killed_manifest_writer_leaves_no_temporary_after_resume(small, tmp_path):
+    path, clean = small
+    out = tmp_path / "out"
+    shutil.copytree(clean, out)
+    (out / ".manifest.json.tmp-99999").write_text("{half")
+    run_campaign(path, out, resume=True, report=False)
+    assert not list(out.glob(".manifest.json.tmp-*"))
+    assert manifest_text(out) == manifest_text(clean)
+
+
+def test_run_refuses_a_non_empty_out_dir_before_printing_anything(small):
+    path, out = small
+    proc = subprocess.run([*CLI, "run", str(path), "--out", str(out), "--jobs", "2"], cwd=REPO,
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2
+    # the error is all there is: no "N runs on 2 local processes", no 0/N bar
+    assert proc.stderr.startswith("error: ") and proc.stderr.count("\n") == 1 and "not empty" in proc.stderr
+    assert proc.stdout == ""
+
+
+def _in_tmpfs(script: str, size: str = "2m") -> subprocess.CompletedProcess:
+    """Run the shell ``script`` in a mount namespace of its own with an empty tmpfs of ``size``
+    at $T (mounted there only: nothing outside sees it, nothing is left behind)."""
+    return subprocess.run(
+        ["unshare", "-m", "sh", "-c",
+         f'set -e; T=$(mktemp -d); mount --make-rprivate /; mount -t tmpfs -o size={size} tmpfs "$T"; {script}'],
+        cwd=REPO, capture_output=True, text=True, timeout=600, env={**os.environ, "PYTHONPATH": str(REPO)})
+
+
+needs_root = pytest.mark.skipif(os.geteuid() != 0 or not shutil.which("unshare"),
+                                reason="needs root for unshare -m and a tmpfs")
+
+# checks, inside the namespace, that the manifest is valid and names only complete logs
+CHECK = (
+    "import json, sys; from pathlib import Path; from brakelab.io.manifest import file_sha256, log_is_complete; "
+    "out = Path(sys.argv[1]); m = json.loads((out / 'manifest.json').read_text()); "
+    "done = [r for r in m['runs'] if r['status'] == 'done']; "
+    "assert all(log_is_complete(out / r['log']) and file_sha256(out / r['log']) == r['log_sha256'] for r in done); "
+    "assert m['counts']['done'] == len(done); "
+    "print('manifest ok', len(done), 'done', m['counts']['pending'], 'pending', "
+    "len(list(out.rglob('.*.tmp-*'))), 'temporaries')"
+)
+
+
+@needs_root
+@pytest.mark.slow
+def test_a_full_disk_exits_2_with_a_message_and_a_consistent_manifest(tmp_path):
+    campaign = write(tmp_path, SLOW, "slow.yaml")
+    cli = f'{sys.executable} -c "from brakelab.cli.main import app; app()"'
+    proc = _in_tmpfs(f'{cli} run {campaign} --out "$T/out" --quiet --no-report --jobs 1 || echo "exit $?"; '
+                     f'{sys.executable} -c "{CHECK}" "$T/out"', size="700k")
+    assert "exit 2" in proc.stdout, proc.stdout + proc.stderr
+    assert "the disk is full" in proc.stderr and "Traceback" not in proc.stderr, proc.stderr
+    assert "manifest ok" in proc.stdout and " 0 temporaries" in proc.stdout, proc.stdout + proc.stderr
+    done = int(proc.stdout.split("manifest ok ")[1].split()[0])
+    assert 0 < done < 8, "the disk fills partway"
+
+
+@needs_root
+@pytest.mark.slow
+def test_a_read_only_out_dir_exits_2_with_a_message_and_changes_nothing(tmp_path):
+    campaign = write(tmp_path, SMALL, "small.yaml")
+    cli = f'{sys.executable} -c "from brakelab.cli.main import app; app()"'
+    proc = _in_tmpfs(
+        f'{cli} run {campaign} --out "$T/out" --quiet --no-report --jobs 1; mount -o remount,ro "$T"; '
+        f'S=$(sha256sum "$T/out/manifest.json"); '
+        f'{cli} run {campaign} --out "$T/out" --quiet --no-report --force || echo "force exit $?"; '
+        f'{cli} run {campaign} --out "$T/new" --quiet --no-report || echo "new exit $?"; '
+        f'[ "$S" = "$(sha256sum "$T/out/manifest.json")" ] && echo "manifest unchanged"; '
+        f'{sys.executable} -c "{CHECK}" "$T/out"')
+    out = proc.stdout
+    assert "force exit 2" in out and "new exit 2" in out and "manifest unchanged" in out, out + proc.stderr
+    assert proc.stderr.count("the file system is read-only") == 2 and "Traceback" not in proc.stderr, proc.stderr
+    assert "manifest ok 6 done" in out

@@ -367,7 +367,7 @@ def _run_locked(plan: CampaignPlan, out: Path, executor: cf.Executor, window: in
 
         # workers without the campaign's disk cannot read its logs: the report is made here
         post = post_process(manifest, out, report=report, ci=ci, executor=None if return_logs else executor,
-                            regenerate=regenerate, progress=report_progress)
+                            regenerate=regenerate if keep_logs == "failed" else None, progress=report_progress)
         if set(post.outputs) - set(outputs):
             outputs = tuple(sorted(set(outputs) | set(post.outputs)))
         manifest = save()

@@ -52,9 +52,9 @@ def out_dir_error(exc: OSError, out_dir: str | Path) -> BrakelabInputError:
     what = {errno.ENOSPC: "the disk is full", errno.EDQUOT: "the disk quota is exceeded",
             errno.EROFS: "the file system is read-only", errno.EACCES: "permission denied",
             errno.EPERM: "operation not permitted"}.get(exc.errno, exc.strerror or str(exc))
-    where = exc.filename or out_dir
+    where = f" ({exc.filename})" if exc.filename and str(exc.filename) != str(out_dir) else ""
     return BrakelabInputError(
-        f"cannot write into the output directory: {what} ({where})",
+        f"cannot write into the output directory: {what}{where}",
         file=str(out_dir),
         suggestion="free space or choose a writable --out; the manifest lists every run finished so far, "
                    "--resume completes the campaign",

@@ -207,11 +207,16 @@ def write_report(
             campaign_figs.append(FigureEntry(number, caption, render(fig, "png"), anchor))
         tell("figures", 1, len(selected) + 1)
         run_views = []
+        drawable = [rid for rid, _ in selected if by_id[rid].result.log]  # a log not kept has nothing to draw
         # list(): a Dask executor's map is a generator that cancels what is left when it is
         # collected, which after its client closed printed "IOLoop is closed": run it to its end
-        drawn = list(executor.map(views.rendered_run_figures, [by_id[rid] for rid, _ in selected]))
-        for k, ((rid, why), figures) in enumerate(zip(selected, drawn)):
+        figures_of = list(executor.map(views.rendered_run_figures, [by_id[rid] for rid in drawable]))
+        drawn = dict(zip(drawable, figures_of))
+        for k, (rid, why) in enumerate(selected):
             tell("figures", k + 2, len(selected) + 1)
+            figures = drawn.get(rid, [])
+            if rid not in drawn and by_id[rid].result.status == "done":
+                why += "; its log was not kept (--keep-logs), so there is nothing to draw"
             view = RunView(by_id[rid].result, why)
             for caption, anchor, png in figures:
                 number += 1
