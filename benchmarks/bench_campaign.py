@@ -9,7 +9,8 @@ core was free. Target (issue 3): under 20 s with 2 jobs, and at least 1.7x faste
 ``--end-to-end --runs N [N ...]``: the Monte Carlo of issue 13 (FS EBS stop, pad friction and
 entry speed spread, dry and wet, stopping distance <= 10 m), run as a user runs it:
 ``brakelab run CAMPAIGN --out DIR --jobs J`` in a subprocess, from a clean out dir: simulate,
-log, analyse, report. Prints the wall time, the peak memory of the whole process tree
+log, analyse, report. Prints the wall time, the CPU time (user + sys of the CLI and its
+workers), the peak memory of the whole process tree
 (sampled every 50 ms: the sum of RSS over the CLI and its workers, and the sum of PSS, which
 counts pages the forked workers share with the parent once) and the disk used. Targets
 (issue 13): 1000 runs with ``--jobs 2`` <= 30 s and <= 600 MB; 10,000 runs <= 5 min and
@@ -25,6 +26,7 @@ import argparse
 import dataclasses
 import math
 import os
+import resource
 import shutil
 import subprocess
 import sys
@@ -156,6 +158,7 @@ def end_to_end(runs: int, jobs: int, keep_logs: str, tmp: Path) -> dict[str, flo
     cmd = [sys.executable, "-c", "from brakelab.cli.main import app; app()", "run", str(campaign), "--out", str(out),
            "--jobs", str(jobs), "--quiet", "--keep-logs", keep_logs]
     peak = [0, 0]
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
@@ -169,6 +172,8 @@ def end_to_end(runs: int, jobs: int, keep_logs: str, tmp: Path) -> dict[str, flo
     sampler.start()
     stdout, stderr = proc.communicate()
     wall = time.perf_counter() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     sampler.join()
     if proc.returncode not in (0, 1):
         raise SystemExit(f"brakelab run failed ({proc.returncode}):\n{stdout}\n{stderr}")
@@ -178,7 +183,7 @@ def end_to_end(runs: int, jobs: int, keep_logs: str, tmp: Path) -> dict[str, flo
     results = (out / "report" / "results.json").stat().st_size
     kept = len(list((out / "runs").iterdir()))
     shutil.rmtree(out)
-    return {"wall_s": wall, "rss_mb": peak[0] / 1024, "pss_mb": peak[1] / 1024, "disk_mb": disk / 1e6,
+    return {"wall_s": wall, "cpu_s": cpu, "rss_mb": peak[0] / 1024, "pss_mb": peak[1] / 1024, "disk_mb": disk / 1e6,
             "logs_mb": logs / 1e6, "kept": kept, "html_mb": html / 1e6, "results_mb": results / 1e6}
 
 
@@ -193,7 +198,7 @@ def main_end_to_end(args) -> None:
     with tempfile.TemporaryDirectory() as tmp:
         # warm-up: numba compiles (or loads its cache) once, outside the timings
         end_to_end(2, 1, "all", Path(tmp))
-        print(f"{'runs':>6} {'wall s':>8} {'ms/run':>7} {'RSS MB':>7} {'PSS MB':>7} {'disk MB':>8} {'logs MB':>8} "
+        print(f"{'runs':>6} {'wall s':>8} {'ms/run':>7} {'CPU s':>7} {'RSS MB':>7} {'PSS MB':>7} {'disk MB':>8} {'logs MB':>8} "
               f"{'kept':>5} {'html MB':>8} {'json MB':>8}  target")
         for runs in args.runs:
             r = end_to_end(runs, jobs, args.keep_logs, Path(tmp))
@@ -202,10 +207,12 @@ def main_end_to_end(args) -> None:
             if target:
                 ok = r["wall_s"] <= target[0] and r["pss_mb"] <= target[1]
                 verdict = f"<= {target[0]:g} s, <= {target[1]:g} MB: {'met' if ok else 'NOT met'}"
-            print(f"{runs:>6} {r['wall_s']:>8.1f} {r['wall_s'] / runs * 1e3:>7.1f} {r['rss_mb']:>7.0f} "
+            print(f"{runs:>6} {r['wall_s']:>8.1f} {r['wall_s'] / runs * 1e3:>7.1f} {r['cpu_s']:>7.1f} {r['rss_mb']:>7.0f} "
                   f"{r['pss_mb']:>7.0f} {r['disk_mb']:>8.1f} {r['logs_mb']:>8.1f} {r['kept']:>5} {r['html_mb']:>8.2f} "
                   f"{r['results_mb']:>8.2f}  {verdict}", flush=True)
         print(f"load average after: {', '.join(f'{x:.2f}' for x in os.getloadavg())}")
+        print("CPU s: user + sys of the CLI and its workers; on a busy machine the wall time overstates what the "
+              f"campaign needs, and CPU s / {jobs} is the wall time on {jobs} free cores")
 
 
 def main() -> None:

@@ -27,11 +27,12 @@ from typing import Any
 from pydantic import ValidationError
 
 from brakelab import __version__
-from brakelab.analysis.pipeline import AnalysisResult, analyse_log
+from brakelab.analysis.pipeline import AnalysisResult, analyse_log, vehicle_for
 from brakelab.criteria import Criterion, evaluate_criteria
 from brakelab.errors import BrakelabDataError, BrakelabInputError
 from brakelab.io.log_data import LogData
 from brakelab.io.log_reader import read_log
+from brakelab.io.mcap_log import read_log_metadata
 from brakelab.io.manifest import analysis_record, file_sha256, read_analysis, write_analysis
 from brakelab.report.results import CriterionResult, RunResult, plain
 from brakelab.vehicle.model import Vehicle
@@ -67,7 +68,14 @@ class RunData:
 
     @property
     def vehicle(self) -> Vehicle | None:
-        self._load()
+        """The vehicle the log records (its metadata record only: the log is not analysed)."""
+        if self._vehicle is None and self._pending is not None:
+            out_dir, entry = self._pending
+            try:
+                meta = read_log_metadata(Path(out_dir) / str(entry.get("log")))
+                self._vehicle = vehicle_for(LogData(str(entry.get("log")), "", "brakelab", metadata=meta), None)[0]
+            except (BrakelabDataError, BrakelabInputError, OSError):
+                self._load()
         return self._vehicle
 
     @property
