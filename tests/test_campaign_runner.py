@@ -493,3 +493,18 @@ def test_a_read_only_out_dir_exits_2_with_a_message_and_changes_nothing(tmp_path
     assert "force exit 2" in out and "new exit 2" in out and "manifest unchanged" in out, out + proc.stderr
     assert proc.stderr.count("the file system is read-only") == 2 and "Traceback" not in proc.stderr, proc.stderr
     assert "manifest ok 6 done" in out
+
+
+def test_the_report_phases_report_progress(judged, tmp_path):
+    path, out = judged
+    copy = tmp_path / "copy"
+    shutil.copytree(out, copy)
+    from brakelab.report.build import write_report
+
+    seen: dict[str, list[tuple[int, int]]] = {}
+    write_report(copy, formats="json,md,html", progress=lambda phase, done, total: seen.setdefault(phase, []).append(
+        (done, total)))
+    assert list(seen) == ["results", "figures", "files"]
+    for phase, calls in seen.items():
+        assert calls[-1][0] == calls[-1][1] > 0, phase
+        assert [d for d, _ in calls] == sorted(d for d, _ in calls), phase
