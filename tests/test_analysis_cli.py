@@ -10,8 +10,8 @@ import pytest
 from typer.testing import CliRunner
 
 from brakelab.analysis.metrics import METRIC_NAMES
+from brakelab.api import write_run_log
 from brakelab.cli.main import app
-from brakelab.io.mcap_log import write_log
 from brakelab.io.vehicle_file import load_vehicle
 from brakelab.simulation.engine import simulate
 from brakelab.simulation.scenario import Scenario
@@ -23,8 +23,8 @@ runner = CliRunner()
 def logs(tmp_path_factory):
     folder = tmp_path_factory.mktemp("cli")
     veh = load_vehicle("fenice")
-    ebs = write_log(simulate(veh, Scenario(initial_speed_kmh=40.0), seed=11), folder / "ebs.mcap")
-    wet = write_log(simulate(veh, Scenario(initial_speed_kmh=40.0, surface="wet"), seed=12), folder / "wet.mcap")
+    ebs = write_run_log(simulate(veh, Scenario(initial_speed_kmh=40.0), seed=11), folder / "ebs.mcap")
+    wet = write_run_log(simulate(veh, Scenario(initial_speed_kmh=40.0, surface="wet"), seed=12), folder / "wet.mcap")
     return ebs, wet
 
 
@@ -114,8 +114,11 @@ def test_bad_input_exits_2_without_traceback(logs, tmp_path):
     assert result.exit_code == 2 and "did you mean 'fenice'" in result.output
 
 
-def test_a_log_without_braking_says_there_is_nothing_to_analyse(shared_data):
+def test_a_log_with_no_quantity_exits_2_and_says_what_is_missing(shared_data):
+    """Nothing of the mapping in the log: exit 2 (an empty list of events would read as a pass
+    in CI), naming the mapping and the log's topics."""
     path = next((shared_data / "mcap-conformance").rglob("*.mcap"))
     result = runner.invoke(app, ["analyse", str(path)])
-    assert result.exit_code == 0
-    assert "nothing to analyse" in result.output
+    assert result.exit_code == 2, result.output
+    assert "no quantity found to analyse with the mapping <built-in brakelab>" in result.output
+    assert "Traceback" not in result.output

@@ -23,9 +23,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
+from brakelab.api import write_run_log
 from brakelab.errors import BrakelabInputError
 from brakelab.io.manifest import file_sha256, is_out_dir_error, log_relpath
-from brakelab.io.mcap_log import write_log
 from brakelab.simulation.engine import simulate
 from brakelab.simulation.scenario import Scenario
 from brakelab.vehicle.model import Vehicle
@@ -94,7 +94,7 @@ def execute_run(task: RunTask) -> RunOutcome:
         if scratch:
             path.parent.mkdir(parents=True)
         result = simulate(task.vehicle, task.scenario, seed=task.seed)
-        write_log(result, path, seed=task.seed)
+        write_run_log(result, path, seed=task.seed)
         sha = file_sha256(path)
         analysis = passed = None
         if task.entry is not None:

@@ -14,6 +14,7 @@ app = typer.Typer(
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
+    rich_markup_mode=None,  # help text is plain: "[km/h]" is a unit, not rich markup
 )
 
 
@@ -39,6 +40,7 @@ _COMMAND_MODULES = (
     "brakelab.cli.analyse",
     "brakelab.cli.report",
     "brakelab.cli.design",
+    "brakelab.cli.accumulator",
 )
 
 for _name in _COMMAND_MODULES:
@@ -49,3 +51,7 @@ for _name in _COMMAND_MODULES:
             raise
         continue
     _mod.register(app)
+
+
+if __name__ == "__main__":
+    app()

@@ -16,7 +16,11 @@ run-level metrics are those of the run's first braking event; ``events`` holds t
 
 A log that is missing or cannot be read or analysed (or on which the analysis raises) gives
 a run in error, never an exception: the report still gets written, and says so.
-A log that changed since the campaign wrote it is analysed with a warning.
+A log whose sha256 differs from the manifest's is a run in error (not the log of this run),
+and a log path outside DIR is refused (:mod:`brakelab.io.manifest_check`). A log with
+integrity damage (a CRC mismatch, lost chunks or unreadable records, or a gap or the end of
+the data inside a braking event: ``AnalysisResult.integrity``) gives a run in error, with the
+reason, so that it never passes.
 """
 
 from __future__ import annotations
@@ -34,6 +38,7 @@ from brakelab.io.log_data import LogData
 from brakelab.io.log_reader import read_log
 from brakelab.io.mcap_log import read_log_metadata
 from brakelab.io.manifest import analysis_record, file_sha256, read_analysis, write_analysis
+from brakelab.io.manifest_check import log_hash_problem, run_log_path
 from brakelab.report.results import CriterionResult, RunResult, plain
 from brakelab.vehicle.model import Vehicle
 
@@ -72,7 +77,7 @@ class RunData:
         if self._vehicle is None and self._pending is not None:
             out_dir, entry = self._pending
             try:
-                meta = read_log_metadata(Path(out_dir) / str(entry.get("log")))
+                meta = read_log_metadata(run_log_path(out_dir, str(entry.get("log"))))
                 self._vehicle = vehicle_for(LogData(str(entry.get("log")), "", "brakelab", metadata=meta), None)[0]
             except (BrakelabDataError, BrakelabInputError, OSError):
                 self._load()
@@ -129,7 +134,10 @@ def cached_run(out_dir: Path, entry: dict[str, Any]) -> RunData | None:
         return None
     kept = bool(entry.get("log"))
     if kept:
-        path = out_dir / str(entry["log"])
+        try:
+            path = run_log_path(out_dir, str(entry["log"]))
+        except BrakelabInputError:  # the full load says why
+            return None
         if not path.is_file() or file_sha256(path) != entry["log_sha256"]:
             return None
     result = RunResult.from_json(cached)
@@ -185,7 +193,11 @@ def _analyse_run(out_dir: Path, entry: dict[str, Any]) -> RunData:
     if not result.log:
         result.error = "the manifest records no log for this run"
         return RunData(result)
-    path = out_dir / result.log
+    try:  # a relative path inside DIR (brakelab.io.manifest_check)
+        path = run_log_path(out_dir, result.log)
+    except BrakelabInputError as exc:
+        result.error = f"log path refused: {exc}"
+        return RunData(result)
     if not path.is_file():
         result.error = f"log missing: {result.log}"
         return RunData(result)
@@ -194,10 +206,9 @@ def _analyse_run(out_dir: Path, entry: dict[str, Any]) -> RunData:
     except (BrakelabDataError, BrakelabInputError) as exc:
         result.error = f"log not readable: {exc}"
         return RunData(result)
-    if result.log_sha256 and log.sha256 != result.log_sha256:
-        result.warnings.append(
-            f"the log changed since the campaign wrote it (sha256 {log.sha256[:12]}, manifest {result.log_sha256[:12]})"
-        )
+    if (problem := log_hash_problem(log.sha256, result.log_sha256)) is not None:
+        result.error = problem  # another file than the campaign wrote: not judged against this run's criteria
+        return RunData(result)
     result.scenario = plain(log.metadata.get("scenario") or {})
     try:
         analysis = analyse_log(log, None, criteria)
@@ -222,4 +233,8 @@ def _analyse_run(out_dir: Path, entry: dict[str, Any]) -> RunData:
                         v.std, v.reason, v.criterion.marginal)
         for k, v in tagged
     ]
+    if analysis.integrity:  # a damaged log: the run is in error, whatever its verdicts
+        shown = "; ".join(analysis.integrity[:3]) + (f"; and {len(analysis.integrity) - 3} more"
+                                                     if len(analysis.integrity) > 3 else "")
+        result.error = result.error or f"damaged log: {shown}"
     return RunData(result, log, analysis.vehicle, analysis)
