@@ -48,7 +48,8 @@ SMALL = """\
         sweep: {mode: product, parameters: {initial_soc: [0.5, 0.97]}}
     """
 
-# eight longer runs (about 0.2 s each), so that a kill lands partway
+# sixteen longer runs (about 0.2 s each), so that a kill lands partway (the manifest is
+# rewritten about once a second while runs complete)
 SLOW = """\
     name: slow
     seed: 4
@@ -56,8 +57,9 @@ SLOW = """\
       - name: stops
         manoeuvre: ebs
         hold_time_s: 3
-        sweep: {mode: product, parameters: {initial_speed_kmh: [70, 75, 80, 85], surface: [dry, wet]}}
+        sweep: {mode: product, parameters: {initial_speed_kmh: [60, 65, 70, 75, 80, 85, 90, 95], surface: [dry, wet]}}
     """
+SLOW_RUNS = 16
 
 
 def write(tmp_path: Path, text: str, name: str) -> Path:
@@ -231,14 +233,14 @@ def test_resume_after_a_killed_campaign_completes_it_byte_identical(tmp_path):
     proc.wait()
     manifest = json.loads(manifest_text(out))
     done = [r for r in manifest["runs"] if r["status"] == "done"]
-    assert 1 <= len(done) < 8, "the kill must land partway"
+    assert 1 <= len(done) < SLOW_RUNS, "the kill must land partway"
     kept = {r["id"]: (out / r["log"]).stat().st_mtime_ns for r in done}
 
     resumed = subprocess.run([*CLI, "run", str(campaign), "--out", str(out), "--resume", "--quiet", "--no-report",
                               "--jobs", "2"],
                              cwd=REPO, capture_output=True, text=True, timeout=120)
     assert resumed.returncode == 0, resumed.stderr
-    assert f"{8 - len(done)} simulated, {len(done)} kept from before" in resumed.stdout
+    assert f"{SLOW_RUNS - len(done)} simulated, {len(done)} kept from before" in resumed.stdout
     assert {i: (out / "runs" / f"{i}.mcap").stat().st_mtime_ns for i in kept} == kept, "finished runs were not redone"
     assert logs(out) == logs(clean)
     assert manifest_text(out) == manifest_text(clean)
@@ -256,7 +258,7 @@ def test_ctrl_c_keeps_the_finished_runs_and_exits_130(tmp_path):
     assert "interrupted" in err and "Traceback" not in err
     manifest = json.loads(manifest_text(out))
     done = [r for r in manifest["runs"] if r["status"] == "done"]
-    assert 1 <= len(done) < 8
+    assert 1 <= len(done) < SLOW_RUNS
     for run in done:
         assert file_sha256(out / run["log"]) == run["log_sha256"] and log_is_complete(out / run["log"])
     assert not [p for p in (out / "runs").iterdir() if p.name.startswith(".")], "no temporary file left"
@@ -474,7 +476,7 @@ def test_a_full_disk_exits_2_with_a_message_and_a_consistent_manifest(tmp_path):
     assert "the disk is full" in proc.stderr and "Traceback" not in proc.stderr, proc.stderr
     assert "manifest ok" in proc.stdout and " 0 temporaries" in proc.stdout, proc.stdout + proc.stderr
     done = int(proc.stdout.split("manifest ok ")[1].split()[0])
-    assert 0 < done < 8, "the disk fills partway"
+    assert 0 < done < SLOW_RUNS, "the disk fills partway"
 
 
 @needs_root
