@@ -510,3 +510,32 @@ def test_the_report_phases_report_progress(judged, tmp_path):
     for phase, calls in seen.items():
         assert calls[-1][0] == calls[-1][1] > 0, phase
         assert [d for d, _ in calls] == sorted(d for d, _ in calls), phase
+
+
+def test_resume_with_nothing_new_does_no_work_report_included(judged, tmp_path):
+    path, out = judged
+    copy = tmp_path / "copy"
+    shutil.copytree(out, copy)
+    run_campaign(path, copy, resume=True)  # records what the report was made from
+    before = {p: (p.stat().st_mtime_ns, p.read_bytes()) for p in copy.rglob("*") if p.is_file()}
+    import brakelab.report.build as build
+
+    def no_report(*args, **kwargs):
+        raise AssertionError("the report was made again")
+
+    original = build.write_report
+    build.write_report = no_report
+    try:
+        again = run_campaign(path, copy, resume=True)
+    finally:
+        build.write_report = original
+    assert (again.simulated, again.skipped) == (0, 5) and again.post.reused
+    assert again.post.failed_criteria == 1 and not again.ok  # the verdicts still count
+    assert {p: (p.stat().st_mtime_ns, p.read_bytes()) for p in copy.rglob("*") if p.is_file()} == before
+    # one run's results are rewritten (an upgrade re-analysed it, say): the report is made again
+    record = copy / "analysis" / f"{again.manifest['runs'][0]['id']}.json"
+    data = json.loads(record.read_bytes())
+    data["result"]["warnings"].append("a note")
+    record.write_text(json.dumps(data))
+    third = run_campaign(path, copy, resume=True)
+    assert not third.post.reused

@@ -33,8 +33,9 @@ from brakelab.campaign.expand import CampaignPlan, RunSpec, plan_campaign
 from brakelab.campaign.postprocess import PostProcessResult, post_process
 from brakelab.errors import BrakelabInputError
 from brakelab.io.manifest import (KEEP_LOGS, MANIFEST_FORMAT, MANIFEST_FORMAT_VERSION, file_sha256, is_out_dir_error,
-                                  lock_out_dir, log_is_complete, log_relpath, manifest_dumps, open_out_dir, out_dir_error,
-                                  read_analysis, remove_run_logs, remove_temporaries, write_analysis, write_manifest)
+                                  MANIFEST_NAME, lock_out_dir, log_is_complete, log_relpath, manifest_dumps, manifest_text,
+                                  open_out_dir, out_dir_error, read_analysis, remove_run_logs, remove_temporaries,
+                                  write_analysis, write_manifest_text)
 
 SAVE_INTERVAL_S = 1.0  # the manifest is rewritten at most this often while runs complete
 
@@ -99,9 +100,9 @@ def _still_valid(entry: dict[str, Any], out_dir: Path) -> bool:
     return log.is_file() and file_sha256(log) == entry["log_sha256"] and log_is_complete(log)
 
 
-def _manifest_head(plan: CampaignPlan, counts: dict[str, int], keep_logs: str, outputs: tuple[str, ...]
-                   ) -> dict[str, Any]:
-    return {
+def _manifest_head(plan: CampaignPlan, counts: dict[str, int], keep_logs: str, outputs: tuple[str, ...],
+                   report_key: str | None = None) -> dict[str, Any]:
+    head = {
         "format": MANIFEST_FORMAT,
         "format_version": MANIFEST_FORMAT_VERSION,
         "brakelab_version": __version__,
@@ -117,6 +118,9 @@ def _manifest_head(plan: CampaignPlan, counts: dict[str, int], keep_logs: str, o
         "runs": None,  # placeholder: filled by _Entries.manifest (keeps the key order)
         "outputs": list(outputs),
     }
+    if report_key:
+        head["report_inputs_sha256"] = report_key
+    return head
 
 
 class _Entries:
@@ -137,8 +141,9 @@ class _Entries:
         self.counts[entry["status"]] += 1
         self.lines[run_id] = manifest_dumps(entry)
 
-    def manifest(self, keep_logs: str, outputs: tuple[str, ...]) -> tuple[dict[str, Any], list[str]]:
-        head = _manifest_head(self.plan, dict(self.counts), keep_logs, outputs)
+    def manifest(self, keep_logs: str, outputs: tuple[str, ...], report_key: str | None = None
+                 ) -> tuple[dict[str, Any], list[str]]:
+        head = _manifest_head(self.plan, dict(self.counts), keep_logs, outputs, report_key)
         head["runs"] = [self.by_id[rid] for rid in self.order]
         return head, [self.lines[rid] for rid in self.order]
 
@@ -223,6 +228,7 @@ def _run_locked(plan: CampaignPlan, out: Path, executor: cf.Executor, window: in
     entries = _Entries(plan)
     outputs: tuple[str, ...] = ()
     skipped = 0
+    report_key: list[str | None] = [None]  # what the report in DIR was made from
     if old is not None:
         if old.get("campaign", {}).get("name") != plan.campaign.name:
             raise BrakelabInputError(
@@ -244,14 +250,23 @@ def _run_locked(plan: CampaignPlan, out: Path, executor: cf.Executor, window: in
                 raise out_dir_error(exc, out) from None
             raise
         outputs = tuple(old.get("outputs", ()))
+        if isinstance(old.get("report_inputs_sha256"), str):
+            report_key[0] = old["report_inputs_sha256"]
 
     last_save = [0.0, 0.0]  # time of the last save, its duration
+    try:
+        last_text = [(out / MANIFEST_NAME).read_text(encoding="utf-8") if old is not None else None]
+    except (OSError, UnicodeDecodeError):
+        last_text = [None]
 
     def save() -> dict[str, Any]:
         t0 = time.perf_counter()
-        manifest, lines = entries.manifest(keep_logs, outputs)
+        manifest, lines = entries.manifest(keep_logs, outputs, report_key[0])
+        text = manifest_text(manifest, lines)
         try:
-            write_manifest(out, manifest, lines)
+            if text != last_text[0]:  # an unchanged manifest is not rewritten (a resume with nothing new)
+                write_manifest_text(out, text)
+                last_text[0] = text
         except OSError as exc:
             if is_out_dir_error(exc):
                 raise _OutDirFailed(exc) from None
@@ -367,9 +382,11 @@ def _run_locked(plan: CampaignPlan, out: Path, executor: cf.Executor, window: in
 
         # workers without the campaign's disk cannot read its logs: the report is made here
         post = post_process(manifest, out, report=report, ci=ci, executor=None if return_logs else executor,
-                            regenerate=regenerate if keep_logs == "failed" else None, progress=report_progress)
+                            regenerate=regenerate if keep_logs == "failed" else None, progress=report_progress,
+                            previous_key=report_key[0])
         if set(post.outputs) - set(outputs):
             outputs = tuple(sorted(set(outputs) | set(post.outputs)))
+        report_key[0] = post.inputs_key if report else None
         manifest = save()
     except _OutDirFailed as exc:
         raise out_dir_error(exc.error, out) from None

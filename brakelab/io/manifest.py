@@ -158,9 +158,13 @@ def manifest_text(manifest: dict[str, Any], run_lines: list[str] | None = None) 
 
 def write_manifest(out_dir: str | Path, manifest: dict[str, Any], run_lines: list[str] | None = None) -> Path:
     """Write ``DIR/manifest.json`` atomically and return its path."""
+    return write_manifest_text(out_dir, manifest_text(manifest, run_lines))
+
+
+def write_manifest_text(out_dir: str | Path, text: str) -> Path:
+    """Write ``DIR/manifest.json`` (the text of :func:`manifest_text`) atomically."""
     path = Path(out_dir) / MANIFEST_NAME
     tmp = path.with_name(f".{MANIFEST_NAME}.tmp-{os.getpid()}")
-    text = manifest_text(manifest, run_lines)
     try:
         with open(tmp, "w", encoding="utf-8") as stream:
             stream.write(text)

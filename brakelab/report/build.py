@@ -39,6 +39,7 @@ FILE_NAMES = {
     "csv": "results.csv",
     "junit": "junit.xml",
 }
+MARKDOWN_NAME = FILE_NAMES["md"]
 MAX_DEFAULT_RUN_VIEWS = 6  # failing runs drawn without --runs (each view costs about 1.5 s)
 
 
