@@ -112,6 +112,7 @@ def _manifest_head(plan: CampaignPlan, counts: dict[str, int], keep_logs: str, o
             "sha256": plan.source.sha256,
             "vehicle": plan.campaign.vehicle,
             "seed": plan.campaign.seed,
+            **({"report": plan.campaign.report.model_dump(exclude_defaults=True)} if plan.campaign.report else {}),
         },
         "counts": {"runs": len(plan.runs), **counts},
         "keep_logs": keep_logs,

@@ -13,11 +13,13 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, StrictFloat, create_model, model_validator
 
+from brakelab.campaign.limits import MAX_RUNS  # noqa: F401  (re-exported)
+
+from brakelab.campaign.report_spec import ReportSpec, check_report_names
 from brakelab.criteria import Criterion
 from brakelab.simulation.scenario import Scenario
 
 SCENARIO_FIELDS: tuple[str, ...] = tuple(Scenario.model_fields)
-MAX_RUNS = 100_000  # a campaign expanding to more runs is refused unless the limit is raised (--max-runs)
 
 
 class _Strict(BaseModel):
@@ -102,3 +104,13 @@ class Campaign(_Strict):
     defaults: ScenarioFields = ScenarioFields()  # type: ignore[valid-type]
     criteria: dict[str, Criterion] = {}
     cases: list[Case] = Field(min_length=1)
+    report: ReportSpec | None = None  # the question the report answers (brakelab.campaign.report_spec)
+
+    @model_validator(mode="after")
+    def _report_names(self) -> "Campaign":
+        if self.report is not None:
+            known = {"case", "repeat", *SCENARIO_FIELDS, *self.vehicle_overrides}
+            for case in self.cases:
+                known |= {*(case.sweep.parameters if case.sweep else {}), *case.spread, *case.vehicle_overrides}
+            check_report_names(self.report, known)
+        return self

@@ -12,7 +12,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from rich.table import Table
 from rich.text import Text
 
-from brakelab.campaign.schema import MAX_RUNS
+from brakelab.campaign.limits import MAX_RUNS
 from brakelab.cli.common import EXIT_FAILED, console, err_console, escape, handle_errors, say
 
 class KeepLogs(str, Enum):

@@ -22,14 +22,14 @@ from brakelab.campaign.executors import InProcessExecutor
 from brakelab.errors import BrakelabInputError, did_you_mean
 from brakelab.io.manifest import MANIFEST_NAME, read_manifest
 from brakelab.report import runs as run_data
-from brakelab.report import views
+from brakelab.report import questions, views
+from brakelab.report.runs import RunData
 from brakelab.report.baseline import REPORT_DIR, RESULTS_NAME, Comparison, Tolerances, compare, read_baseline
 from brakelab.io.files import write_files
-from brakelab.plotting import render
 from brakelab.report.html import FigureEntry, ReportPage, RunView, report_html
 from brakelab.report.junit import junit_xml
 from brakelab.report.markdown import KEY_METRICS, summary_markdown
-from brakelab.report.results import CampaignResults, results_csv, results_json_chunks
+from brakelab.report.results import CampaignResults, results_csv, results_json
 
 FORMATS = ("html", "md", "json", "csv", "junit")
 FILE_NAMES = {
@@ -41,6 +41,7 @@ FILE_NAMES = {
 }
 MARKDOWN_NAME = FILE_NAMES["md"]
 MAX_DEFAULT_RUN_VIEWS = 6  # failing runs drawn without --runs (each view costs about 1.5 s)
+MAX_RUN_VIEWS = 20  # run views in all: asked for, failing, extreme (the page stays small at 10,000 runs)
 
 
 def github_summary_path(ci: bool = False) -> str | None:
@@ -86,12 +87,14 @@ class ReportOutcome:
 
 
 def _select_views(results: CampaignResults, runs: str | Iterable[str] | None) -> tuple[list[tuple[str, str]], int]:
-    """(run id, why) to draw, and how many failing runs were left out over the default limit."""
+    """(run id, why) to draw, at most :data:`MAX_RUN_VIEWS`: the runs asked for, then the
+    failing ones (at most :data:`MAX_DEFAULT_RUN_VIEWS` of them), then the extreme ones; and
+    how many failing or asked-for runs were left out."""
     ids = [r.id for r in results.runs]
-    if runs == "all" or (not isinstance(runs, str) and runs is not None and list(runs) == ["all"]):
-        return [(r.id, "asked for (--runs all)") for r in results.runs], 0
     asked: list[str] = []
-    if runs:
+    if runs == "all" or (not isinstance(runs, str) and runs is not None and list(runs) == ["all"]):
+        asked = ids
+    elif runs:
         asked = [x.strip() for x in (runs.split(",") if isinstance(runs, str) else runs) if x.strip()]
         for rid in asked:
             if rid not in ids:
@@ -101,17 +104,89 @@ def _select_views(results: CampaignResults, runs: str | Iterable[str] | None) ->
                     found=rid,
                     suggestion=did_you_mean(rid, ids) or "run ids are listed in results.csv",
                 )
-    chosen: dict[str, str] = {}
-    failing = [r.id for r in results.runs if not r.passed]
-    omitted = max(0, len(failing) - MAX_DEFAULT_RUN_VIEWS)
-    for rid in failing[:MAX_DEFAULT_RUN_VIEWS]:
-        chosen[rid] = "failed a criterion or did not run"
-    for rid, why in views.sweep_extremes(results):
-        chosen.setdefault(rid, why)
+    chosen: dict[str, list[str]] = {}
     for rid in asked:
-        chosen[rid] = "asked for (--runs)" if rid not in chosen else chosen[rid] + "; asked for (--runs)"
+        chosen.setdefault(rid, ["asked for (--runs)"])
+    failing = [r.id for r in results.runs if not r.passed]
+    for rid in failing[:MAX_DEFAULT_RUN_VIEWS]:
+        chosen.setdefault(rid, []).insert(0, "failed a criterion or in error")
+    for rid, why in views.extreme_runs(results):
+        if rid in chosen or len(chosen) < MAX_RUN_VIEWS:
+            chosen.setdefault(rid, []).append(why)
+    left_out = len({*asked, *failing} - set(list(chosen)[:MAX_RUN_VIEWS]))
     order = {rid: i for i, rid in enumerate(ids)}
-    return sorted(chosen.items(), key=lambda kv: order[kv[0]]), omitted
+    picked = sorted(list(chosen.items())[:MAX_RUN_VIEWS], key=lambda kv: order[kv[0]])
+    return [(rid, "; ".join(why)) for rid, why in picked], left_out
+
+
+def compose_report(
+    results: CampaignResults,
+    loaded: list[RunData],
+    comparison: Comparison | None,
+    formats: tuple[str, ...] = FORMATS,
+    runs: str | Iterable[str] | None = None,
+    executor: cf.Executor | None = None,
+    progress: Callable[[str, int, int], None] | None = None,
+) -> tuple[dict[str, bytes], str]:
+    """The report's files (name -> bytes) and the Markdown summary, from the results.
+
+    ``loaded`` holds the runs with what their views draw from (log, vehicle, analysis); it may
+    hold only some runs (e.g. those whose log was kept): a run without one gets no overlay line
+    and its run view says what it has. Only the selected run views (at most
+    :data:`MAX_RUN_VIEWS`) need a log. ``progress(phase, done, total)``: the ``figures`` phase.
+    """
+    executor = executor or InProcessExecutor()
+    tell = progress or (lambda phase, done, total: None)
+    selected, omitted = _select_views(results, runs)
+    by_id = {r.id: RunData(r) for r in results.runs}
+    by_id.update({d.result.id: d for d in loaded})
+
+    files: dict[str, bytes] = {}
+    answer = questions.answer(results, loaded)
+    md = summary_markdown(results, comparison, answer.markdown() if answer else None)
+    repeats = views.repeat_rows(results)
+    if "json" in formats:
+        extra = {
+            "answer": answer.to_json() if answer else None,
+            "repeats": repeats,
+            "baseline": comparison.to_json() if comparison else None,
+        }
+        files[FILE_NAMES["json"]] = results_json(results, extra)
+    if "csv" in formats:
+        files[FILE_NAMES["csv"]] = results_csv(results)
+    if "md" in formats:
+        files[FILE_NAMES["md"]] = md.encode()
+    if "junit" in formats:
+        files[FILE_NAMES["junit"]] = junit_xml(results, comparison)
+    if "html" in formats:
+        number = 0
+        campaign_figs = []
+        drawn_runs = [by_id[rid] for rid, _ in selected]
+        tell("figures", 0, len(selected) + 1)
+        for caption, anchor, fig in views.campaign_figures(results, loaded, answer, drawn_runs):
+            number += 1
+            campaign_figs.append(FigureEntry(number, caption, views.report_png(fig), anchor))
+        tell("figures", 1, len(selected) + 1)
+        run_views = []
+        drawable = [rid for rid, _ in selected if by_id[rid].result.log]  # a log not kept has nothing to draw
+        # list(): a Dask executor's map is a generator that cancels what is left when it is
+        # collected, which after its client closed printed "IOLoop is closed": run it to its end
+        figures_of = list(executor.map(views.rendered_run_figures, [by_id[rid] for rid in drawable]))
+        drawn = dict(zip(drawable, figures_of))
+        for k, (rid, why) in enumerate(selected):
+            tell("figures", k + 2, len(selected) + 1)
+            figures = drawn.get(rid, [])
+            if rid not in drawn and by_id[rid].result.status == "done":
+                why += "; its log was not kept (--keep-logs), so there is nothing to draw"
+            view = RunView(by_id[rid].result, why)
+            for caption, anchor, png in figures:
+                number += 1
+                view.figures.append(FigureEntry(number, caption, png, anchor))
+            run_views.append(view)
+        page = ReportPage(results, comparison, campaign_figs, repeats, run_views, omitted, answer=answer)
+        files[FILE_NAMES["html"]] = report_html(page, KEY_METRICS)
+
+    return files, md
 
 
 def load_runs(out: Path, entries: list[dict], executor: cf.Executor,
@@ -177,55 +252,15 @@ def write_report(
         campaign=manifest.get("campaign", {}), brakelab_version=__version__, runs=[d.result for d in loaded]
     )
     comparison = compare(results, base, tolerances) if base is not None else None
-    selected, omitted = _select_views(results, runs)
-    by_id = {d.result.id: d for d in loaded}
-    if regenerate is not None and "html" in fmts:
-        wanted = [e for e in entries if e.get("id") in dict(selected) and e.get("status") == "done"
-                  and not e.get("log")]
-        for entry in regenerate(wanted) if wanted else []:
-            old = by_id[entry["id"]].result
-            old.log = entry.get("log")
-            by_id[entry["id"]] = run_data.RunData(old, out_dir=out, entry=entry)
-
-    files: dict[str, bytes] = {}
-    md = summary_markdown(results, comparison)
-    repeats = views.repeat_rows(results)
-    if "json" in fmts:
-        extra = {"repeats": repeats, "baseline": comparison.to_json() if comparison else None}
-        files[FILE_NAMES["json"]] = results_json_chunks(results, extra)  # written run by run
-    if "csv" in fmts:
-        files[FILE_NAMES["csv"]] = results_csv(results)
-    if "md" in fmts:
-        files[FILE_NAMES["md"]] = md.encode()
-    if "junit" in fmts:
-        files[FILE_NAMES["junit"]] = junit_xml(results, comparison)
-    if "html" in fmts:
-        number = 0
-        campaign_figs = []
-        tell("figures", 0, len(selected) + 1)
-        for caption, anchor, fig in views.campaign_figures(results, loaded):
-            number += 1
-            campaign_figs.append(FigureEntry(number, caption, render(fig, "png"), anchor))
-        tell("figures", 1, len(selected) + 1)
-        run_views = []
-        drawable = [rid for rid, _ in selected if by_id[rid].result.log]  # a log not kept has nothing to draw
-        # list(): a Dask executor's map is a generator that cancels what is left when it is
-        # collected, which after its client closed printed "IOLoop is closed": run it to its end
-        figures_of = list(executor.map(views.rendered_run_figures, [by_id[rid] for rid in drawable]))
-        drawn = dict(zip(drawable, figures_of))
-        for k, (rid, why) in enumerate(selected):
-            tell("figures", k + 2, len(selected) + 1)
-            figures = drawn.get(rid, [])
-            if rid not in drawn and by_id[rid].result.status == "done":
-                why += "; its log was not kept (--keep-logs), so there is nothing to draw"
-            view = RunView(by_id[rid].result, why)
-            for caption, anchor, png in figures:
-                number += 1
-                view.figures.append(FigureEntry(number, caption, png, anchor))
-            run_views.append(view)
-        page = ReportPage(results, comparison, campaign_figs, repeats, run_views, omitted)
-        files[FILE_NAMES["html"]] = report_html(page, KEY_METRICS)
-
+    if regenerate is not None and "html" in fmts:  # the logs of the runs to draw, when not kept
+        selected = dict(_select_views(results, runs)[0])
+        wanted = [e for e in entries if e.get("id") in selected and e.get("status") == "done" and not e.get("log")]
+        fresh = {e["id"]: e for e in (regenerate(wanted) if wanted else [])}
+        for k, d in enumerate(loaded):
+            if d.result.id in fresh:
+                d.result.log = fresh[d.result.id].get("log")
+                loaded[k] = run_data.RunData(d.result, out_dir=out, entry=fresh[d.result.id])
+    files, md = compose_report(results, loaded, comparison, fmts, runs, executor, progress)
     tell("files", 0, len(files))
     written = write_files(out / REPORT_DIR, files, overwrite=True)
     tell("files", len(files), len(files))
