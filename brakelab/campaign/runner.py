@@ -2,8 +2,8 @@
 current.
 
 The manifest (``DIR/manifest.json``) lists every planned run in plan order with its status
-(pending, done, failed). It is rewritten atomically as runs complete, at most about once a
-second (and at the end, on Ctrl-C and on a disk error), so a killed campaign loses at most the
+(pending, done, failed). It is rewritten atomically as runs complete: after the first, then at
+most about once a second (and at the end, on Ctrl-C and on a disk error), so a killed campaign loses at most the
 last second of runs. Each run is analysed by its worker right after its log is written; the
 compact results go to ``DIR/analysis/<run id>.json`` and the report builds from them.
 ``keep_logs`` (``all``, ``failed``, ``none``) says which logs stay; the runs the report
@@ -275,8 +275,11 @@ def _run_locked(plan: CampaignPlan, out: Path, executor: cf.Executor, window: in
         last_save[:] = [time.perf_counter(), time.perf_counter() - t0]
         return manifest
 
+    first = [True]  # the first run finished is saved at once (the manifest shows progress early)
+
     def save_soon() -> None:
-        if time.perf_counter() - last_save[0] >= max(SAVE_INTERVAL_S, 10 * last_save[1]):
+        if first[0] or time.perf_counter() - last_save[0] >= max(SAVE_INTERVAL_S, 10 * last_save[1]):
+            first[0] = False
             save()
 
     def notify() -> None:
