@@ -259,7 +259,7 @@ def write_report(
         for k, d in enumerate(loaded):
             if d.result.id in fresh:
                 d.result.log = fresh[d.result.id].get("log")
-                loaded[k] = run_data.RunData(d.result, out_dir=out, entry=fresh[d.result.id])
+                loaded[k] = run_data.RunData.lazy(d.result, out, fresh[d.result.id])
     files, md = compose_report(results, loaded, comparison, fmts, runs, executor, progress)
     tell("files", 0, len(files))
     written = write_files(out / REPORT_DIR, files, overwrite=True)

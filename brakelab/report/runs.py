@@ -25,6 +25,7 @@ reason, so that it never passes.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -45,48 +46,55 @@ from brakelab.vehicle.model import Vehicle
 MANIFEST_LABEL = "manifest.json"
 
 
+@dataclass
 class RunData:
     """A run's results with what the run view draws from: the log, the vehicle it records and
-    the full analysis. Built from cached results, those three are read from the log (when it
-    was kept) the first time a view asks for them, so a report of 10,000 runs holds only the
-    compact results of each."""
+    the full analysis. Built by :meth:`lazy` (from cached results), those three are read from
+    the log (when it was kept) the first time a view asks for them, so a report of 10,000 runs
+    holds only the compact results of each. A dataclass (``dataclasses.replace`` keeps the
+    log to read)."""
 
-    def __init__(self, result: RunResult, log: LogData | None = None, vehicle: Vehicle | None = None,
-                 analysis: AnalysisResult | None = None, *, out_dir: Path | None = None,
-                 entry: dict[str, Any] | None = None) -> None:
-        self.result = result
-        self._log, self._vehicle, self._analysis = log, vehicle, analysis
-        self._pending = (out_dir, entry) if out_dir is not None and entry is not None else None
+    result: RunResult
+    loaded_log: LogData | None = None
+    loaded_vehicle: Vehicle | None = None
+    loaded_analysis: AnalysisResult | None = None
+    source: tuple[Path, dict[str, Any]] | None = None  # (campaign directory, manifest entry) to load from
+
+    @classmethod
+    def lazy(cls, result: RunResult, out_dir: Path, entry: dict[str, Any]) -> "RunData":
+        """A run whose log (``entry['log']`` in ``out_dir``) is read only when asked for."""
+        return cls(result, source=(Path(out_dir), entry))
 
     def _load(self) -> None:
-        if self._pending is None:
+        if self.source is None:
             return
-        out_dir, entry = self._pending
-        self._pending = None
+        out_dir, entry = self.source
+        self.source = None
         full = analyse_run(out_dir, entry)
-        self._log, self._vehicle, self._analysis = full.log, full.vehicle, full.analysis
+        self.loaded_log, self.loaded_vehicle, self.loaded_analysis = full.log, full.vehicle, full.analysis
 
     @property
     def log(self) -> LogData | None:
         self._load()
-        return self._log
+        return self.loaded_log
 
     @property
     def vehicle(self) -> Vehicle | None:
         """The vehicle the log records (its metadata record only: the log is not analysed)."""
-        if self._vehicle is None and self._pending is not None:
-            out_dir, entry = self._pending
+        if self.loaded_vehicle is None and self.source is not None:
+            out_dir, entry = self.source
             try:
                 meta = read_log_metadata(run_log_path(out_dir, str(entry.get("log"))))
-                self._vehicle = vehicle_for(LogData(str(entry.get("log")), "", "brakelab", metadata=meta), None)[0]
+                self.loaded_vehicle = vehicle_for(LogData(str(entry.get("log")), "", "brakelab", metadata=meta),
+                                                  None)[0]
             except (BrakelabDataError, BrakelabInputError, OSError):
                 self._load()
-        return self._vehicle
+        return self.loaded_vehicle
 
     @property
     def analysis(self) -> AnalysisResult | None:
         self._load()
-        return self._analysis
+        return self.loaded_analysis
 
 
 def _entry_result(entry: dict[str, Any]) -> RunResult:
@@ -144,7 +152,7 @@ def cached_run(out_dir: Path, entry: dict[str, Any]) -> RunData | None:
     base = _entry_result(entry)  # what the manifest says wins over what the cache says
     for name in ("case", "parameters", "seed", "status", "log", "log_sha256"):
         setattr(result, name, getattr(base, name))
-    return RunData(result, out_dir=out_dir, entry=entry) if kept else RunData(result)
+    return RunData.lazy(result, out_dir, entry) if kept else RunData(result)
 
 
 def load_run(out_dir: Path, entry: dict[str, Any], *, cache: bool = True) -> RunData:
@@ -165,7 +173,7 @@ def load_run(out_dir: Path, entry: dict[str, Any], *, cache: bool = True) -> Run
             write_analysis(out_dir, r.id, cache_record(entry, r))
         except OSError:  # a read-only campaign directory: the report goes on without the cache
             pass
-    return RunData(r, out_dir=out_dir, entry=entry) if data.log is not None else RunData(r)
+    return RunData.lazy(r, out_dir, entry) if data.log is not None else RunData(r)
 
 
 def analyse_run(out_dir: Path, entry: dict[str, Any]) -> RunData:
