@@ -274,7 +274,7 @@ def test_ctrl_c_keeps_the_finished_runs_and_exits_130(tmp_path):
 JUDGED = """\
     name: judged
     seed: 6
-    defaults: {trigger_time_s: 0.1, hold_time_s: 0.1, manoeuvre: ebs}
+    defaults: {trigger_time_s: 0.1, hold_time_s: 1, manoeuvre: ebs}
     criteria:
       stopping_distance_m: {max: 10, source: "FS EBS inspection"}
     cases:

@@ -28,7 +28,7 @@ CLI = [sys.executable, "-c", "from brakelab.cli.main import app; app()"]
 CAMPAIGN = """\
     name: cluster
     seed: 5
-    defaults: {trigger_time_s: 0.1, hold_time_s: 0.1, manoeuvre: ebs}
+    defaults: {trigger_time_s: 0.1, hold_time_s: 1, manoeuvre: ebs}
     criteria:
       stopping_distance_m: {max: 10, source: "FS EBS inspection"}
     cases:
