@@ -1,4 +1,8 @@
-"""Assemble a campaign report: read the manifest and logs, analyse, judge, compare, write.
+"""Assemble a campaign report: read the manifest and each run's results, judge, compare, write.
+
+Each run's results come from ``DIR/analysis/<run id>.json`` when valid (written by the
+campaign's workers, or by an earlier report), else from reading and analysing its log (then
+cached); see :mod:`brakelab.report.runs`. Logs are read again only for the run views.
 
 :func:`write_report` is the library entry point (``brakelab report`` and the end of
 ``brakelab run`` call it). Everything written depends only on the manifest, the logs, the
@@ -9,9 +13,8 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import os
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
-from functools import partial
 from pathlib import Path
 
 from brakelab import __version__
@@ -36,6 +39,7 @@ FILE_NAMES = {
     "csv": "results.csv",
     "junit": "junit.xml",
 }
+MARKDOWN_NAME = FILE_NAMES["md"]
 MAX_DEFAULT_RUN_VIEWS = 6  # failing runs drawn without --runs (each view costs about 1.5 s)
 MAX_RUN_VIEWS = 20  # run views in all: asked for, failing, extreme (the page stays small at 10,000 runs)
 
@@ -122,15 +126,17 @@ def compose_report(
     formats: tuple[str, ...] = FORMATS,
     runs: str | Iterable[str] | None = None,
     executor: cf.Executor | None = None,
+    progress: Callable[[str, int, int], None] | None = None,
 ) -> tuple[dict[str, bytes], str]:
     """The report's files (name -> bytes) and the Markdown summary, from the results.
 
     ``loaded`` holds the runs with what their views draw from (log, vehicle, analysis); it may
     hold only some runs (e.g. those whose log was kept): a run without one gets no overlay line
     and its run view says what it has. Only the selected run views (at most
-    :data:`MAX_RUN_VIEWS`) need a log.
+    :data:`MAX_RUN_VIEWS`) need a log. ``progress(phase, done, total)``: the ``figures`` phase.
     """
     executor = executor or InProcessExecutor()
+    tell = progress or (lambda phase, done, total: None)
     selected, omitted = _select_views(results, runs)
     by_id = {r.id: RunData(r) for r in results.runs}
     by_id.update({d.result.id: d for d in loaded})
@@ -156,12 +162,22 @@ def compose_report(
         number = 0
         campaign_figs = []
         drawn_runs = [by_id[rid] for rid, _ in selected]
+        tell("figures", 0, len(selected) + 1)
         for caption, anchor, fig in views.campaign_figures(results, loaded, answer, drawn_runs):
             number += 1
             campaign_figs.append(FigureEntry(number, caption, views.report_png(fig), anchor))
+        tell("figures", 1, len(selected) + 1)
         run_views = []
-        drawn = executor.map(views.rendered_run_figures, [by_id[rid] for rid, _ in selected])
-        for (rid, why), figures in zip(selected, drawn):
+        drawable = [rid for rid, _ in selected if by_id[rid].result.log]  # a log not kept has nothing to draw
+        # list(): a Dask executor's map is a generator that cancels what is left when it is
+        # collected, which after its client closed printed "IOLoop is closed": run it to its end
+        figures_of = list(executor.map(views.rendered_run_figures, [by_id[rid] for rid in drawable]))
+        drawn = dict(zip(drawable, figures_of))
+        for k, (rid, why) in enumerate(selected):
+            tell("figures", k + 2, len(selected) + 1)
+            figures = drawn.get(rid, [])
+            if rid not in drawn and by_id[rid].result.status == "done":
+                why += "; its log was not kept (--keep-logs), so there is nothing to draw"
             view = RunView(by_id[rid].result, why)
             for caption, anchor, png in figures:
                 number += 1
@@ -173,6 +189,29 @@ def compose_report(
     return files, md
 
 
+def load_runs(out: Path, entries: list[dict], executor: cf.Executor,
+              progress: Callable[[int], None] | None = None) -> list[run_data.RunData]:
+    """Every manifest entry as RunData, in order: from the cached results in this process; the
+    runs without valid ones are read and analysed on ``executor`` (and cached)."""
+    loaded: list[run_data.RunData | None] = []
+    missing: list[int] = []
+    for k, entry in enumerate(entries):
+        data = run_data.cached_run(out, entry)
+        loaded.append(data)
+        if data is None:
+            missing.append(k)
+        elif progress is not None and k % 50 == 0:
+            progress(k + 1 - len(missing))
+    futures = [executor.submit(run_data.load_run, out, entries[k]) for k in missing]
+    for n, (k, future) in enumerate(zip(missing, futures)):
+        loaded[k] = future.result()
+        if progress is not None:
+            progress(len(entries) - len(missing) + n + 1)
+    if progress is not None:
+        progress(len(entries))
+    return loaded  # type: ignore[return-value]
+
+
 def write_report(
     out_dir: str | Path,
     baseline: str | Path | CampaignResults | None = None,
@@ -181,6 +220,8 @@ def write_report(
     runs: str | Iterable[str] | None = None,
     summary_path: str | Path | None = None,
     executor: cf.Executor | None = None,
+    regenerate: Callable[[list[dict]], list[dict]] | None = None,
+    progress: Callable[[str, int, int], None] | None = None,
 ) -> ReportOutcome:
     """Analyse the campaign in ``out_dir`` and write ``out_dir/report/`` (see the module doc).
 
@@ -188,7 +229,10 @@ def write_report(
     results); ``runs``: run ids to draw as well (``"all"`` for every run); ``summary_path``:
     a file the Markdown summary is appended to (``$GITHUB_STEP_SUMMARY``); ``executor``:
     where the logs are analysed and the run views drawn (default: this process; the campaign
-    runner passes its own). The results do not depend on it.
+    runner passes its own). The results do not depend on it. ``regenerate(entries)``: makes
+    the logs of runs to draw whose log was not kept and returns their updated manifest
+    entries (the campaign runner re-simulates them); ``progress(phase, done, total)``: called
+    as the phases go (``results``: runs loaded; ``figures``: figures drawn; ``files``).
     """
     executor = executor or InProcessExecutor()
     out = Path(out_dir)
@@ -201,13 +245,25 @@ def write_report(
             suggestion="run 'brakelab run CAMPAIGN --out DIR' first",
         )
     base = read_baseline(baseline) if isinstance(baseline, (str, Path)) else baseline
-    loaded = list(executor.map(partial(run_data.load_run, out), manifest.get("runs", [])))
+    tell = progress or (lambda phase, done, total: None)
+    entries = manifest.get("runs", [])
+    loaded = load_runs(out, entries, executor, lambda done: tell("results", done, len(entries)))
     results = CampaignResults(
         campaign=manifest.get("campaign", {}), brakelab_version=__version__, runs=[d.result for d in loaded]
     )
     comparison = compare(results, base, tolerances) if base is not None else None
-    files, md = compose_report(results, loaded, comparison, fmts, runs, executor)
+    if regenerate is not None and "html" in fmts:  # the logs of the runs to draw, when not kept
+        selected = dict(_select_views(results, runs)[0])
+        wanted = [e for e in entries if e.get("id") in selected and e.get("status") == "done" and not e.get("log")]
+        fresh = {e["id"]: e for e in (regenerate(wanted) if wanted else [])}
+        for k, d in enumerate(loaded):
+            if d.result.id in fresh:
+                d.result.log = fresh[d.result.id].get("log")
+                loaded[k] = run_data.RunData.lazy(d.result, out, fresh[d.result.id])
+    files, md = compose_report(results, loaded, comparison, fmts, runs, executor, progress)
+    tell("files", 0, len(files))
     written = write_files(out / REPORT_DIR, files, overwrite=True)
+    tell("files", len(files), len(files))
     if summary_path:
         with open(summary_path, "a", encoding="utf-8") as stream:
             stream.write(md + "\n")
