@@ -122,3 +122,13 @@ def test_a_directory_of_logs_is_many_logs_and_a_rosbag2_directory_one(tmp_path, 
     empty.mkdir()
     res = runner.invoke(app, ["analyse", str(empty)])
     assert res.exit_code == 2 and "no logs in this directory" in res.output
+
+
+def test_campaign_list_names_every_bundled_campaign():
+    from brakelab.io.bundled_campaigns import bundled_campaign_paths
+
+    res = runner.invoke(app, ["campaign", "list"], env={"COLUMNS": "300"})
+    assert res.exit_code == 0
+    names = list(bundled_campaign_paths())
+    assert {"quick", "fs_ebs_test", "fs_ebs_monte_carlo"} <= set(names)
+    assert all(n in res.output for n in names)

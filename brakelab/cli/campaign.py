@@ -26,7 +26,7 @@ campaign_app = typer.Typer(help="Check and list campaign files without running t
 
 @handle_errors
 def run_command(
-    campaign: Path = typer.Argument(..., help="Campaign file (YAML), e.g. campaigns/quick.yaml."),
+    campaign: Path = typer.Argument(..., help="Campaign file (YAML), or a bundled campaign by name (brakelab campaign list), e.g. quick."),
     out: Path = typer.Option(..., "--out", help="Output directory: manifest.json and runs/<run id>.mcap."),
     jobs: int = typer.Option(None, "--jobs", help="Local worker processes (default: the number of cores; 1 = in this process)."),
     scheduler: str = typer.Option(None, "--scheduler", help="Dask scheduler address (tcp://host:8786) instead of local processes."),
@@ -103,7 +103,7 @@ def run_command(
 @campaign_app.command("validate")
 @handle_errors
 def validate_command(
-    file: Path = typer.Argument(..., help="Campaign file (YAML)."),
+    file: Path = typer.Argument(..., help="Campaign file (YAML), or a bundled campaign's name (campaign list)."),
     max_runs: int = typer.Option(MAX_RUNS, "--max-runs", min=1,
                                  help="Refuse a campaign that expands to more runs than this."),
 ) -> None:
@@ -122,7 +122,7 @@ def validate_command(
 @campaign_app.command("show")
 @handle_errors
 def show_command(
-    file: Path = typer.Argument(..., help="Campaign file (YAML)."),
+    file: Path = typer.Argument(..., help="Campaign file (YAML), or a bundled campaign's name (campaign list)."),
     max_runs: int = typer.Option(MAX_RUNS, "--max-runs", min=1,
                                  help="Refuse a campaign that expands to more runs than this."),
 ) -> None:
@@ -140,6 +140,21 @@ def show_command(
         scenario = f"{s.manoeuvre} {s.initial_speed_kmh:g} km/h {s.surface} {s.strategy}" + (" abs" if s.abs else "")
         parameters = ", ".join(f"{k}={v if isinstance(v, str) else json.dumps(v)}" for k, v in run.parameters.items())
         table.add_row(*(Text(cell) for cell in (run.id, run.case, str(run.seed), scenario, parameters)))
+    console.print(table)
+
+
+@campaign_app.command("list")
+@handle_errors
+def list_command() -> None:
+    """List the campaigns bundled with brakelab, runnable by name (brakelab run NAME)."""
+    from brakelab.cli.common import table_box
+    from brakelab.io.bundled_campaigns import bundled_campaigns
+
+    table = Table(title="bundled campaigns (brakelab run NAME --out DIR)", box=table_box())
+    table.add_column("name", no_wrap=True)
+    table.add_column("what it tests")
+    for c in bundled_campaigns():
+        table.add_row(Text(c.name), Text(c.description))
     console.print(table)
 
 
