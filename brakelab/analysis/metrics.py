@@ -324,7 +324,7 @@ def force_metrics(w: EventWindow, est: SpeedEstimate, wh: WheelEstimate | None, 
 
 
 def lockup_metrics(w: EventWindow, wh: WheelEstimate | None, dt: float, out: MetricSet) -> None:
-    """Lock-up flags, durations and order (slip above 0.9 while faster than 1 m/s for 20 ms)."""
+    """Lock-up flags, durations and order (physics.abs_cycle.wheel_locked for at least 20 ms)."""
     names = [f"locked_{x}" for x in WHEELS] + [f"lockup_duration_s_{x}" for x in WHEELS] + [
         f"lockup_duration_s_{x}_std" for x in WHEELS] + [
         "all_wheels_locked", "front_locked", "rear_locked", "first_axle_locked", "lockup_order"]

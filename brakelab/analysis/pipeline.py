@@ -363,7 +363,9 @@ def analyse_log(log: LogData, vehicle: Vehicle | None = None, criteria: Mapping[
     if offset is not None and not offset.found:
         spec = veh.sensors.accumulator_current
         offset = declared_offset(spec.bias, spec.noise_std)
-        if any(s.startswith("battery_") for s in signals):
+        # a brakelab log records the sensor model it was made with: its declared bias is the bias;
+        # a foreign log's vehicle file is the team's word for it, worth saying
+        if log.source != "brakelab" and any(s.startswith("battery_") for s in signals):
             warnings.append(f"no rest interval (motors without torque for {MIN_REST_S:g} s) to measure the pack "
                             f"current sensor's offset: the vehicle file's bias ({spec.bias:g} A) is used")
     for ev in (e for e in found if e.accepted):

@@ -27,6 +27,7 @@ from numba import njit, vectorize
 from scipy.signal import savgol_filter
 
 from brakelab.analysis.estimation import WHEELS, Grid, SpeedEstimate
+from brakelab.physics.abs_cycle import wheel_locked
 from brakelab.physics.brakes import brake_capacity, caliper_gain_nm_per_pa, pad_friction_factor
 from brakelab.physics.load_transfer import axle_normal_loads
 from brakelab.physics.motion import downforce, drag_force, regularised_sign
@@ -35,9 +36,7 @@ from brakelab.vehicle.derived import rear_wheel_inertia
 from brakelab.units import G_MPS2, celsius_to_kelvin
 from brakelab.vehicle.model import Vehicle
 
-LOCK_SLIP = 0.9  # a wheel is locked above this slip ...
-LOCK_MIN_SPEED_MPS = 1.0  # ... while the car is faster than this ...
-LOCK_MIN_DURATION_S = 0.02  # ... for at least this long
+LOCK_MIN_DURATION_S = 0.02  # a wheel locked (physics.abs_cycle.wheel_locked) at least this long counts
 HELD_OMEGA_RADPS = 0.5  # below this the brake may be holding the wheel (static friction)
 PRESSURE_DEADBAND_PA = 0.5e5  # line pressure below this is noise around zero: no brake torque
 SLIP_SUBSTEPS = 5  # integration sub-steps of the slip state per grid step
@@ -196,8 +195,11 @@ def _wheel_speeds(grid: Grid, dt: float) -> tuple[np.ndarray, np.ndarray]:
     return omega, alpha
 
 
-def _mark_locked(slip: np.ndarray, v: np.ndarray, dt: float) -> np.ndarray:
-    locked = (slip > LOCK_SLIP) & (v > LOCK_MIN_SPEED_MPS)[:, None]
+def _mark_locked(omega: np.ndarray, radii: np.ndarray, v: np.ndarray, dt: float) -> np.ndarray:
+    """Locked wheels by the one definition of :func:`brakelab.physics.abs_cycle.wheel_locked` (the
+    wheel near standstill while the car moves, as the simulator's truth counts it), for at least
+    :data:`LOCK_MIN_DURATION_S`."""
+    locked = wheel_locked(v[:, None], omega * radii[None, :])
     out = np.zeros_like(locked)
     n_min = max(int(round(LOCK_MIN_DURATION_S / dt)), 1)
     for i in range(4):
@@ -270,7 +272,7 @@ def wheel_estimate(grid: Grid, est: SpeedEstimate, vehicle: Vehicle, curve: Curv
         fx[unknown, i] = np.where(from_torque[unknown, partner], axle_force[unknown, ax] - fx[unknown, partner],
                                   axle_force[unknown, ax] / 2)
     mu_used = fx / np.maximum(fz, 1.0)
-    locked = _mark_locked(slip, v, dt)
+    locked = _mark_locked(omega, radii, v, dt)
     return WheelEstimate(omega_radps=omega, alpha_radps2=alpha, slip_kinematic=slip_kin, slip=slip,
                          brake_torque_nm=t_brake, regen_torque_nm=t_other, fx_n=fx, fx_from_torque=from_torque,
                          fz_n=fz, mu_used=mu_used, locked=locked, axle_force_n=axle_force, axle_load_n=fz_axle,
