@@ -5,4 +5,4 @@ The package reads as the pipeline it implements:
 vehicle data -> physics -> control -> simulation -> campaign -> io (logs) -> analysis -> report
 """
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"

@@ -25,7 +25,7 @@ PINNED = """\
 # Computed once from PINNED. If this changes, every stored campaign output gets re-run: it
 # changes when the FENICE data, the Scenario/Vehicle schema, the brakelab version or the
 # hashing changes, and must not change for anything else.
-PINNED_ID = "f82a9bf71df5"  # FENICE data: the accumulator work (c4e6109), then the ABS controller settings (issue 11)
+PINNED_ID = "22f1a926d43f"  # FENICE data (accumulator, ABS settings), then brakelab 0.2.0
 PINNED_SEED = 2363652044
 
 
