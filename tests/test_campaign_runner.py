@@ -399,7 +399,7 @@ def test_a_rerun_of_the_report_reads_no_log(judged, tmp_path, monkeypatch):
     def no_reading(*args, **kwargs):
         raise AssertionError("a log was analysed again")
 
-    monkeypatch.setattr(runs_module, "analyse_log", no_reading)
+    monkeypatch.setattr(runs_module._pipeline, "analyse_log", no_reading)  # the analysis, imported on first use
     from brakelab.report.build import write_report
 
     write_report(copy, formats="json,csv,md,junit")

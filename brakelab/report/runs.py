@@ -32,16 +32,19 @@ from typing import Any
 from pydantic import ValidationError
 
 from brakelab import __version__
-from brakelab.analysis.pipeline import AnalysisResult, analyse_log, vehicle_for
 from brakelab.criteria import Criterion, evaluate_criteria
 from brakelab.errors import BrakelabDataError, BrakelabInputError
 from brakelab.io.log_data import LogData
-from brakelab.io.log_reader import read_log
 from brakelab.io.mcap_log import read_log_metadata
 from brakelab.io.manifest import analysis_record, file_sha256, read_analysis, write_analysis
 from brakelab.io.manifest_check import log_hash_problem, run_log_path
 from brakelab.report.results import CriterionResult, RunResult, plain
 from brakelab.vehicle.model import Vehicle
+
+from brakelab.lazy import lazy_module
+
+_pipeline = lazy_module("brakelab.analysis.pipeline")
+_log_reader = lazy_module("brakelab.io.log_reader")
 
 MANIFEST_LABEL = "manifest.json"
 
@@ -57,7 +60,7 @@ class RunData:
     result: RunResult
     loaded_log: LogData | None = None
     loaded_vehicle: Vehicle | None = None
-    loaded_analysis: AnalysisResult | None = None
+    loaded_analysis: _pipeline.AnalysisResult | None = None
     source: tuple[Path, dict[str, Any]] | None = None  # (campaign directory, manifest entry) to load from
 
     @classmethod
@@ -85,14 +88,14 @@ class RunData:
             out_dir, entry = self.source
             try:
                 meta = read_log_metadata(run_log_path(out_dir, str(entry.get("log"))))
-                self.loaded_vehicle = vehicle_for(LogData(str(entry.get("log")), "", "brakelab", metadata=meta),
+                self.loaded_vehicle = _pipeline.vehicle_for(LogData(str(entry.get("log")), "", "brakelab", metadata=meta),
                                                   None)[0]
             except (BrakelabDataError, BrakelabInputError, OSError):
                 self._load()
         return self.loaded_vehicle
 
     @property
-    def analysis(self) -> AnalysisResult | None:
+    def analysis(self) -> _pipeline.AnalysisResult | None:
         self._load()
         return self.loaded_analysis
 
@@ -210,7 +213,7 @@ def _analyse_run(out_dir: Path, entry: dict[str, Any]) -> RunData:
         result.error = f"log missing: {result.log}"
         return RunData(result)
     try:
-        log = read_log(path)
+        log = _log_reader.read_log(path)
     except (BrakelabDataError, BrakelabInputError) as exc:
         result.error = f"log not readable: {exc}"
         return RunData(result)
@@ -219,7 +222,7 @@ def _analyse_run(out_dir: Path, entry: dict[str, Any]) -> RunData:
         return RunData(result)
     result.scenario = plain(log.metadata.get("scenario") or {})
     try:
-        analysis = analyse_log(log, None, criteria)
+        analysis = _pipeline.analyse_log(log, None, criteria)
     except (BrakelabDataError, BrakelabInputError) as exc:
         result.error = f"log not analysable: {exc}"
         return RunData(result, log)
