@@ -205,7 +205,11 @@ def evaluate_criteria(criteria: Mapping[str, Criterion], metrics: Mapping[str, A
             reason = f"{name} could not be computed from this log"
             verdicts.append(Verdict(name, criterion, None, "unavailable", f"{name} is unavailable", None, reason))
             continue
-        if std is not None and not isinstance(std, bool) and isinstance(std, (int, float)) and not math.isfinite(std):
+        # a std that is there but not a finite number (NaN, or None once written to JSON) is an
+        # unknown uncertainty, not none: the value cannot be judged
+        std_unknown = f"{name}_std" in metrics and (std is None or (
+            not isinstance(std, bool) and isinstance(std, (int, float)) and not math.isfinite(std)))
+        if std_unknown:
             reason = f"the uncertainty of {name} is unknown ({std})"
             verdicts.append(Verdict(name, criterion, value, "unavailable", f"{name} is too uncertain", None, reason))
             continue

@@ -74,3 +74,14 @@ def test_every_known_metric_is_defined_in_the_docs():
     docs = (Path(__file__).resolve().parents[1] / "docs" / "metrics.md").read_text()
     missing = [m for m in KNOWN_METRICS if f"`{m}`" not in docs and m.split("_fl")[0] not in docs]
     assert not missing
+
+
+def test_an_unknown_uncertainty_is_never_a_pass():
+    """A std that is NaN, or None as NaN reads back from JSON, leaves the value unjudged; a metric
+    that carries no std at all (a boolean, a count) is judged on its value."""
+    c = {"stopping_distance_m": Criterion(max=10.0)}
+    for std in (float("nan"), None, float("inf")):
+        (v,) = evaluate_criteria(c, {"stopping_distance_m": 5.0, "stopping_distance_m_std": std})
+        assert v.status == "unavailable" and not v.passed and "uncertainty" in v.reason
+    (v,) = evaluate_criteria(c, {"stopping_distance_m": 5.0})
+    assert v.status == "pass"
