@@ -30,12 +30,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 
 import numpy as np
-from filterpy.common import Q_discrete_white_noise
-from filterpy.kalman import KalmanFilter, rts_smoother
-from scipy.interpolate import CubicSpline, PchipInterpolator
-from scipy.linalg import block_diag
-from scipy.signal import filtfilt
 
+from brakelab.analysis.kalman import KalmanFilter, Q_discrete_white_noise, rts_smoother  # filterpy's, without scipy
+from brakelab.analysis.numerics import block_diag, cubic_spline, filtfilt, pchip
 from brakelab.io.log_data import Signal
 from brakelab.units import G_MPS2
 from brakelab.vehicle.model import Vehicle
@@ -142,9 +139,9 @@ def _interpolate(name: str, ts: np.ndarray, ys: np.ndarray, t: np.ndarray, dt: f
     gap = np.minimum(np.abs(t - ts[pos - 1]), np.abs(ts[pos] - t))
     on_samples = bool(np.all(gap < 1e-7))  # every grid point is a sample: nothing to interpolate
     if name in CUBIC and len(ts) >= 4 and not on_samples:
-        y = CubicSpline(ts, ys)(t)
+        y = cubic_spline(ts, ys, t)
     elif name in MONOTONE and len(ts) >= 4 and not on_samples:
-        y = PchipInterpolator(ts, ys, extrapolate=False)(t)
+        y = pchip(ts, ys, t)
         outside = np.isnan(y)
         y[outside] = np.interp(t[outside], ts, ys)  # beyond the samples: the end value held
     else:

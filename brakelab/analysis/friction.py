@@ -31,10 +31,10 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from filterpy.kalman import KalmanFilter
 
+from brakelab.analysis.kalman import KalmanFilter  # filterpy's, without scipy
 from brakelab.analysis.wheels import Curve, WheelEstimate, _load_factor, nominal_friction
-from brakelab.physics.tyre import burckhardt_peak
+from brakelab.physics.plain import burckhardt_peak
 from brakelab.vehicle.derived import rear_wheel_inertia
 from brakelab.vehicle.model import Vehicle
 

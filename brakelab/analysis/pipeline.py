@@ -10,10 +10,9 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pandas as pd
 from pydantic import ValidationError
 
 from brakelab import __version__
@@ -32,6 +31,9 @@ from brakelab.errors import BrakelabDataError, BrakelabInputError
 from brakelab.io.log_data import INTEGRITY_KINDS, LogData, Signal
 from brakelab.vehicle.model import Vehicle
 
+if TYPE_CHECKING:  # pandas (0.4 s, 40 MB) is imported when a series is first asked for
+    import pandas as pd
+
 GRID_HZ = 200.0
 STANDSTILL_MPS = 0.01  # the event ends when the estimated speed falls to this
 MAX_EVENT_S = 120.0  # longest braking analysed
@@ -46,17 +48,40 @@ class EventResult:
     event: BrakingEvent
     metrics: dict[str, Any]
     unavailable: dict[str, str]  # metric -> why it could not be computed
-    series: pd.DataFrame  # estimates next to measurements on the analysis (wheel-speed) grid
+    # estimates next to measurements on the analysis (wheel-speed) grid, column -> values; the
+    # DataFrame ``series`` is built from them when first used (an analysis without --out, or a
+    # campaign worker, never imports pandas)
+    series_columns: dict[str, np.ndarray]
     t_end_s: float  # standstill or release
     notes: list[str] = field(default_factory=list)
     verdicts: list[Verdict] = field(default_factory=list)
     friction: FrictionEstimate | None = None  # the peak-friction estimate, with its fitted curve
     # the speed filter's series on its own grid (the IMU samples); ``series`` is on the wheel
     # speeds' samples, with the speed estimate interpolated there
-    speed_series: pd.DataFrame | None = None
+    speed_series_columns: dict[str, np.ndarray] | None = None  # -> ``speed_series``
     # why the event's data are incomplete or untrustworthy (a gap, the log ending while it brakes,
     # a metadata record failing its CRC): the metrics they touch are in ``unavailable``
     damage: list[str] = field(default_factory=list)
+    _frames: dict[str, pd.DataFrame] = field(default_factory=dict, init=False, repr=False, compare=False)
+
+    def _frame(self, which: str, columns: dict[str, np.ndarray] | None) -> pd.DataFrame | None:
+        if columns is None:
+            return None
+        if which not in self._frames:
+            import pandas as pd
+
+            self._frames[which] = pd.DataFrame(columns)
+        return self._frames[which]
+
+    @property
+    def series(self) -> pd.DataFrame:
+        """The event's series (``series_columns``) as a DataFrame."""
+        return self._frame("series", self.series_columns)
+
+    @property
+    def speed_series(self) -> pd.DataFrame | None:
+        """The speed filter's series on its own grid (``speed_series_columns``) as a DataFrame."""
+        return self._frame("speed_series", self.speed_series_columns)
 
     @property
     def passed(self) -> bool:
@@ -150,7 +175,7 @@ def _estimate_columns(grid: Grid, est: SpeedEstimate, channels: tuple[str, ...] 
     return cols
 
 
-def _series(grid: Grid, est: SpeedEstimate, wh: WheelEstimate | None) -> pd.DataFrame:
+def _series(grid: Grid, est: SpeedEstimate, wh: WheelEstimate | None) -> dict[str, np.ndarray]:
     cols = _estimate_columns(grid, est)
     if wh is not None:
         for i, w in enumerate(WHEELS):
@@ -165,7 +190,7 @@ def _series(grid: Grid, est: SpeedEstimate, wh: WheelEstimate | None) -> pd.Data
         for j, ax in enumerate(("front", "rear")):
             cols[f"fx_{ax}_n"] = wh.axle_force_n[:, j]
             cols[f"fz_{ax}_n"] = wh.axle_load_n[:, j]
-    return pd.DataFrame(cols)
+    return cols
 
 
 def grid_phase(signals: dict[str, Signal], names: tuple[str, ...], t_s: float, rate_hz: float) -> float:
@@ -210,9 +235,9 @@ def estimate_on(est: SpeedEstimate, t_s: np.ndarray) -> SpeedEstimate:
         radius_scale=est.radius_scale, radius_scale_std=est.radius_scale_std, imu_noise_mps2=est.imu_noise_mps2)
 
 
-def _speed_series(grid: Grid, est: SpeedEstimate) -> pd.DataFrame:
+def _speed_series(grid: Grid, est: SpeedEstimate) -> dict[str, np.ndarray]:
     """The speed filter's own series, on its grid (the IMU samples)."""
-    return pd.DataFrame(_estimate_columns(grid, est, ("accel_x_mps2", "pitch_rate_radps")))
+    return _estimate_columns(grid, est, ("accel_x_mps2", "pitch_rate_radps"))
 
 
 def _end_of_event(ev: BrakingEvent, est: SpeedEstimate, k_start: int, still: np.ndarray) -> tuple[int, float, bool, float]:
@@ -268,7 +293,7 @@ def analyse_event(signals: dict[str, Signal], ev: BrakingEvent, vehicle: Vehicle
         ms = MetricSet()
         ms.miss("no longitudinal acceleration (IMU) channel: the speed cannot be estimated through the braking",
                 *METRIC_NAMES)
-        return EventResult(ev, ms.values, ms.unavailable, pd.DataFrame({"t_s": grid.t_s}), ev.t_release_s)
+        return EventResult(ev, ms.values, ms.unavailable, {"t_s": grid.t_s}, ev.t_release_s)
     # cut the window a little after the first standstill (a held EBS stop can last long)
     f_corr, _ = pitch_corrected_specific_force(grid, calib, vehicle)
     vw = wheel_reference_speed(grid, vehicle, speed)
@@ -329,7 +354,7 @@ def analyse_event(signals: dict[str, Signal], ev: BrakingEvent, vehicle: Vehicle
                 ms.miss(reason, name)
     values = {name: ms.values.get(name) for name in METRIC_NAMES}
     return EventResult(ev, values, ms.unavailable, _series(wgrid, west, wh), t_end, notes, friction=fr,
-                       speed_series=_speed_series(grid, est), damage=damage.reasons if damage else [])
+                       speed_series_columns=_speed_series(grid, est), damage=damage.reasons if damage else [])
 
 
 def analyse_log(log: LogData, vehicle: Vehicle | None = None, criteria: Mapping[str, Criterion] | None = None,

@@ -23,15 +23,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit, vectorize
-from scipy.signal import savgol_filter
 
 from brakelab.analysis.estimation import WHEELS, Grid, SpeedEstimate
+from brakelab.analysis.numerics import savgol_filter
+from brakelab.physics import plain
 from brakelab.physics.abs_cycle import wheel_locked
-from brakelab.physics.brakes import brake_capacity, caliper_gain_nm_per_pa, pad_friction_factor
-from brakelab.physics.load_transfer import axle_normal_loads
-from brakelab.physics.motion import downforce, drag_force, regularised_sign
-from brakelab.physics.tyre import load_factor, relaxation_length, slip_state_step, steady_slip
+from brakelab.physics.plain import caliper_gain_nm_per_pa, relaxation_length, slip_state_step
 from brakelab.vehicle.derived import rear_wheel_inertia
 from brakelab.units import G_MPS2, celsius_to_kelvin
 from brakelab.vehicle.model import Vehicle
@@ -43,20 +40,11 @@ SLIP_SUBSTEPS = 5  # integration sub-steps of the slip state per grid step
 
 
 
-# the scalar physics functions as compiled element-wise functions (ufuncs) over arrays
-@vectorize(["float64(float64, float64, float64, float64)"], cache=True)
-def _steady_slip(v, omega, radius, vlow):
-    return steady_slip(v, omega, radius, vlow)
-
-
-@vectorize(["float64(float64, float64)"], cache=True)
-def _regularised_sign(x, scale):
-    return regularised_sign(x, scale)
-
-
-@vectorize(["float64(float64, float64, float64)"], cache=True)
-def _load_factor(fz, nominal, sensitivity):
-    return load_factor(fz, nominal, sensitivity)
+# the physics kernels over arrays (brakelab.physics.plain: the simulator's njit kernels' formulas
+# without numba, which the analysis does not import)
+_steady_slip = plain.steady_slip
+_regularised_sign = plain.regularised_sign
+_load_factor = plain.load_factor
 
 
 @dataclass(frozen=True)
@@ -92,24 +80,29 @@ class WheelEstimate:
     total_ground_force_n: np.ndarray  # (n,) sum of tyre braking forces from the vehicle balance
 
 
-@njit(cache=True)
 def _slip_states(v, omega, radii, sigma0, c1, c2, c3, dt, substeps):
+    """The slip state's recursion in time, per wheel (sequential: a plain-float loop, the
+    operations of the simulator's kernel in the same order)."""
     n = v.shape[0]
     out = np.zeros((n, 4))
+    vs = v.tolist()
+    h = dt / substeps
+    fractions = [(j + 1) / substeps for j in range(substeps)]  # speeds at the end of the sub-step, as the simulator's step takes them
     for i in range(4):
+        ws = omega[:, i].tolist()
+        r = float(radii[i])
+        col = [0.0] * n
         kap = 0.0
-        if v[0] > 0.1:
-            kap = (v[0] - omega[0, i] * radii[i]) / v[0]
-        out[0, i] = kap
+        if vs[0] > 0.1:
+            kap = (vs[0] - ws[0] * r) / vs[0]
+        col[0] = kap
         for k in range(1, n):
-            h = dt / substeps
-            for j in range(substeps):
-                f = (j + 1) / substeps  # speeds at the end of the sub-step, as the simulator's step takes them
-                vv = v[k - 1] + (v[k] - v[k - 1]) * f
-                ww = omega[k - 1, i] + (omega[k, i] - omega[k - 1, i]) * f
+            v0, dv, w0, dw = vs[k - 1], vs[k] - vs[k - 1], ws[k - 1], ws[k] - ws[k - 1]
+            for f in fractions:
                 sig = relaxation_length(kap, sigma0, c1, c2, c3)
-                kap = slip_state_step(kap, vv, ww, radii[i], sig, h)
-            out[k, i] = kap
+                kap = slip_state_step(kap, v0 + dv * f, w0 + dw * f, r, sig, h)
+            col[k] = kap
+        out[:, i] = col
     return out
 
 
@@ -130,36 +123,19 @@ def transient_slip(v_mps: np.ndarray, omega_radps: np.ndarray, vehicle: Vehicle,
                         radii, vehicle.tyre.relaxation_length_m, curve.c1, curve.c2, curve.c3, dt_s, SLIP_SUBSTEPS)
 
 
-@njit(cache=True)
 def _brake_torques(p_axle, omega, gain, t_max_f, t_max_r, ambient_k, onset_k, full_k, loss, speed_coef, pad_r, sign_scale):
-    n = omega.shape[0]
-    out = np.empty((n, 4))
-    for k in range(n):
-        for i in range(4):
-            p = p_axle[k, 0] if i < 2 else p_axle[k, 1]
-            w = omega[k, i]
-            if p != p or w != w:
-                out[k, i] = np.nan
-                continue
-            ff = pad_friction_factor(ambient_k, abs(w) * pad_r, onset_k, full_k, loss, speed_coef)
-            cap = brake_capacity(p, gain, ff, t_max_f if i < 2 else t_max_r)
-            out[k, i] = cap * regularised_sign(w, sign_scale)
-    return out
+    p = p_axle[:, [0, 0, 1, 1]]
+    ff = plain.pad_friction_factor(ambient_k, np.abs(omega) * pad_r, onset_k, full_k, loss, speed_coef)
+    cap = plain.brake_capacity(p, gain, ff, np.array([t_max_f, t_max_f, t_max_r, t_max_r]))
+    out = cap * plain.regularised_sign(omega, sign_scale)
+    return np.where(np.isnan(p) | np.isnan(omega), np.nan, out)
 
 
-@njit(cache=True)
 def _loads(a, v, mass, wheelbase, lf, h, rho, cx, cz, area, front_share):
-    n = a.shape[0]
-    out = np.empty((n, 2))
-    ground = np.empty(n)
-    for k in range(n):
-        drag = drag_force(v[k], rho, cx, area)
-        ground[k] = -mass * a[k] - drag
-        fz_f, fz_r = axle_normal_loads(mass, G_MPS2, 0.0, wheelbase, lf, h, ground[k],
-                                       downforce(v[k], rho, cz, area), front_share)
-        out[k, 0] = fz_f
-        out[k, 1] = fz_r
-    return out, ground
+    ground = -mass * a - plain.drag_force(v, rho, cx, area)
+    fz_f, fz_r = plain.axle_normal_loads(mass, G_MPS2, 0.0, wheelbase, lf, h, ground, plain.downforce(v, rho, cz, area),
+                                         front_share)
+    return np.column_stack([fz_f, fz_r]), ground
 
 
 def axle_loads(est: SpeedEstimate, vehicle: Vehicle) -> tuple[np.ndarray, np.ndarray]:

@@ -13,6 +13,9 @@ ABS cycle (:func:`count_abs_cycles`)
     were counted in one and not the other (6 of 36 axle traces of patchy-surface ABS stops
     disagreed by one; with the 20 ms mean none did).
 
+numpy only, no numba: the analysis counts cycles of a log and the simulator's truth metrics count
+them after a run, neither in a compiled loop, and the analysis must not import numba (issue 12).
+
 Locked wheel (:func:`wheel_locked`)
     The wheel is near standstill while the car moves: the car is faster than ``LOCK_MIN_SPEED_MPS``
     and the wheel's surface speed omega r is below ``min(LOCK_WHEEL_SPEED_MPS, LOCK_SLIP_FLOOR x V)``
@@ -23,7 +26,6 @@ Locked wheel (:func:`wheel_locked`)
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
 CYCLE_DROP_PA = 5.0e5  # a dump: the pressure falls by at least this ...
 CYCLE_DROP_FRACTION = 0.20  # ... and this share of the pressure it fell from; the reapply likewise
@@ -41,40 +43,24 @@ def moving_mean(t_s: np.ndarray, values: np.ndarray, window_s: float) -> np.ndar
     y = np.ascontiguousarray(values, dtype=np.float64)
     if t.size < 2 or window_s <= 0.0:
         return y.copy()
-    return _moving_mean(t, y, window_s)
+    n = t.size
+    cum = np.concatenate(([0.0], np.cumsum(0.5 * (y[1:] + y[:-1]) * np.diff(t))))
+    lo = np.maximum(t - 0.5 * window_s, t[0])
+    hi = np.minimum(t + 0.5 * window_s, t[n - 1])
+    span = hi - lo
+    with np.errstate(divide="ignore", invalid="ignore"):
+        mean = (_integral_to(hi, t, y, cum) - _integral_to(lo, t, y, cum)) / span
+    return np.where(span > 0.0, mean, y)
 
 
-@njit(cache=True)
-def _integral_to(x: float, k: int, t: np.ndarray, y: np.ndarray, cum: np.ndarray) -> float:
-    """Integral of the linear interpolant from t[0] to x, x within [t[k], t[k+1]]."""
+def _integral_to(x: np.ndarray, t: np.ndarray, y: np.ndarray, cum: np.ndarray) -> np.ndarray:
+    """Integral of the linear interpolant from t[0] to each x (within [t[0], t[-1]])."""
+    k = np.clip(np.searchsorted(t, x, side="right") - 1, 0, t.size - 2)  # t[k] <= x, k <= n - 2
     dt = x - t[k]
     width = t[k + 1] - t[k]
-    slope = (y[k + 1] - y[k]) / width if width > 0.0 else 0.0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        slope = np.where(width > 0.0, (y[k + 1] - y[k]) / width, 0.0)
     return cum[k] + y[k] * dt + 0.5 * slope * dt * dt
-
-
-@njit(cache=True)
-def _moving_mean(t: np.ndarray, y: np.ndarray, window_s: float) -> np.ndarray:
-    n = t.size
-    cum = np.zeros(n)
-    for k in range(1, n):
-        cum[k] = cum[k - 1] + 0.5 * (y[k] + y[k - 1]) * (t[k] - t[k - 1])
-    out = np.empty(n)
-    klo = 0
-    khi = 0
-    for i in range(n):
-        lo = max(t[i] - 0.5 * window_s, t[0])
-        hi = min(t[i] + 0.5 * window_s, t[n - 1])
-        while klo < n - 2 and t[klo + 1] <= lo:
-            klo += 1
-        while khi < n - 2 and t[khi + 1] <= hi:
-            khi += 1
-        span = hi - lo
-        if span > 0.0:
-            out[i] = (_integral_to(hi, khi, t, y, cum) - _integral_to(lo, klo, t, y, cum)) / span
-        else:
-            out[i] = y[i]
-    return out
 
 
 def count_abs_cycles(t_s: np.ndarray, pressure_pa: np.ndarray) -> int:
@@ -89,13 +75,13 @@ def count_abs_cycles(t_s: np.ndarray, pressure_pa: np.ndarray) -> int:
     return _hysteresis_cycles(moving_mean(t, p, CYCLE_SMOOTHING_S), CYCLE_DROP_PA, CYCLE_DROP_FRACTION)
 
 
-@njit(cache=True)
 def _hysteresis_cycles(p: np.ndarray, floor: float, fraction: float) -> int:
+    values = p.tolist()
     cycles = 0
-    peak = p[0]
+    peak = values[0]
     trough = 0.0
     falling = False
-    for x in p:
+    for x in values:
         if not falling:
             if x > peak:
                 peak = x

@@ -9,15 +9,7 @@ import math
 
 from numba import njit
 
-
-def caliper_gain_nm_per_pa(piston_diameter_m: float, pistons: int, pad_radius_m: float, pad_friction: float) -> float:
-    """Brake torque per unit line pressure of one caliper [N m/Pa].
-
-    Opposed pistons: the clamp force on each pad is p times the area of pistons/2 pistons; two
-    friction faces: T = 2 mu_pad (pistons/2 pi d^2/4) p r_eff  (FENICE: 6.74 N m/bar).
-    """
-    area_one_side = pistons / 2 * math.pi * piston_diameter_m**2 / 4.0
-    return 2.0 * pad_friction * area_one_side * pad_radius_m
+from brakelab.physics.plain import caliper_gain_nm_per_pa  # noqa: F401  (numba-free, for the analysis)
 
 
 @njit(cache=True)

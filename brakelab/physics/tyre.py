@@ -24,6 +24,7 @@ from typing import NamedTuple
 from numba import njit
 
 from brakelab.errors import BrakelabInputError, did_you_mean
+from brakelab.physics.plain import burckhardt_peak  # noqa: F401  (numba-free, for the analysis)
 
 
 class Surface(NamedTuple):
@@ -74,15 +75,6 @@ def burckhardt_mu(slip: float, c1: float, c2: float, c3: float, c4_spm: float, s
     s = min(abs(slip), 1.0)
     mu = c1 * (1.0 - math.exp(-c2 * s)) - c3 * s
     return mu * math.exp(-c4_spm * abs(speed_mps)) if c4_spm != 0.0 else mu
-
-
-def burckhardt_peak(c1: float, c2: float, c3: float) -> tuple[float, float]:
-    """(slip at the peak, peak mu) of the Burckhardt curve, closed form (dmu/ds = 0)."""
-    if c3 <= 0.0:
-        return 1.0, c1 * (1.0 - math.exp(-c2))
-    s = math.log(c1 * c2 / c3) / c2
-    s = min(max(s, 0.0), 1.0)
-    return s, c1 * (1.0 - math.exp(-c2 * s)) - c3 * s
 
 
 @njit(cache=True)

@@ -1,0 +1,101 @@
+"""filterpy's linear Kalman filter, loaded without scipy (issue 12: start-up, issue 13: memory).
+
+The analysis uses filterpy's :class:`KalmanFilter`, :func:`rts_smoother` and
+:func:`Q_discrete_white_noise`. Imported the ordinary way they cost about 1.3 s and 100 MB:
+``filterpy.kalman``'s package ``__init__`` imports every filter filterpy has (EKF, UKF, IMM,
+...); ``filterpy/kalman/kalman_filter.py`` imports ``filterpy.stats`` (for ``logpdf``, used only
+by the ``log_likelihood``/``likelihood`` properties), whose module imports ``scipy.stats``,
+``scipy.linalg`` and ``scipy.sparse``; and ``filterpy.common`` imports ``scipy.linalg`` (for
+``block_diag`` and ``expm``) in ``discretization.py`` and ``kinematic.py``.
+
+None of that scipy code is on the filter's path. So this module executes filterpy's own source
+files, unchanged, as private modules, with their imports redirected:
+
+* ``kalman_filter.py`` (``KalmanFilter``, ``rts_smoother``): ``from filterpy.common import
+  pretty_str, reshape_z`` is served by ``filterpy/common/helpers.py`` (numpy and the standard
+  library only), and ``from filterpy.stats import logpdf`` by a function that imports
+  ``filterpy.stats`` (and so scipy) when it is first called;
+* ``discretization.py`` (``Q_discrete_white_noise``): ``from scipy.linalg import expm,
+  block_diag`` gets :func:`brakelab.analysis.numerics.block_diag` (a copy of the blocks into a
+  zero matrix, equal to scipy's bit for bit) and an ``expm`` that imports scipy when called.
+
+Every other import of those files is the ordinary one. The code that runs is filterpy's, so the
+results are filterpy's exactly (``tests/test_analysis_numerics.py`` compares them with a normally
+imported ``filterpy.kalman.KalmanFilter``, and checks that importing the analysis leaves scipy
+out of ``sys.modules``).
+"""
+
+from __future__ import annotations
+
+import builtins
+import importlib
+import importlib.util
+from pathlib import Path
+from types import ModuleType
+from typing import Any, Callable
+
+from brakelab.analysis import numerics
+
+__all__ = ["KalmanFilter", "Q_discrete_white_noise", "rts_smoother"]
+
+
+def _filterpy_dir() -> Path:
+    spec = importlib.util.find_spec("filterpy")  # the package's __init__ imports nothing heavy
+    if spec is None or spec.origin is None:
+        raise ModuleNotFoundError("No module named 'filterpy'", name="filterpy")
+    return Path(spec.origin).parent
+
+
+def _deferred(module: str, name: str) -> Callable[..., Any]:
+    """``module.name``, imported at the first call."""
+    def call(*args: Any, **kwargs: Any) -> Any:
+        return getattr(importlib.import_module(module), name)(*args, **kwargs)
+    call.__name__ = call.__qualname__ = name
+    call.__doc__ = f"{module}.{name}, imported at the first call (brakelab.analysis.kalman)."
+    return call
+
+
+def _namespace(name: str, **attrs: Any) -> ModuleType:
+    module = ModuleType(name)
+    module.__dict__.update(attrs)
+    return module
+
+
+def _exec_file(path: Path, name: str, redirects: dict[str, ModuleType]) -> ModuleType:
+    """Execute the source file ``path`` as a module called ``name`` (not put in sys.modules),
+    its ``import``/``from ... import`` of a module in ``redirects`` served from there."""
+    real_import = builtins.__import__
+
+    def redirected_import(mod: str, globals: Any = None, locals: Any = None, fromlist: Any = (), level: int = 0):
+        if level == 0 and mod in redirects:
+            return redirects[mod]
+        return real_import(mod, globals, locals, fromlist, level)
+
+    spec = importlib.util.spec_from_file_location(name, path)
+    if spec is None or spec.loader is None:
+        raise ImportError(f"cannot load {path}")
+    module = importlib.util.module_from_spec(spec)
+    # the module's own builtins: only its import statements see the redirection
+    module.__dict__["__builtins__"] = {**builtins.__dict__, "__import__": redirected_import}
+    spec.loader.exec_module(module)
+    return module
+
+
+def _load() -> tuple[ModuleType, ModuleType]:
+    root = _filterpy_dir()
+    helpers = _exec_file(root / "common" / "helpers.py", "brakelab.analysis._filterpy_helpers", {})
+    common = _namespace("filterpy.common", pretty_str=helpers.pretty_str, reshape_z=helpers.reshape_z)
+    stats = _namespace("filterpy.stats", logpdf=_deferred("filterpy.stats", "logpdf"))
+    kalman_filter = _exec_file(root / "kalman" / "kalman_filter.py", "brakelab.analysis._filterpy_kalman_filter",
+                               {"filterpy.common": common, "filterpy.stats": stats})
+    linalg = _namespace("scipy.linalg", block_diag=numerics.block_diag, expm=_deferred("scipy.linalg", "expm"))
+    discretization = _exec_file(root / "common" / "discretization.py", "brakelab.analysis._filterpy_discretization",
+                                {"scipy.linalg": linalg})
+    return kalman_filter, discretization
+
+
+_kalman_filter, _discretization = _load()
+
+KalmanFilter = _kalman_filter.KalmanFilter
+rts_smoother = _kalman_filter.rts_smoother
+Q_discrete_white_noise = _discretization.Q_discrete_white_noise
