@@ -155,7 +155,7 @@ def register(app: typer.Typer) -> None:
         fmt = fmt.value
         chosen = _mapping.load_mapping(mapping) if mapping else None
         given = _vehicle_file.load_vehicle(vehicle) if vehicle else None
-        fallback = given or _vehicle_file.load_vehicle("fenice")
+        fallback = None  # the default vehicle, read only for a log that records none (0.1 s)
         criteria = load_criteria(criteria_file) if criteria_file else None
         results: list[_pipeline.AnalysisResult] = []
         bad = False
@@ -166,7 +166,11 @@ def register(app: typer.Typer) -> None:
                 if not log.signals:  # nothing mapped is in it: exit 2, not an empty pass
                     raise BrakelabDataError(nothing_found(log, chosen))
                 # a brakelab log records its vehicle: the default is only for logs that do not
-                veh = given if (given is not None or log.metadata.get("vehicle")) else fallback
+                if given is not None or log.metadata.get("vehicle"):
+                    veh = given
+                else:
+                    fallback = fallback or _vehicle_file.load_vehicle("fenice")
+                    veh = fallback
                 result = _pipeline.analyse_log(log, veh, criteria)
             except (BrakelabDataError, BrakelabInputError) as exc:
                 print_error(exc)

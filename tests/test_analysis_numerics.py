@@ -1,0 +1,192 @@
+"""The analysis' numpy stand-ins for scipy (brakelab.analysis.numerics) against scipy itself, the
+scipy-free loading of filterpy's Kalman filter (brakelab.analysis.kalman) against filterpy
+imported the ordinary way, and the analysis path's import hygiene (issue 12: start-up)."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import scipy.interpolate
+import scipy.linalg
+import scipy.signal
+
+from brakelab.analysis import numerics
+
+ROOT = Path(__file__).resolve().parents[1]
+HEAVY = ("scipy", "numba", "llvmlite", "pandas", "matplotlib", "dask")
+
+
+def _knots(rng: np.random.Generator, n: int, jitter: float) -> np.ndarray:
+    return np.cumsum(rng.uniform(1.0 - jitter, 1.0 + jitter, n) * 0.005) + rng.uniform(-1, 1)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_cubic_spline_matches_scipy(seed):
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(4, 400))
+    x = _knots(rng, n, 0.9 if seed % 2 else 0.0)
+    y = np.cumsum(rng.normal(size=n)) + 10 * np.sin(x * 7)
+    t = np.linspace(x[0] - 0.02, x[-1] + 0.02, 3 * n)  # past both ends: extrapolated
+    ours = numerics.cubic_spline(x, y, t)
+    theirs = scipy.interpolate.CubicSpline(x, y)(t)
+    np.testing.assert_allclose(ours, theirs, rtol=1e-10, atol=1e-10 * np.max(np.abs(y)))
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_pchip_matches_scipy(seed):
+    rng = np.random.default_rng(100 + seed)
+    n = int(rng.integers(4, 400))
+    x = _knots(rng, n, 0.9 if seed % 2 else 0.0)
+    y = np.cumsum(rng.normal(size=n))
+    y[n // 3:n // 3 + 5] = y[n // 3]  # a flat stretch: zero slopes
+    t = np.linspace(x[0] - 0.02, x[-1] + 0.02, 3 * n)
+    ours = numerics.pchip(x, y, t)
+    theirs = scipy.interpolate.PchipInterpolator(x, y, extrapolate=False)(t)
+    np.testing.assert_array_equal(np.isnan(ours), np.isnan(theirs))
+    np.testing.assert_allclose(ours, theirs, rtol=1e-12, atol=1e-12 * np.max(np.abs(y)), equal_nan=True)
+
+
+@pytest.mark.parametrize("window, order, deriv", [(5, 2, 1), (5, 2, 0), (7, 3, 1), (9, 2, 2), (11, 4, 0)])
+def test_savgol_matches_scipy(window, order, deriv):
+    rng = np.random.default_rng(window * 10 + order)
+    x = np.cumsum(rng.normal(size=500))
+    ours = numerics.savgol_filter(x, window, order, deriv=deriv, delta=0.005)
+    theirs = scipy.signal.savgol_filter(x, window, order, deriv=deriv, delta=0.005)
+    np.testing.assert_allclose(ours, theirs, rtol=1e-9, atol=1e-9 * np.max(np.abs(theirs)))
+
+
+@pytest.mark.parametrize("alpha", [0.002, 0.05, 0.5])
+def test_filtfilt_first_order_matches_scipy(alpha):
+    rng = np.random.default_rng(int(alpha * 1000))
+    x = np.cumsum(rng.normal(size=2000)) * 1e-3 + 0.2
+    ours = numerics.filtfilt([alpha], [1.0, alpha - 1.0], x)
+    theirs = scipy.signal.filtfilt([alpha], [1.0, alpha - 1.0], x)
+    np.testing.assert_allclose(ours, theirs, rtol=1e-11, atol=1e-13)
+
+
+def test_filtfilt_second_order_matches_scipy():
+    rng = np.random.default_rng(7)
+    x = rng.normal(size=300)
+    b, a = scipy.signal.butter(2, 0.1)
+    np.testing.assert_allclose(numerics.filtfilt(b, a, x), scipy.signal.filtfilt(b, a, x), rtol=1e-10, atol=1e-12)
+
+
+def test_block_diag_matches_scipy():
+    blocks = ([[1.0, 2.0], [3.0, 4.0]], [[5.0]], np.array([[1e-14]]), np.ones((2, 3)))
+    np.testing.assert_array_equal(numerics.block_diag(*blocks), scipy.linalg.block_diag(*blocks))
+    np.testing.assert_array_equal(numerics.block_diag([[1.0, 2.0]]), scipy.linalg.block_diag([[1.0, 2.0]]))
+
+
+def _run_filter(kf_class, smoother, q_noise, seed: int):
+    """A 4-state filter like the speed estimate's, over noisy measurements, then RTS-smoothed."""
+    rng = np.random.default_rng(seed)
+    dt = 0.005
+    kf = kf_class(dim_x=4, dim_z=1)
+    kf.F = np.eye(4)
+    kf.F[0, 1] = dt
+    kf.Q = numerics.block_diag(q_noise(dim=2, dt=dt, var=4.0), [[1e-6 * dt]], [[1e-14]])
+    kf.x = np.array([10.0, 0.0, 0.0, 0.0])
+    kf.P = np.diag([0.25, 4.0, 0.01, 1e-4])
+    xs, ps, fs, qs = [], [], [], []
+    for k in range(400):
+        kf.predict()
+        h = np.array([[1.0, 0.0, 0.0, 0.0]]) if k % 3 else np.array([[0.0, 1.0, 1.0, 0.5]])
+        z = 10.0 - 5.0 * k * dt + rng.normal(0, 0.05)
+        kf.update(np.array([z if k % 3 else -5.0 + rng.normal(0, 0.3)]), R=np.array([[0.05**2]]), H=h)
+        xs.append(kf.x.copy())
+        ps.append(kf.P.copy())
+        fs.append(kf.F.copy())
+        qs.append(kf.Q.copy())
+    return (np.array(xs), np.array(ps), kf.S.copy(), kf.K.copy()), smoother(np.array(xs), np.array(ps), np.array(fs),
+                                                                          np.array(qs))
+
+
+def test_loaded_kalman_filter_equals_filterpy_exactly():
+    import filterpy.common
+    import filterpy.kalman
+
+    from brakelab.analysis import kalman
+
+    assert kalman.KalmanFilter is not filterpy.kalman.KalmanFilter  # a separately loaded copy ...
+    for seed in range(3):
+        ours = _run_filter(kalman.KalmanFilter, kalman.rts_smoother, kalman.Q_discrete_white_noise, seed)
+        theirs = _run_filter(filterpy.kalman.KalmanFilter, filterpy.kalman.rts_smoother,
+                             filterpy.common.Q_discrete_white_noise, seed)
+        for a, b in zip([*ours[0], *ours[1]], [*theirs[0], *theirs[1]]):
+            np.testing.assert_array_equal(a, b)  # ... whose results are filterpy's, bit for bit
+    for dim in (2, 3, 4):
+        np.testing.assert_array_equal(kalman.Q_discrete_white_noise(dim, dt=0.01, var=2.0),
+                                      filterpy.common.Q_discrete_white_noise(dim, dt=0.01, var=2.0))
+
+
+def test_loaded_kalman_filter_defers_scipy_to_the_likelihood():
+    """The deferred filterpy.stats.logpdf works when asked for (and only then imports scipy)."""
+    code = """
+import sys, json
+import numpy as np
+from brakelab.analysis.kalman import KalmanFilter
+kf = KalmanFilter(dim_x=2, dim_z=1)
+kf.F = np.array([[1.0, 0.1], [0.0, 1.0]]); kf.H = np.array([[1.0, 0.0]])
+kf.predict(); kf.update(np.array([0.3]))
+before = "scipy" in sys.modules
+ll = kf.log_likelihood
+print(json.dumps({"before": before, "after": "scipy" in sys.modules, "ll": ll}))
+"""
+    out = json.loads(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                                    cwd=ROOT, env=_env()).stdout)
+    assert out["before"] is False and out["after"] is True
+    import filterpy.kalman
+    kf = filterpy.kalman.KalmanFilter(dim_x=2, dim_z=1)
+    kf.F = np.array([[1.0, 0.1], [0.0, 1.0]])
+    kf.H = np.array([[1.0, 0.0]])
+    kf.predict()
+    kf.update(np.array([0.3]))
+    assert out["ll"] == kf.log_likelihood
+
+
+def _env() -> dict[str, str]:
+    import os
+    env = dict(os.environ)
+    env["PYTHONPATH"] = str(ROOT) + os.pathsep + env.get("PYTHONPATH", "")
+    return env
+
+
+def test_analyse_imports_no_heavy_library(tmp_path):
+    """In a fresh process, ``brakelab analyse`` of a log (and ``inspect``) leaves scipy, numba,
+    pandas, matplotlib and dask unimported: an import-hygiene test, not a timing test."""
+    log = tmp_path / "stop.mcap"
+    subprocess.run([sys.executable, "-m", "brakelab.cli.main", "simulate", "--speed-kmh", "40", "--manoeuvre", "ebs",
+                    "--seed", "1", "--out", str(log)], check=True, capture_output=True, cwd=ROOT, env=_env())
+    code = f"""
+import json, runpy, sys
+sys.argv = ["brakelab", *json.loads(sys.argv[1])]
+try:
+    runpy.run_module("brakelab.cli.main", run_name="__main__")
+except SystemExit as exc:
+    code = exc.code
+print(json.dumps({{"exit": code, "heavy": [m for m in {HEAVY!r} if m in sys.modules]}}))
+"""
+    for args in (["analyse", str(log)], ["analyse", str(log), "--format", "json"], ["inspect", str(log)]):
+        run = subprocess.run([sys.executable, "-c", code, json.dumps(args)], capture_output=True, text=True,
+                             cwd=ROOT, env=_env())
+        out = json.loads(run.stdout.strip().splitlines()[-1])
+        assert out["exit"] in (0, None), (args, run.stderr[-2000:])
+        assert out["heavy"] == [], args
+
+
+def test_analysis_pipeline_imports_no_heavy_library():
+    code = f"""
+import json, sys
+import brakelab.analysis.pipeline, brakelab.io.log_reader, brakelab.analysis
+for name in brakelab.analysis.__all__:
+    getattr(brakelab.analysis, name)
+print(json.dumps([m for m in {HEAVY!r} + ("filterpy.stats", "filterpy.kalman", "filterpy.common")
+                  if m in sys.modules]))
+"""
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, env=_env(), check=True)
+    assert json.loads(run.stdout) == []
