@@ -190,3 +190,16 @@ print(json.dumps([m for m in {HEAVY!r} + ("filterpy.stats", "filterpy.kalman", "
 """
     run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, env=_env(), check=True)
     assert json.loads(run.stdout) == []
+
+
+def test_loaded_kalman_filter_pickles():
+    import pickle
+
+    from brakelab.analysis import kalman
+
+    kf = kalman.KalmanFilter(dim_x=2, dim_z=1)
+    kf.x = np.array([1.0, 2.0])
+    back = pickle.loads(pickle.dumps(kf))
+    assert type(back) is kalman.KalmanFilter
+    np.testing.assert_array_equal(back.x, kf.x)
+    assert pickle.loads(pickle.dumps(kalman.rts_smoother)) is kalman.rts_smoother

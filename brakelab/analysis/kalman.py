@@ -99,3 +99,6 @@ _kalman_filter, _discretization = _load()
 KalmanFilter = _kalman_filter.KalmanFilter
 rts_smoother = _kalman_filter.rts_smoother
 Q_discrete_white_noise = _discretization.Q_discrete_white_noise
+# found here by pickle (a filter handed to another process), the private modules being nowhere on sys.path
+for _obj in (KalmanFilter, rts_smoother, Q_discrete_white_noise):
+    _obj.__module__ = __name__
