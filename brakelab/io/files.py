@@ -57,6 +57,11 @@ def write_files(out_dir: str | Path, files: Mapping[str, bytes | Iterable[bytes]
 
 def plain(obj: Any, digits: int = 10) -> Any:
     """JSON-ready copy: numpy scalars to Python, floats at ``digits`` significant digits, NaN/inf to None."""
+    kind = type(obj)  # the common plain types first (a report of 10,000 runs passes millions of values)
+    if kind is str or kind is bool or kind is int or obj is None:
+        return obj
+    if kind is float:
+        return float(f"{obj:.{digits}g}") if math.isfinite(obj) else None
     if isinstance(obj, dict):
         return {str(k): plain(v, digits) for k, v in obj.items()}
     if isinstance(obj, (list, tuple, np.ndarray)):

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import os
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -29,7 +29,7 @@ from brakelab.io.files import write_files
 from brakelab.report.html import FigureEntry, ReportPage, RunView, report_html
 from brakelab.report.junit import junit_xml
 from brakelab.report.markdown import KEY_METRICS, summary_markdown
-from brakelab.report.results import CampaignResults, results_csv, results_json
+from brakelab.report.results import CampaignResults, results_csv, results_json, results_json_chunks
 
 FORMATS = ("html", "md", "json", "csv", "junit")
 FILE_NAMES = {
@@ -127,8 +127,13 @@ def compose_report(
     runs: str | Iterable[str] | None = None,
     executor: cf.Executor | None = None,
     progress: Callable[[str, int, int], None] | None = None,
-) -> tuple[dict[str, bytes], str]:
+    stream: bool = False,
+) -> tuple[dict[str, bytes | Iterator[bytes]], str]:
     """The report's files (name -> bytes) and the Markdown summary, from the results.
+
+    With ``stream``, ``results.json`` is an iterator of its pieces, one run at a time
+    (:func:`~brakelab.report.results.results_json_chunks`), to be written as it goes: the
+    text of 10,000 runs' results (about 90 MB) is never held at once.
 
     ``loaded`` holds the runs with what their views draw from (log, vehicle, analysis); it may
     hold only some runs (e.g. those whose log was kept): a run without one gets no overlay line
@@ -151,7 +156,7 @@ def compose_report(
             "repeats": repeats,
             "baseline": comparison.to_json() if comparison else None,
         }
-        files[FILE_NAMES["json"]] = results_json(results, extra)
+        files[FILE_NAMES["json"]] = results_json_chunks(results, extra) if stream else results_json(results, extra)
     if "csv" in formats:
         files[FILE_NAMES["csv"]] = results_csv(results)
     if "md" in formats:
@@ -260,7 +265,7 @@ def write_report(
             if d.result.id in fresh:
                 d.result.log = fresh[d.result.id].get("log")
                 loaded[k] = run_data.RunData.lazy(d.result, out, fresh[d.result.id])
-    files, md = compose_report(results, loaded, comparison, fmts, runs, executor, progress)
+    files, md = compose_report(results, loaded, comparison, fmts, runs, executor, progress, stream=True)
     tell("files", 0, len(files))
     written = write_files(out / REPORT_DIR, files, overwrite=True)
     tell("files", len(files), len(files))

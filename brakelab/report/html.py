@@ -16,6 +16,8 @@ from brakelab.report.stats import wilson_interval
 METRIC_COLUMNS = 3  # metric/value pairs per row in a run's metric table
 MAX_TABLE_RUNS = 40  # a case with more runs gets aggregate tables instead of a row per run
 MAX_LISTED_RUNS = 20  # failing runs listed under an aggregate table
+CSV_LINK = '<a href="results.csv"><code>results.csv</code></a>'  # relative: the files beside the page
+JSON_LINK = '<a href="results.json"><code>results.json</code></a>'
 BADGE = {"PASS": "pass", "FAIL": "fail", "ERROR": "error", "NO CRITERIA": "none"}
 
 CSS = """
@@ -155,7 +157,7 @@ def _aggregate_case(runs: list[RunResult]) -> list[str]:
             frows.append([escape(r.label()), f"<code>{escape(r.id)}</code>", _run_cell(r), escape(what)])
         out.append(_table(["failing run", "id", "verdict", "what failed"], frows, left=2))
         if len(failing) > MAX_LISTED_RUNS:
-            out.append(f"<p class='note'>{len(failing) - MAX_LISTED_RUNS} more failing runs: results.csv.</p>")
+            out.append(f"<p class='note'>{len(failing) - MAX_LISTED_RUNS} more failing runs: {CSV_LINK}.</p>")
     return out
 
 
@@ -353,9 +355,10 @@ def _all_runs_section(page: ReportPage, key_metrics: tuple[str, ...], number: in
     present = [m for m in key_metrics if any(m in r.metrics for r in res.runs)]
     if len(res.runs) > MAX_TABLE_RUNS:
         return (f'<section id="all-runs"><h2>{number}. All runs</h2><p>{len(res.runs)} runs: every run, its '
-                "parameters, verdicts (status and reason per criterion) and metrics are in <code>results.csv</code> "
-                "and <code>results.json</code>; the verdicts above aggregate them and list the failing runs.</p>"
-                "</section>")
+                f"parameters, verdicts (status and reason per criterion) and metrics are in {CSV_LINK} (one row "
+                f"per run and braking event) and {JSON_LINK}, beside this page; the question and the verdicts "
+                f"above aggregate them and list the failing and extreme runs. A page of one row per run would "
+                f"grow with the campaign: this one stays the same size.</p></section>")
     rows = [
         [
             escape(r.label()),

@@ -11,6 +11,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+import sys
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import Any
@@ -177,6 +178,13 @@ class RunResult:
 
     @classmethod
     def from_json(cls, data: dict[str, Any]) -> "RunResult":
+        """The run from its JSON, held compactly: metric names interned (shared by every run)
+        and the run-level metrics shared with the first event's when they are the same, so
+        that a report of 10,000 runs holds each name once and each value once."""
+        events = [_compact(e) for e in data.get("events") or []]
+        metrics = _compact(data.get("metrics") or {})
+        if events and events[0] == metrics:
+            metrics = events[0]  # the same values (the analysis copies the first event's)
         return cls(
             id=data["id"],
             case=data["case"],
@@ -187,14 +195,19 @@ class RunResult:
             log=data.get("log"),
             log_sha256=data.get("log_sha256"),
             scenario=data.get("scenario") or {},
-            metrics=data.get("metrics") or {},
-            events=data.get("events") or [],
+            metrics=metrics,
+            events=events,
             verdicts=[
                 CriterionResult(**{k: v for k, v in c.items() if k in CriterionResult.__dataclass_fields__})
                 for c in data.get("verdicts") or []
             ],
             warnings=data.get("warnings") or [],
         )
+
+
+def _compact(values: dict[str, Any]) -> dict[str, Any]:
+    """A metric dict with interned names (JSON decoding makes new strings for every record)."""
+    return {sys.intern(k) if isinstance(k, str) else k: v for k, v in values.items()}
 
 
 @dataclass
@@ -237,6 +250,10 @@ class CampaignResults:
         return "FAIL" if self.failed_runs else "PASS"
 
     def to_json(self) -> dict[str, Any]:
+        return {**self.head_json(), "runs": [r.to_json() for r in self.runs]}
+
+    def head_json(self) -> dict[str, Any]:
+        """:meth:`to_json` without the runs (what :func:`results_json_chunks` writes before them)."""
         return {
             "format": RESULTS_FORMAT,
             "format_version": RESULTS_FORMAT_VERSION,
@@ -249,7 +266,6 @@ class CampaignResults:
                 "overall": self.overall,
                 "criteria": self.verdict_counts,
             },
-            "runs": [r.to_json() for r in self.runs],
         }
 
     @classmethod
@@ -368,8 +384,7 @@ def results_json_chunks(results: CampaignResults, extra: dict[str, Any] | None =
     """``results.json`` piece by piece, one run at a time, so that writing the results of
     10,000 runs never holds their text at once (two-space indent; orjson, which writes the
     shortest float that reads back, as Python's json does, with exponents as ``1e-7``)."""
-    head = results.to_json()
-    head.pop("runs")
+    head = results.head_json()
     tail = plain(extra) if extra else {}
 
     def dumps(value: Any, depth: int) -> bytes:
