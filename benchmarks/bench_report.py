@@ -1,15 +1,24 @@
-"""Benchmark: reporting a 100-run campaign (target: under 30 s on the 2-core machine).
+"""Benchmark: reporting a 100-run campaign (target: under 30 s on the 2-core machine), and the
+report of a campaign of N runs (issue 13 item 5: 10,000 runs give a report.html of at most
+5 MB that loads in Chromium in under 2 s, the builder's memory flat with N).
 
-Simulates (once, not timed as part of the report) a 100-run sweep of demand stops: balance
-0.55..0.85 x dry/wet x 5 speeds, with criteria so that some runs fail and get a run view.
-Then times ``write_report`` with 2 worker processes and in process, and splits the time into
-reading + analysing the logs, the tables (JSON, CSV, Markdown, JUnit) and the HTML figures.
+Default: simulates (once, not timed as part of the report) a 100-run sweep of demand stops:
+balance 0.55..0.85 x dry/wet x 5 speeds, with criteria so that some runs fail and get a run
+view. Then times ``write_report`` with 2 worker processes and in process, and splits the time
+into reading + analysing the logs, the tables (JSON, CSV, Markdown, JUnit) and the HTML figures.
 
-    python benchmarks/bench_report.py [--keep DIR] [--scale 10000]
+    python benchmarks/bench_report.py [--keep DIR]
+    python benchmarks/bench_report.py --runs 10000 [--runs-from 50] [--keep DIR]
 
-``--scale N`` also composes the report of N runs made of the campaign's runs (each with its
-own id; logs shared) and prints the size of report.html, summary.md and results.csv and the
-time it took (the report of a 10,000-run campaign, without simulating 10,000 runs).
+``--runs N[,N...]`` instead: simulates a real Monte Carlo campaign of ``--runs-from`` runs once
+(the bundled fs_ebs_monte_carlo, its repeats cut), then for each N writes a SYNTHETIC campaign
+directory of N runs made from it (benchmarks/synthetic_campaign.py: the campaign's own plan
+of N runs with its spread parameters drawn by brakelab's planner; each run's metrics those of
+the nearest real run moved along the fitted slopes, the criteria judged again; its log a hard
+link to that run's log) and times ``brakelab report DIR --jobs 1`` on it in a fresh process:
+wall and CPU time, the builder's peak RSS, the sizes of report.html and results.json, the run
+views, and the load of report.html in headless Chromium (navigation to the load event, the
+median of 3; needs /usr/bin/chromium).
 """
 
 from __future__ import annotations
@@ -17,6 +26,8 @@ from __future__ import annotations
 import argparse
 import os
 import shutil
+import subprocess
+import sys
 import tempfile
 import time
 from functools import partial
@@ -55,8 +66,11 @@ cases:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--keep", type=Path, help="use/keep the campaign in this directory")
-    ap.add_argument("--scale", type=int, default=0, help="also compose the report of this many runs")
+    ap.add_argument("--runs", help="report SYNTHETIC campaigns of these many runs (comma list), e.g. 10000")
+    ap.add_argument("--runs-from", type=int, default=50, help="real runs the synthetic campaigns are made from")
     args = ap.parse_args()
+    if args.runs:
+        return scale_main(args)
     work = args.keep or Path(tempfile.mkdtemp(prefix="bench-report-"))
     work.mkdir(parents=True, exist_ok=True)
     out = work / "campaign"
@@ -92,35 +106,87 @@ def main() -> None:
             f"tables only (analysis included) {t_tables:.1f} s | figures and HTML about {t_full - t_tables:.1f} s | "
             f"{views} run views, report.html {html:.1f} MB | failed criteria {outcome.failed_criteria}"
         )
-    if args.scale:
-        scale(out, manifest, args.scale)
     if args.keep is None:
         shutil.rmtree(work, ignore_errors=True)
 
 
-def scale(out: Path, manifest: dict, n: int) -> None:
-    """Compose the report of ``n`` runs made of the campaign's analysed runs."""
-    from dataclasses import replace
+MC_CAMPAIGN = Path(__file__).resolve().parents[1] / "brakelab" / "campaigns" / "fs_ebs_monte_carlo.yaml"
 
-    from brakelab.report.build import compose_report
-    from brakelab.report.results import CampaignResults
 
-    loaded = [run_data.load_run(out, e) for e in manifest["runs"]]
-    base = [d for d in loaded if d.result.metrics]
-    data = []
-    for i in range(n):
-        d = base[i % len(base)]
-        data.append(replace(d, result=replace(d.result, id=f"{i:012x}", parameters={**d.result.parameters, "i": i})))
-    results = CampaignResults(manifest["campaign"], "bench", [d.result for d in data])
-    with make_backend(2) as backend:
+def _bench_module(name: str):
+    import importlib.util  # noqa: PLC0415
+
+    spec = importlib.util.spec_from_file_location(name, Path(__file__).with_name(f"{name}.py"))
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def _timed_report(out: Path) -> dict:
+    """``brakelab report out --jobs 1`` in a fresh process: wall, CPU (user + sys) and peak RSS."""
+    cmd = [sys.executable, "-m", "brakelab.cli.main", "report", str(out), "--jobs", "1"]
+    t0 = time.perf_counter()
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    err = proc.stderr.read()
+    _, status, usage = os.wait4(proc.pid, 0)
+    proc.returncode = os.waitstatus_to_exitcode(status)
+    wall = time.perf_counter() - t0
+    if proc.returncode not in (0, 1):  # 1: criteria failed, as a Monte Carlo campaign's do
+        raise SystemExit(f"brakelab report failed ({proc.returncode}): {err.decode()[-2000:]}")
+    return {"wall_s": wall, "cpu_s": usage.ru_utime + usage.ru_stime, "rss_mb": usage.ru_maxrss / 1024}
+
+
+def scale_main(args) -> None:
+    """The report of SYNTHETIC campaigns of N runs (see the module doc)."""
+    import yaml  # noqa: PLC0415
+
+    synthetic = _bench_module("synthetic_campaign")
+    chromium = _bench_module("chromium_page")
+    sizes = [int(x) for x in str(args.runs).split(",") if x.strip()]
+    work = args.keep or Path(tempfile.mkdtemp(prefix="bench-report-scale-"))
+    work.mkdir(parents=True, exist_ok=True)
+    source = work / "source"
+    spec = yaml.safe_load(MC_CAMPAIGN.read_text())
+    per_case = max(2, args.runs_from // len(spec["cases"]))
+    for case in spec["cases"]:
+        case["repeats"] = per_case
+    file = work / "fs_ebs_monte_carlo.yaml"
+    file.write_text(yaml.safe_dump(spec, sort_keys=False))
+    if not (source / "manifest.json").is_file():
         t0 = time.perf_counter()
-        files, md = compose_report(results, data, None, ("html", "md", "csv", "junit"), executor=backend.executor)
-        took = time.perf_counter() - t0
-    views = files["report.html"].decode().count('<h3 id="run-')
-    print(
-        f"{n} runs: composed in {took:.1f} s on 2 processes | report.html {len(files['report.html']) / 1e6:.2f} MB, "
-        f"{views} run views | summary.md {len(md)} characters | results.csv {len(files['results.csv']) / 1e6:.1f} MB"
-    )
+        with make_backend(2) as backend:
+            run_campaign(plan_campaign(file), source, executor=backend.executor, max_in_flight=backend.max_in_flight,
+                         force=True, report=True)
+        print(f"simulated the real campaign ({per_case * len(spec['cases'])} runs) in {time.perf_counter() - t0:.1f} s "
+              "(not part of the figures below)")
+    print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores (other processes slow the times below; "
+          "the sizes do not depend on them)")
+    print("runs | make dir | report wall | report CPU | peak RSS | report.html | results.json | run views | "
+          "Chromium load")
+    for n in sizes:
+        out = work / f"synthetic-{n}"
+        shutil.rmtree(out, ignore_errors=True)
+        t0 = time.perf_counter()
+        synthetic.make_synthetic_campaign(source, file, out, n)
+        t_make = time.perf_counter() - t0
+        took = _timed_report(out)
+        html = out / "report" / "report.html"
+        views = html.read_text(encoding="utf-8").count('<h3 id="run-')
+        loads = []
+        if shutil.which("chromium"):
+            for _ in range(3):
+                problems, facts = chromium.load_in_chromium(html.resolve().as_uri())
+                if problems or not all(ok and width > 0 for ok, width in facts["images"]):
+                    raise SystemExit(f"{html}: console messages or undecoded images in Chromium: {problems[:3]}")
+                loads.append(facts["load_s"])
+        load = f"{sorted(loads)[1]:.2f} s (of {', '.join(f'{x:.2f}' for x in loads)})" if loads else "no chromium"
+        print(f"{n} | {t_make:.1f} s | {took['wall_s']:.1f} s | {took['cpu_s']:.1f} s | {took['rss_mb']:.0f} MB | "
+              f"{html.stat().st_size / 1e6:.2f} MB | {(out / 'report' / 'results.json').stat().st_size / 1e6:.1f} MB | "
+              f"{views} | {load}", flush=True)
+        if args.keep is None:
+            shutil.rmtree(out, ignore_errors=True)
+    if args.keep is None:
+        shutil.rmtree(work, ignore_errors=True)
 
 
 if __name__ == "__main__":

@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import json
 import math
-import time
 import warnings
 import xml.etree.ElementTree as ET
 from dataclasses import replace
@@ -310,48 +309,56 @@ def test_fade_draws_limits_onset_and_warns_of_a_hot_disc(tmp_path):
     assert len(root.findall(".//error")) == int(run.in_error)
 
 
-# --- scale: 10,000 runs ----------------------------------------------------------------------------
+# --- scale: a campaign directory of 2,000 runs ------------------------------------------------------
 
 
-def _many(results: CampaignResults, loaded, n: int):
-    """``n`` runs made of the campaign's real runs, each with its own id and repeat index (what
-    the report sees of a 10,000-run campaign: results; logs for the runs it draws)."""
-    base = [(d.result, d) for d in loaded if d.result.metrics]
-    runs, data = [], []
-    for i in range(n):
-        r, d = base[i % len(base)]
-        clone = replace(r, id=f"{i:012x}", parameters={**r.parameters, "repeat": i})
-        runs.append(clone)
-        data.append(replace(d, result=clone))
-    return CampaignResults(results.campaign, results.brakelab_version, runs), data
+def _synthetic():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("synthetic_campaign",
+                                                  REPO / "benchmarks" / "synthetic_campaign.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
 @pytest.mark.browser
 @pytest.mark.skipif(__import__("shutil").which("chromium") is None, reason="needs Debian's chromium")
-def test_a_report_of_10000_runs_is_small_and_loads_fast(monte_carlo, tmp_path):
-    from brakelab.io.manifest import read_manifest
-    from brakelab.report import runs as run_data
+def test_a_report_of_2000_runs_is_small_collapsed_and_loads_fast(monte_carlo, tmp_path):
+    """The report of a campaign directory of 2,000 runs (SYNTHETIC: the campaign's own plan of
+    2,000 runs, the metrics of the fixture's real runs moved along their fitted slopes, the
+    criteria judged again, the logs hard links to the real ones; benchmarks/synthetic_campaign.py),
+    built by write_report from disk as `brakelab report` does. The 10,000-run figures:
+    benchmarks/bench_report.py --runs 10000."""
     from test_report import _load_in_chromium
 
     out, outcome = monte_carlo
-    loaded = [run_data.load_run(out, e) for e in read_manifest(out)["runs"]]
-    results, data = _many(outcome.results, loaded, 10_000)
-    t0 = time.perf_counter()
-    files, md = compose_report(results, data, None, ("html", "md", "csv", "junit"))
-    took = time.perf_counter() - t0
-    html = files["report.html"]
-    page = tmp_path / "report.html"
-    page.write_bytes(html)
-    assert len(html) <= 5_000_000, len(html)
-    assert html.decode().count('<h3 id="run-') <= MAX_RUN_VIEWS
-    assert len(md) < 65536
-    assert len(files["results.csv"].splitlines()) == 10_001  # the full table lives in the CSV
-    problems, facts = _load_in_chromium(page.resolve().as_uri())
+    big = _synthetic().make_synthetic_campaign(out, out.parent / "mc.yaml", tmp_path / "big", 2000)
+    result = write_report(big)
+    runs = result.results.runs
+    assert len(runs) == 2000
+    assert 0 < sum(not r.passed for r in runs) < 2000  # judged again: some fail, most pass
+    html = (big / "report" / "report.html").read_bytes()
+    text = html.decode()
+    assert len(html) <= 5_000_000, len(html)  # at 10,000 runs too: the page does not grow with the runs
+    assert text.count('<h3 id="run-') <= MAX_RUN_VIEWS
+    # aggregate views instead of a row per run: P(fail), the ECDF against the limit, the ranking
+    for anchor in ("answer-ecdf", "answer-ranking"):
+        assert f'id="{anchor}"' in text
+    assert "P(fail)" in text and "Wilson" in text
+    mentioned = {r.id for r in runs if r.id in text}
+    assert len(mentioned) <= 100, len(mentioned)  # failing (at most 20 per table), extreme and drawn runs
+    assert '<a href="results.csv">' in text
+    # the full table lives in the CSV, and results.json (written piece by piece) holds every run
+    assert len((big / "report" / "results.csv").read_bytes().splitlines()) == 2001
+    data = json.loads((big / "report" / "results.json").read_bytes())
+    assert len(data["runs"]) == 2000 and data["summary"]["runs"] == 2000
+    assert [r["id"] for r in data["runs"]] == [r.id for r in runs]
+    assert data["answer"]["view"] == "monte_carlo"
+    problems, facts = _load_in_chromium((big / "report" / "report.html").resolve().as_uri())
     assert problems == []
-    assert all(complete and width > 0 for complete, width in facts["images"])
+    assert facts["images"] and all(complete and width > 0 for complete, width in facts["images"])
     assert facts["load_s"] < 2.0, facts["load_s"]
-    print(f"10,000 runs: report.html {len(html) / 1e6:.2f} MB, composed in {took:.1f} s, "
-          f"loaded in Chromium in {facts['load_s']:.2f} s")
 
 
 def test_run_ids_must_exist(monte_carlo):
