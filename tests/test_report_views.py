@@ -1,7 +1,9 @@
 """The report answers the campaign's question (issue 12): the report: section, each view on a
 real (small) campaign, the four statuses with reasons and uncertainties in every output,
-JUnit names and collapsed failures, and a report of 10,000 runs that stays small and fast
-(issue 13 item 5). Campaigns are simulated, logged, read and analysed by the real pipeline."""
+JUnit names and collapsed failures, and the report of a 2,000-run campaign directory that
+stays small, collapsed and fast to load (issue 13 item 5; its runs SYNTHETIC, made from the
+real ones by benchmarks/synthetic_campaign.py). Campaigns are simulated, logged, read and
+analysed by the real pipeline."""
 
 from __future__ import annotations
 
