@@ -1,6 +1,8 @@
-"""Benchmark: reporting a 100-run campaign (target: under 30 s on the 2-core machine), and the
-report of a campaign of N runs (issue 13 item 5: 10,000 runs give a report.html of at most
-5 MB that loads in Chromium in under 2 s, the builder's memory flat with N).
+"""Benchmark: the report of a 100-run campaign, and (--runs N) of campaigns of N runs.
+
+Targets: a 100-run report under 30 s on the 2-core machine; for 10,000 runs (issue 13 item 5)
+a report.html of at most 5 MB that loads in Chromium in under 2 s, the builder's memory flat
+with N.
 
 Default: simulates (once, not timed as part of the report) a 100-run sweep of demand stops:
 balance 0.55..0.85 x dry/wet x 5 speeds, with criteria so that some runs fail and get a run
