@@ -4,8 +4,10 @@ worker in a working directory of its own.
 
 As root, each worker runs in a mount namespace of its own (``unshare -m``) where the client's
 directory is hidden under an empty tmpfs: the workers share no disk with the client, as on a
-cloud cluster, and the logs can only come back with the outcomes. The results must match
-``--jobs 1`` byte for byte, and nothing may be printed on exit (no "IOLoop is closed").
+cloud cluster, and the logs can only come back with the outcomes, or go to a storage URL that
+the workers and the client reach over the network: a real S3 server (moto's) on 127.0.0.1, read
+and written through s3fs. The results must match ``--jobs 1`` byte for byte, and nothing may be
+printed on exit (no "IOLoop is closed").
 """
 
 from __future__ import annotations
@@ -42,8 +44,46 @@ CAMPAIGN = """\
     """
 
 
+S3_ENV: dict[str, str] = {}  # a local S3 server's endpoint and credentials, for the client and the workers
+
+
 def _env() -> dict[str, str]:
-    return {**os.environ, "PYTHONPATH": str(REPO), "DASK_DISTRIBUTED__WORKER__DAEMON": "False"}
+    return {**os.environ, "PYTHONPATH": str(REPO), "DASK_DISTRIBUTED__WORKER__DAEMON": "False", **S3_ENV}
+
+
+@pytest.fixture(scope="module")
+def s3():
+    """A real S3 server (moto's, over HTTP on 127.0.0.1) with a bucket; None without moto or s3fs."""
+    try:
+        import s3fs  # noqa: F401
+        from moto.server import ThreadedMotoServer
+    except ImportError:
+        yield None
+        return
+    import logging
+
+    logging.getLogger("werkzeug").setLevel(logging.ERROR)  # no request lines in the test output
+    server = ThreadedMotoServer(ip_address="127.0.0.1", port=0, verbose=False)
+    server.start()
+    _, port = server.get_host_and_port()
+    S3_ENV.update(AWS_ENDPOINT_URL=f"http://127.0.0.1:{port}", AWS_ACCESS_KEY_ID="brakelab-test",
+                  AWS_SECRET_ACCESS_KEY="brakelab-test", AWS_DEFAULT_REGION="us-east-1")
+    saved = {k: os.environ.get(k) for k in S3_ENV}
+    os.environ.update(S3_ENV)  # this process reads the bucket back with the same settings
+    import fsspec
+
+    fs = fsspec.filesystem("s3", skip_instance_cache=True)
+    fs.mkdir("brakelab-campaigns")
+    try:
+        yield fs
+    finally:
+        server.stop()
+        for key, value in saved.items():
+            if value is None:
+                os.environ.pop(key, None)
+            else:
+                os.environ[key] = value
+        S3_ENV.clear()
 
 
 def _can_unshare() -> bool:
@@ -53,7 +93,7 @@ def _can_unshare() -> bool:
 
 
 @pytest.fixture(scope="module")
-def cluster(tmp_path_factory):
+def cluster(tmp_path_factory, s3):
     """(scheduler address, client directory, isolated): a scheduler and two workers, stopped after."""
     base = tmp_path_factory.mktemp("cluster")
     client_dir = base / "client"
@@ -158,3 +198,67 @@ def test_resume_on_the_cluster_does_no_work_and_prints_nothing_on_exit(cluster):
     assert "0 simulated, 5 kept from before" in again.stdout
     assert again.stderr == ""
     assert _files(out) == before
+
+
+def _bucket_files(fs, prefix: str) -> dict[str, bytes]:
+    """Every object below ``prefix``, by path relative to it, the HTML left out (as :func:`_files`)."""
+    return {key[len(prefix) + 1:]: fs.cat_file(key) for key in sorted(fs.find(prefix))
+            if not key.endswith("/report.html")}
+
+
+@pytest.mark.slow
+def test_a_cluster_writing_to_object_storage_gives_the_results_of_jobs_1_byte_for_byte(cluster, s3, tmp_path):
+    """--out s3://...: the workers write the logs they keep to the bucket themselves, the client the
+    manifest, analysis results and report; the bucket then holds what a --jobs 1 local run wrote.
+    A --resume on the URL does no work; brakelab report works on the URL and on a local copy."""
+    if s3 is None:
+        pytest.skip("needs moto and s3fs (pip install -e '.[dev]')")
+    address, client_dir, isolated = cluster
+    campaign = client_dir / "s3.yaml"
+    campaign.write_text(textwrap.dedent(CAMPAIGN))
+    local = _run(campaign, client_dir / "local-s3", "--jobs", "1")
+    assert local.returncode == 1, local.stderr
+    url = "s3://brakelab-campaigns/ebs/cluster"
+    remote = subprocess.run([*CLI, "run", str(campaign), "--out", url, "--quiet", "--scheduler", address],
+                            cwd=REPO, env=_env(), capture_output=True, text=True, timeout=600)
+    assert remote.returncode == 1, remote.stderr
+    assert f"manifest {url}/manifest.json" in remote.stdout
+    for text in ("Exception ignored", "IOLoop", "Traceback"):
+        assert text not in remote.stderr and text not in remote.stdout, remote.stderr
+    local_files = _files(client_dir / "local-s3")
+    bucket = _bucket_files(s3, "brakelab-campaigns/ebs/cluster")
+    assert ".brakelab.lock" not in bucket  # released
+    assert sorted(bucket) == sorted(local_files)
+    for name in local_files:
+        assert bucket[name] == local_files[name], name
+    assert sum(name.startswith("runs/") for name in bucket) == 5
+
+    from distributed import Client
+
+    with Client(address, timeout="30s") as client:  # the workers wrote to the bucket: they loaded s3fs
+        loaded = client.run(lambda: __import__("sys").modules.get("s3fs") is not None)
+    assert any(loaded.values()), loaded
+
+    again = subprocess.run([*CLI, "run", str(campaign), "--out", url, "--quiet", "--scheduler", address, "--resume"],
+                           cwd=REPO, env=_env(), capture_output=True, text=True, timeout=600)
+    assert again.returncode == 1, again.stderr
+    assert "0 simulated, 5 kept from before" in again.stdout
+    assert _bucket_files(s3, "brakelab-campaigns/ebs/cluster") == bucket
+
+    refused = subprocess.run([*CLI, "run", str(campaign), "--out", url, "--quiet"], cwd=REPO, env=_env(),
+                             capture_output=True, text=True, timeout=600)
+    assert refused.returncode == 2 and "not empty" in refused.stderr, refused.stderr
+
+    report = subprocess.run([*CLI, "report", url], cwd=REPO, env=_env(), capture_output=True, text=True, timeout=600)
+    assert report.returncode == 1, report.stderr
+    assert f"wrote {url}/report/results.json" in report.stdout
+    assert _bucket_files(s3, "brakelab-campaigns/ebs/cluster") == bucket  # the same report again
+
+    copy = tmp_path / "copy"
+    s3.get("brakelab-campaigns/ebs/cluster/", str(copy), recursive=True)
+    offline = subprocess.run([*CLI, "report", str(copy)], cwd=REPO, env=_env(), capture_output=True, text=True,
+                             timeout=600)
+    assert offline.returncode == 1, offline.stderr
+    assert (copy / "report" / "results.json").read_bytes() == local_files["report/results.json"]
+    if not isolated:
+        pytest.skip("not root: the workers shared the client's disk (the results still matched)")

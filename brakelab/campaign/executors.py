@@ -26,6 +26,7 @@ from typing import Any, Literal
 from brakelab.api import write_run_log
 from brakelab.errors import BrakelabInputError
 from brakelab.io.manifest import file_sha256, is_out_dir_error, log_relpath
+from brakelab.io.storage import write_url
 from brakelab.simulation.engine import simulate
 from brakelab.simulation.scenario import Scenario
 from brakelab.vehicle.model import Vehicle
@@ -40,7 +41,8 @@ class RunTask:
     log right after writing it (None: no analysis); ``keep_log``: ``all``, ``failed`` (only a
     run that fails or is unavailable on a criterion, or could not be analysed) or ``none``;
     ``return_log``: write into a temporary directory of the worker and return the bytes of a
-    kept log (a worker that does not share the campaign's disk).
+    kept log (a worker that does not share the campaign's disk); ``store_url``: with
+    ``return_log``, write a kept log to this storage URL instead of returning its bytes.
     """
 
     id: str
@@ -51,6 +53,7 @@ class RunTask:
     entry: dict[str, Any] | None = None
     keep_log: str = "all"
     return_log: bool = False
+    store_url: str | None = None  # with return_log: write a kept log to this storage URL, not back
 
     @property
     def log_path(self) -> str:
@@ -105,6 +108,12 @@ def execute_run(task: RunTask) -> RunOutcome:
             analysis, passed = cache_record(entry, run), run.passed
         kept = _keep(task.keep_log, passed)
         data = path.read_bytes() if scratch and kept else None
+        if data is not None and task.store_url:
+            try:
+                write_url(task.store_url, log_relpath(task.id), data)
+            except BrakelabInputError as exc:  # the store's error, not the run's: the campaign stops
+                return RunOutcome(task.id, "failed", error=str(exc), fatal=True)
+            data = None
         if not kept or scratch:
             path.unlink()
         return RunOutcome(task.id, "done", log_sha256=sha, analysis=analysis, passed=passed, log_kept=kept,

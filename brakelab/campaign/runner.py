@@ -20,6 +20,7 @@ and leaves the last manifest written, which is consistent with the files.
 from __future__ import annotations
 
 import concurrent.futures as cf
+import dataclasses
 import os
 import time
 from collections.abc import Callable
@@ -32,6 +33,7 @@ from brakelab.campaign.executors import InProcessExecutor, RunOutcome, RunTask, 
 from brakelab.campaign.expand import CampaignPlan, RunSpec, plan_campaign
 from brakelab.campaign.postprocess import PostProcessResult, post_process
 from brakelab.errors import BrakelabInputError
+from brakelab.io import storage
 from brakelab.io.manifest import (KEEP_LOGS, MANIFEST_FORMAT, MANIFEST_FORMAT_VERSION, file_sha256, is_out_dir_error,
                                   MANIFEST_NAME, lock_out_dir, log_is_complete, log_relpath, manifest_dumps, manifest_text,
                                   open_out_dir, out_dir_error, read_analysis, remove_run_logs, remove_temporaries,
@@ -57,7 +59,7 @@ class RunProgress:
 @dataclass(frozen=True)
 class CampaignOutcome:
     manifest: dict[str, Any]
-    out_dir: Path
+    out_dir: Path | str  # a storage URL for a remote campaign directory
     simulated: int  # runs executed this time
     skipped: int  # runs kept from a resumed manifest
     post: PostProcessResult
@@ -213,18 +215,23 @@ def run_campaign(
     if keep_logs not in KEEP_LOGS:
         raise BrakelabInputError("unknown --keep-logs value", field="--keep-logs", expected=", ".join(KEEP_LOGS),
                                  found=keep_logs)
-    out = Path(out_dir)
     executor = executor or InProcessExecutor()
     window = max_in_flight or (1 if isinstance(executor, InProcessExecutor) else 8)
+    options = dict(resume=resume, force=force, progress=progress, report=report, ci=ci, keep_logs=keep_logs,
+                   return_logs=return_logs, started=started, report_progress=report_progress)
+    store = storage.remote_store(out_dir)
+    if store is not None:  # a storage URL: the campaign runs in a local copy, pushed as it goes
+        with storage.remote_out_dir(store, resume=resume, force=force) as mirror, lock_out_dir(mirror.local):
+            outcome = _run_locked(plan, mirror.local, executor, window, mirror=mirror, **options)
+            return dataclasses.replace(outcome, out_dir=store.url)
+    out = storage.local_path(out_dir)
     with lock_out_dir(out):
-        return _run_locked(plan, out, executor, window, resume=resume, force=force, progress=progress,
-                           report=report, ci=ci, keep_logs=keep_logs, return_logs=return_logs, started=started,
-                           report_progress=report_progress)
+        return _run_locked(plan, out, executor, window, **options)
 
 
 def _run_locked(plan: CampaignPlan, out: Path, executor: cf.Executor, window: int, *, resume: bool, force: bool,
-                progress, report: bool, ci: bool, keep_logs: str, return_logs: bool, started, report_progress
-                ) -> CampaignOutcome:
+                progress, report: bool, ci: bool, keep_logs: str, return_logs: bool, started, report_progress,
+                mirror: storage.Mirror | None = None) -> CampaignOutcome:
     old = open_out_dir(out, resume=resume, force=force)
     entries = _Entries(plan)
     outputs: tuple[str, ...] = ()
@@ -268,6 +275,8 @@ def _run_locked(plan: CampaignPlan, out: Path, executor: cf.Executor, window: in
             if text != last_text[0]:  # an unchanged manifest is not rewritten (a resume with nothing new)
                 write_manifest_text(out, text)
                 last_text[0] = text
+            if mirror is not None:  # a storage URL: the new files, then the manifest
+                mirror.push()
         except OSError as exc:
             if is_out_dir_error(exc):
                 raise _OutDirFailed(exc) from None
@@ -289,24 +298,20 @@ def _run_locked(plan: CampaignPlan, out: Path, executor: cf.Executor, window: in
 
     analyse = report or keep_logs != "all"
     base = str(out.resolve())
+    # workers without the client's disk write the logs they keep to a store they can reach themselves
+    store_url = mirror.store.url if mirror is not None and return_logs and mirror.store.workers_can_reach else None
 
     def task(run: RunSpec, keep: str = keep_logs, analysed: bool = analyse) -> RunTask:
         entry = entries.by_id[run.id]
         meta = {key: entry[key] for key in ("id", "case", "parameters", "seed", "criteria")}
         return RunTask(run.id, run.vehicle, run.scenario, run.seed, base, meta if analysed else None, keep,
-                       return_logs)
+                       return_logs, store_url)
 
     def store(outcome: RunOutcome) -> None:
         """Write what the worker sent back (a log, its analysis) into the output directory."""
         try:
             if outcome.log_bytes is not None:
-                path = out / log_relpath(outcome.id)
-                tmp = path.with_name(f".{path.name}.tmp-client")
-                try:
-                    tmp.write_bytes(outcome.log_bytes)
-                    tmp.replace(path)
-                finally:
-                    tmp.unlink(missing_ok=True)
+                storage.write_local(out, log_relpath(outcome.id), outcome.log_bytes)
             if outcome.analysis is not None:
                 write_analysis(out, outcome.id, outcome.analysis)
         except OSError as exc:
@@ -371,7 +376,7 @@ def _run_locked(plan: CampaignPlan, out: Path, executor: cf.Executor, window: in
                 run = by_id.get(entry.get("id"))
                 if run is None or entry.get("status") != "done" or entry.get("log"):
                     continue
-                outcome = execute_run(task(run, "all", False))
+                outcome = execute_run(dataclasses.replace(task(run, "all", False), store_url=None))  # here: drawn
                 if outcome.fatal:
                     raise _OutDirFailed(_os_error(outcome))
                 store(outcome)
@@ -379,11 +384,13 @@ def _run_locked(plan: CampaignPlan, out: Path, executor: cf.Executor, window: in
                     entries.update(run.id, {"log": log_relpath(run.id), "log_kept": True})
                     fresh.append(entries.by_id[run.id])
                 else:  # not the log the analysis was made from: do not keep it
-                    (out / log_relpath(run.id)).unlink(missing_ok=True)
+                    storage.remove_local(out, log_relpath(run.id))
             if fresh:
                 save()
             return fresh
 
+        if mirror is not None and report:
+            mirror.fetch_logs(manifest["runs"])  # the logs the workers wrote to the store, for the report
         # workers without the campaign's disk cannot read its logs: the report is made here
         post = post_process(manifest, out, report=report, ci=ci, executor=None if return_logs else executor,
                             regenerate=regenerate if keep_logs == "failed" else None, progress=report_progress,
@@ -393,6 +400,6 @@ def _run_locked(plan: CampaignPlan, out: Path, executor: cf.Executor, window: in
         report_key[0] = post.inputs_key if report else None
         manifest = save()
     except _OutDirFailed as exc:
-        raise out_dir_error(exc.error, out) from None
+        raise out_dir_error(exc.error, mirror.store.url if mirror is not None else out) from None
     simulated = sum(entries.by_id[rid]["status"] != "pending" for rid in entries.order) - skipped
     return CampaignOutcome(manifest=manifest, out_dir=out, simulated=simulated, skipped=skipped, post=post)

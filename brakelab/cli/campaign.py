@@ -27,7 +27,9 @@ campaign_app = typer.Typer(help="Check and list campaign files without running t
 @handle_errors
 def run_command(
     campaign: Path = typer.Argument(..., help="Campaign file (YAML), or a bundled campaign by name (brakelab campaign list), e.g. quick."),
-    out: Path = typer.Option(..., "--out", help="Output directory: manifest.json and runs/<run id>.mcap."),
+    out: str = typer.Option(..., "--out", help="Output directory: manifest.json and runs/<run id>.mcap; or a storage "
+                                               "URL through fsspec (s3://bucket/prefix, gs://..., file:///path; "
+                                               "the backend installed, e.g. s3fs), see docs/clusters.md."),
     jobs: int = typer.Option(None, "--jobs", help="Local worker processes (default: the number of cores; 1 = in this process)."),
     scheduler: str = typer.Option(None, "--scheduler", help="Dask scheduler address (tcp://host:8786) instead of local processes."),
     resume: bool = typer.Option(False, "--resume", help="Keep the runs already done in OUT; run the rest."),
@@ -51,12 +53,12 @@ def run_command(
     from brakelab.campaign.executors import make_backend
     from brakelab.campaign.expand import plan_campaign
     from brakelab.campaign.runner import run_campaign
-    from brakelab.io.manifest import check_out_dir
+    from brakelab.io.storage import check_out, display
 
     if jobs is not None and scheduler is not None:
         raise typer.BadParameter("give --jobs or --scheduler, not both")
     plan = plan_campaign(campaign, max_runs=max_runs)
-    check_out_dir(out, resume=resume, force=force)  # refused before anything is printed or started
+    check_out(out, resume=resume, force=force)  # refused before anything is printed or started (a bad URL too)
     bar = None if quiet else Progress(
         TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
         TextColumn("{task.fields[status]}"),
@@ -90,12 +92,12 @@ def run_command(
                                report_progress=report_show)
     counts = outcome.manifest["counts"]
     say(f"{plan.campaign.name}: {counts['done']} done, {counts['failed']} failed "
-        f"({outcome.simulated} simulated, {outcome.skipped} kept from before); manifest {out / 'manifest.json'}")
+        f"({outcome.simulated} simulated, {outcome.skipped} kept from before); manifest {display(out, 'manifest.json')}")
     for run in outcome.manifest["runs"]:
         if run["status"] == "failed":
             say(f"failed {run['id']} ({run['case']}): {run['error']}", err_console)
     if report:
-        say(f"report {out / 'report' / 'report.html'}: {outcome.post.failed_criteria} criteria failed or unavailable")
+        say(f"report {display(out, 'report/report.html')}: {outcome.post.failed_criteria} criteria failed or unavailable")
     if not outcome.ok:
         raise typer.Exit(EXIT_FAILED)
 

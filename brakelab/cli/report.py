@@ -7,6 +7,8 @@ Exit code 0 when every run ran and passed and nothing regressed, 1 otherwise, 2 
 
 from __future__ import annotations
 
+import contextlib
+import dataclasses
 from pathlib import Path
 
 import typer
@@ -30,7 +32,8 @@ def print_outcome(outcome, out: Console) -> None:
 
 @handle_errors
 def report_command(
-    out_dir: Path = typer.Argument(..., help="Campaign output directory (holds manifest.json and runs/)."),
+    out_dir: str = typer.Argument(..., help="Campaign output directory (holds manifest.json and runs/), or its "
+                                            "storage URL (s3://bucket/prefix, see docs/clusters.md)."),
     baseline: Path = typer.Option(None, "--baseline", help="Baseline: a campaign directory or a results.json."),
     tolerance: Path = typer.Option(None, "--tolerance", help="Tolerance file (YAML) for the baseline comparison."),
     formats: str = typer.Option(
@@ -48,9 +51,12 @@ def report_command(
     tolerances = read_tolerances(tolerance) if tolerance is not None else None
     fmts = parse_formats(formats)
     summary = github_summary_path(ci)
-    with make_backend(jobs) as backend:
+    from brakelab.io import storage
+
+    store = storage.remote_store(out_dir, option="DIR")
+    with make_backend(jobs) as backend, (storage.remote_report_dir(store) if store else contextlib.nullcontext()) as mirror:
         outcome = write_report(
-            out_dir,
+            mirror.local if mirror else storage.local_path(out_dir),
             baseline=baseline,
             tolerances=tolerances,
             formats=fmts,
@@ -58,6 +64,9 @@ def report_command(
             summary_path=summary,
             executor=backend.executor,
         )
+        if mirror is not None:  # the new report (and analysis results) back to the URL
+            mirror.push()
+            outcome = dataclasses.replace(outcome, out_dir=store.url)
     print_outcome(outcome, Console(color_system=None, highlight=False) if ci or is_ci() else console)
     if outcome.exit_code:
         raise typer.Exit(EXIT_FAILED)

@@ -53,5 +53,7 @@ def outcome_lines(outcome, max_lines: int = MAX_LINES) -> list[str]:
         ]
         if len(c.regressions) > max_lines:
             lines.append(f"  ... {len(c.regressions) - max_lines} more in the report")
-    lines += [f"wrote {outcome.out_dir / rel}" for rel in outcome.outputs]
+    from brakelab.io.storage import display
+
+    lines += [f"wrote {display(outcome.out_dir, rel)}" for rel in outcome.outputs]
     return lines
