@@ -89,6 +89,7 @@ class Store:
     protocol: str
     fs: Any = field(repr=False)
     root: str
+    option: str = "--out"  # the option or argument that named it, for messages
 
     @property
     def workers_can_reach(self) -> bool:
@@ -103,7 +104,7 @@ class Store:
 
     def _failed(self, what: str, rel: str, exc: BaseException) -> BrakelabInputError:
         return BrakelabInputError(f"cannot {what} the storage URL ({type(exc).__name__}: {exc})",
-                                  file=self.url_of(rel), field="--out", suggestion=CREDENTIALS_HINT)
+                                  file=self.url_of(rel), field=self.option, suggestion=CREDENTIALS_HINT)
 
     def read_bytes(self, rel: str) -> bytes | None:
         """The file's bytes, or None when there is none."""
@@ -196,7 +197,7 @@ def open_store(url: str, option: str = "--out") -> Store:
     if not root.strip("/"):
         raise _option_error("the storage URL names no directory", url, option,
                             "give a bucket and a prefix, e.g. s3://bucket/campaigns/ebs")
-    return Store(url.rstrip("/"), protocol, fs, root)
+    return Store(url.rstrip("/"), protocol, fs, root, option)
 
 
 def _package(protocol: str) -> str:
