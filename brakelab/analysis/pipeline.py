@@ -273,6 +273,15 @@ def _end_of_event(ev: BrakingEvent, est: SpeedEstimate, k_start: int, still: np.
     return k, float(t_stop), True, std
 
 
+def quasi_static_loads(log: LogData | None) -> bool:
+    """Whether the log's car moves load between its axles quasi-statically (eq. 2.13): a log made
+    by brakelab's simulator, whose metadata records the scenario it ran. Its body pitches (the IMU
+    sees it) but the pitch moves no load, so the pitching moment of :func:`~brakelab.analysis.
+    wheels.axle_loads` would put load where the simulator has none. Any other log is of a real
+    car (or another model of one), whose loads follow the body's pitch."""
+    return log is not None and log.source == "brakelab" and "scenario" in (log.metadata or {})
+
+
 def analyse_event(signals: dict[str, Signal], ev: BrakingEvent, vehicle: Vehicle, t_data_end: float,
                   settings: EventSettings, speed: SpeedSettings, log: LogData | None = None,
                   metadata_reason: str | None = None, current_offset: CurrentOffset | None = None) -> EventResult:
@@ -325,7 +334,7 @@ def analyse_event(signals: dict[str, Signal], ev: BrakingEvent, vehicle: Vehicle
     wh: WheelEstimate | None = None
     fr: FrictionEstimate | None = None
     if has_wheels:
-        wh = wheel_estimate(wgrid, west, vehicle, PRIOR)
+        wh = wheel_estimate(wgrid, west, vehicle, PRIOR, pitch_loads=not quasi_static_loads(log))
         if has_pressure:
             fr = estimate_friction(wh, west.v_mps, vehicle)
     ms = MetricSet()

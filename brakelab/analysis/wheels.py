@@ -15,7 +15,10 @@ acceleration, braking force Fx (seed eq. 2.10), normal load Fz (eq. 2.13) and fr
   the vehicle balance instead.
 * Regen torque: motor shaft torque x reduction ratio, through the gearbox efficiency, plus the
   driveline drag; the rotor inertia is reflected onto the rear wheels (I = I_w + I_rotor n^2).
-* Fz: static loads plus load transfer from the ground braking force m D - drag (eq. 2.13).
+* Fz: static loads plus load transfer from the ground braking force m D - drag (eq. 2.13), less
+  the body's pitching moment I_yy theta'' / L when a pitch-rate gyro is logged (the moment balance
+  of the whole car: a body that pitches on its suspension takes load off the front while it
+  accelerates nose-down and puts it back as it rebounds, whatever its anti-dive geometry).
 """
 
 from __future__ import annotations
@@ -138,16 +141,39 @@ def _loads(a, v, mass, wheelbase, lf, h, rho, cx, cz, area, front_share):
     return np.column_stack([fz_f, fz_r]), ground
 
 
-def axle_loads(est: SpeedEstimate, vehicle: Vehicle) -> tuple[np.ndarray, np.ndarray]:
+def axle_loads(est: SpeedEstimate, vehicle: Vehicle,
+               pitch_acc_radps2: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """((n, 2) axle normal loads front, rear [N], (n,) ground braking force m D - drag [N]).
 
-    Eq. 2.13 with the estimated deceleration (level road: a grade hides in the IMU offset)."""
+    Eq. 2.13 with the estimated deceleration (level road: a grade hides in the IMU offset). With
+    the body's pitch acceleration (nose down positive), the moment balance of the whole car about
+    its centre of gravity also holds the body's pitching moment: the front axle carries
+    I_yy theta'' / L less (the rear as much more), so the loads follow a body that pitches on its
+    suspension (lag and overshoot) instead of the deceleration itself."""
     c, ae = vehicle.chassis, vehicle.aero
     cx = ae.drag_coefficient_aero_kit if ae.aero_kit else ae.drag_coefficient
     cz = ae.downforce_coefficient_aero_kit if ae.aero_kit else 0.0
-    return _loads(np.ascontiguousarray(est.a_mps2), np.ascontiguousarray(est.v_mps), c.mass_kg, c.wheelbase_m,
-                  c.cg_to_front_axle_m, c.cg_height_m, ae.air_density_kgpm3, cx, cz, ae.frontal_area_m2,
-                  ae.downforce_front_share)
+    loads, ground = _loads(np.ascontiguousarray(est.a_mps2), np.ascontiguousarray(est.v_mps), c.mass_kg, c.wheelbase_m,
+                           c.cg_to_front_axle_m, c.cg_height_m, ae.air_density_kgpm3, cx, cz, ae.frontal_area_m2,
+                           ae.downforce_front_share)
+    if pitch_acc_radps2 is not None:
+        shift = c.pitch_inertia_kgm2 * np.nan_to_num(pitch_acc_radps2) / c.wheelbase_m
+        total = loads.sum(axis=1)
+        front = np.clip(loads[:, 0] - shift, 0.0, total)
+        loads = np.column_stack([front, total - front])
+    return loads, ground
+
+
+def pitch_acceleration(grid: Grid) -> np.ndarray | None:
+    """The body's pitch acceleration from the pitch-rate gyro (Savitzky-Golay derivative, 5
+    points, quadratic, as the wheel speeds'), nose down positive [rad/s^2]; None without a gyro
+    (or with one mostly missing). A dropout is bridged linearly."""
+    q = grid.get("pitch_rate_radps")
+    if q is None or len(q) < 5 or np.isfinite(q).mean() <= 0.9:
+        return None
+    ok = np.isfinite(q)
+    qq = q if ok.all() else np.interp(np.arange(len(q)), np.flatnonzero(ok), q[ok])
+    return savgol_filter(qq, 5, 2, deriv=1, delta=grid.dt_s)
 
 
 def _wheel_speeds(grid: Grid, dt: float) -> tuple[np.ndarray, np.ndarray]:
@@ -187,8 +213,11 @@ def _mark_locked(omega: np.ndarray, radii: np.ndarray, v: np.ndarray, dt: float)
     return out
 
 
-def wheel_estimate(grid: Grid, est: SpeedEstimate, vehicle: Vehicle, curve: Curve) -> WheelEstimate:
-    """Slip, torques, forces, loads and friction used of each wheel over the event grid."""
+def wheel_estimate(grid: Grid, est: SpeedEstimate, vehicle: Vehicle, curve: Curve,
+                   pitch_loads: bool = True) -> WheelEstimate:
+    """Slip, torques, forces, loads and friction used of each wheel over the event grid.
+    ``pitch_loads``: the loads take the body's pitching moment from the gyro (:func:`axle_loads`);
+    False for a car whose loads are quasi-static (brakelab's own simulator, eq. 2.13)."""
     dt = grid.dt_s
     n = len(grid)
     w, b, m = vehicle.wheels, vehicle.brakes, vehicle.motor
@@ -220,7 +249,7 @@ def wheel_estimate(grid: Grid, est: SpeedEstimate, vehicle: Vehicle, curve: Curv
         t_dl = m.driveline_drag_torque_nm * _regularised_sign(wj, 1.0) + m.driveline_viscous_nms * wj
         t_other[:, j] = -t_mw + t_dl
 
-    fz_axle, ground = axle_loads(est, vehicle)
+    fz_axle, ground = axle_loads(est, vehicle, pitch_acceleration(grid) if pitch_loads else None)
     fz = np.column_stack([fz_axle[:, 0] / 2, fz_axle[:, 0] / 2, fz_axle[:, 1] / 2, fz_axle[:, 1] / 2])
     fx_torque = (t_brake + t_other + inertia * alpha) / radii  # eq. 2.10
     from_torque = np.isfinite(fx_torque) & (np.abs(omega) > HELD_OMEGA_RADPS)
