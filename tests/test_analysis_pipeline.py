@@ -79,7 +79,15 @@ def test_a_mapped_log_needs_a_vehicle_and_then_gives_the_same_answers(regen_log)
         analyse_log(foreign)
     a = analyse_log(regen_log).events[0].metrics
     b = analyse_log(foreign, FENICE).events[0].metrics
-    assert a == b
+    # a log that brakelab's simulator did not make (no scenario in its metadata) is a real car's:
+    # its normal loads take the body's pitching moment from the gyro, where the simulator's are
+    # quasi-static (eq. 2.13). Only the metrics of the loads differ, and little on a gentle stop.
+    loads = {k for k in a if k.startswith(("mu_", "adhesion_utilisation_", "braking_efficiency", "ideal_brake_balance"))}
+    assert {k: v for k, v in a.items() if k not in loads} == {k: v for k, v in b.items() if k not in loads}
+    differ = {k for k in loads if a[k] != b[k]}
+    assert differ and differ <= loads
+    for k in differ:
+        assert b[k] == pytest.approx(a[k], rel=0.01), k
 
 
 def test_criteria_are_judged_on_each_event(regen_log):

@@ -89,6 +89,32 @@ def test_loads_follow_eq_2_13_with_the_estimated_deceleration():
     assert ground[0] == pytest.approx(c.mass_kg * 12.0 - drag)
 
 
+def test_loads_take_the_pitching_moment_of_the_body_from_the_gyro():
+    """The whole car's moment balance: a body pitching nose-down at theta'' takes I_yy theta''/L
+    off the front axle (and puts it on the rear); a steady pitch rate moves no load; without a
+    gyro, or with pitch_loads=False, the loads are eq. 2.13's."""
+    t = np.arange(0.0, 0.3, DT)
+    n = t.size
+    v, a = np.full(n, 15.0), np.full(n, -12.0)
+    est = _estimate(t, v, a)
+    omega = np.full((n, 4), 15.0 / 0.203)
+    thdd = 6.0  # rad/s^2 nose down, over the first half; a steady rate after
+    q = np.where(t < 0.15, thdd * t, thdd * 0.15)
+    grid = _grid(t, omega, np.full(n, 30e5), np.full(n, 10e5))
+    grid.channels["pitch_rate_radps"] = q
+    qs, _ = axle_loads(est, VEH)
+    shift = VEH.chassis.pitch_inertia_kgm2 * thdd / VEH.chassis.wheelbase_m  # 352 N
+    dyn = wheel_estimate(grid, est, VEH, DRY).axle_load_n
+    k_acc, k_steady = n // 4, 3 * n // 4
+    assert dyn[k_acc, 0] == pytest.approx(qs[k_acc, 0] - shift, rel=1e-6)
+    assert dyn[k_acc, 1] == pytest.approx(qs[k_acc, 1] + shift, rel=1e-6)
+    assert dyn[k_steady] == pytest.approx(qs[k_steady], rel=1e-9)
+    assert np.allclose(dyn.sum(axis=1), qs.sum(axis=1))
+    assert np.allclose(wheel_estimate(grid, est, VEH, DRY, pitch_loads=False).axle_load_n, qs)
+    del grid.channels["pitch_rate_radps"]
+    assert np.allclose(wheel_estimate(grid, est, VEH, DRY).axle_load_n, qs)
+
+
 def test_transient_slip_settles_on_eq_2_12_and_lags_a_step():
     t = np.arange(0.0, 1.0, DT)
     v = np.full(t.size, 20.0)

@@ -11,9 +11,8 @@ than 2 %; a criterion's verdict as the truth's unless the truth lies within 2 st
 
 What cannot be met, asserted as strict expected failures (so that a fix shows): timing the
 analysis cannot know (a latency or clock offset the vehicle file does not declare; an EBS state
-sampled at 10 Hz, whose trigger is known to +-50 ms only), and the peak friction on the bench's
-car, whose body pitch moves load between the axles in a way the quasi-static load transfer of
-eq. 2.13 does not follow (the fit reads 5-12 % low, within 4 sigma).
+sampled at 10 Hz, whose trigger is known to +-50 ms only). The observed peak friction, once
+5-12 % low (quasi-static loads on a pitching body), is now a test that passes.
 """
 
 from __future__ import annotations
@@ -27,7 +26,7 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from independent import make_case, matrix  # noqa: E402
-from independent.score import (MU_BOUND_OVER, MU_REL_TARGET, MU_Z_MAX, REL_TARGETS, score_case)  # noqa: E402
+from independent.score import (MU_BOUND_OVER, MU_REL_TARGET, MU_Z_MAX, MU_Z_P99, REL_TARGETS, score_case)  # noqa: E402
 
 from brakelab.criteria import KNOWN_METRICS  # noqa: E402
 
@@ -118,11 +117,15 @@ def test_peak_friction_is_never_confidently_wrong(scored):
     assert zs and all(math.isfinite(z) for z in zs)
 
 
-@pytest.mark.xfail(strict=True, reason="the loads are quasi-static (eq. 2.13); the bench's pitching body moves load "
-                                       "between the axles differently, and the observed peak reads 5-12 % low")
 def test_observed_peak_friction_within_5_percent(scored):
-    errs = [abs(r["mu"]["rel_err"]) for _, r in scored if r["mu"]["observable"]]
-    assert max(errs) <= MU_REL_TARGET
+    """The loads follow the body's pitch (the gyro's pitching moment) and the peak comes from the
+    samples around it (the bench's magic-formula tyre falls to its slide unlike brakelab's curve
+    law): every observable peak within 5 %, |err|/std <= 3 for 99 % (was 5-12 % low, 3.9 sigma)."""
+    obs = [r for _, r in scored if r["mu"]["observable"]]
+    assert len(obs) >= 10
+    assert max(abs(r["mu"]["rel_err"]) for r in obs) <= MU_REL_TARGET
+    zs = sorted(r["mu"]["z"] for r in obs)
+    assert zs[min(len(zs) - 1, math.ceil(0.99 * len(zs)) - 1)] <= MU_Z_P99
 
 
 def test_verdicts_follow_the_truth_unless_it_is_within_the_uncertainty(scored):

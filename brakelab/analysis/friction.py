@@ -18,6 +18,9 @@ and with the curve's slope times the slip's own uncertainty (errors in variables
 a slip error of 0.005 is a large friction error). Samples next to a held wheel (brake in static
 friction, torque unknown) are left out; a locked wheel's force comes from the vehicle balance.
 
+The curve is fitted to all the samples, then again to those up to ``LOCAL_FIT_SPAN`` x its peak
+slip (the peak is a local property: a tyre of another curve law falls to its slide in its own way).
+
 The peak is *observable* only when the tyre was driven up to it: some wheel reached at least
 ``OBSERVE_SLIP_FRACTION`` of the estimated peak slip while using at least
 ``OBSERVE_MU_FRACTION`` of the estimated peak, and the relative standard deviation is below
@@ -65,6 +68,8 @@ OBSERVE_BELOW = 0.5
 OBSERVE_ABOVE = 3.0
 OBSERVE_ABOVE_MIN = 0.1
 OBSERVE_SIDE_SAMPLES = 3
+LOCAL_FIT_SPAN = 5.0  # the final fit uses the samples up to this many times the peak slip ...
+LOCAL_FIT_MIN_ABOVE = 5  # ... when at least this many of them lie past the peak
 
 
 @dataclass
@@ -176,9 +181,22 @@ def estimate_friction(wheels: WheelEstimate, v_mps: np.ndarray, vehicle: Vehicle
     if len(k_idx) > MAX_SAMPLES:  # evenly thinned: neighbouring samples share the derivative's window
         keep = np.linspace(0, len(k_idx) - 1, MAX_SAMPLES).round().astype(int)
         slip, mu, var, rolling = slip[keep], mu[keep], var[keep], rolling[keep]
+    reached = float(np.max(slip))
     x = np.array([[PRIOR.c1], [PRIOR.c2], [PRIOR.c3]])
     for _ in range(ITERATIONS):
         x, P = _fit(slip, mu, var, x)
+    # the peak from the samples around it: the curve law's shape far past the peak (the fall to
+    # a slide at slip 1) is the tyre's own, and a curve of another law fitted to both pulls the
+    # peak towards the slide, whose samples are many (a magic-formula tyre falling 25 % within
+    # 5 x its peak slip read 7 % low); the final iterations use the slips up to LOCAL_FIT_SPAN x
+    # the first fit's peak slip
+    s_pk0 = burckhardt_peak(*x[:, 0])[0]
+    if s_pk0 >= MIN_PEAK_SLIP:
+        local = slip <= max(LOCAL_FIT_SPAN * s_pk0, s_pk0 + OBSERVE_ABOVE_MIN)
+        if np.count_nonzero(local & (slip > s_pk0)) >= LOCAL_FIT_MIN_ABOVE:
+            slip, mu, var, rolling = slip[local], mu[local], var[local], rolling[local]
+            for _ in range(ITERATIONS):
+                x, P = _fit(slip, mu, var, x)
     # the filter's covariance knows only white noise: scale it by the fit's reduced chi-square
     # and by the correlation of neighbouring samples (they share the derivative's window)
     resid = mu - _curve(x, slip)
@@ -188,7 +206,6 @@ def estimate_friction(wheels: WheelEstimate, v_mps: np.ndarray, vehicle: Vehicle
     P = P * max(chi2, 1.0) * CORRELATED_SAMPLES
     s_pk, mu_pk, mu_std = _peak_with_std(x, P)
     curve = Curve(*x[:, 0].tolist())
-    reached = float(np.max(slip))
     if not (mu_pk > 0.0 and s_pk >= MIN_PEAK_SLIP):
         return FrictionEstimate(bound, bound_std, False, f"no peak in the fitted curve (peak slip {s_pk:.3f})",
                                 None, curve, used_max, len(k_idx), used_std)
