@@ -95,8 +95,10 @@ def test_a_slow_trigger_is_honest_about_itself(scored):
             assert abs(err_abs) <= 3.0 * m[f"{name}_std"], (r["case"], name, err_abs, m[f"{name}_std"])
 
 
-@pytest.mark.xfail(strict=True, reason="a latency or clock offset the vehicle file does not declare looks exactly "
-                                       "like a later brake: the analysis cannot know it")
+@pytest.mark.xfail(strict=True, reason="a latency the mapping or vehicle file does not declare, common to the IMU, "
+                                       "wheels and pressures, looks exactly like a later brake: 20 ms give a 40 km/h "
+                                       "stopping distance +3.22 % (bag +3.15 %), time to stop +1.76 %, reaction +22.4 ms "
+                                       "(measured; target 1.5 %)")
 def test_undeclared_latency_would_need_declaring(scored):
     rows = [r for f, r in scored if f.name in UNKNOWN_TIMING]
     assert max(abs(r["errors"]["stopping_distance_m"]) for r in rows) <= REL_TARGETS["stopping_distance_m"]
