@@ -173,3 +173,45 @@ def test_the_trigger_instant_carries_its_sample_timing_uncertainty():
     sig["ebs_triggered"] = Signal(np.insert(te, k, 2.03), np.insert((te >= 2.03).astype(float), k, 1.0))
     ev, = find_events(sig, VEH)
     assert ev.t_start_s == pytest.approx(2.03) and ev.t_start_std_s == 0.0
+
+
+def _ebs_stop(trigger: float, *, driven: bool, imu_hz: float = 500.0, ebs_hz: float = 10.0, seed: int = 3):
+    """Cruise at 20 m/s, EBS triggered at ``trigger`` (state sampled periodically at ``ebs_hz``),
+    brakes 0.1 s later. ``driven``: the drive torque held the cruise and ends at the trigger (the
+    car slows by its resistance, 0.3 m/s^2 reached with a 24 ms lag); else it coasted before."""
+    rng = np.random.default_rng(seed)
+    t, v = _cruise_then_brake(t_brake=trigger + 0.1)
+    sig = _wheels(t, v)
+    ti = np.arange(0.0, 6.0, 1.0 / imu_hz)
+    coast = 0.3 * (1.0 - np.exp(-np.maximum(ti - trigger, 0.0) / 0.024)) if driven else np.full(ti.size, 0.3)
+    brake = np.where(ti >= trigger + 0.1, 8.0, 0.0)
+    sig["accel_x_mps2"] = Signal(ti, -coast - brake + rng.normal(0.0, 0.05, ti.size))
+    te = np.arange(0.0, 6.0, 1.0 / ebs_hz) + 0.0371
+    sig["ebs_triggered"] = Signal(te, (te >= trigger).astype(float))
+    sig["brake_pressure_front_pa"] = Signal(t, np.where(t >= trigger + 0.1, 50e5, 0.0))
+    return sig
+
+
+@pytest.mark.parametrize("trigger", [1.9402, 1.9911, 2.0312, 2.0365])  # early, middle, late in the EBS period
+def test_a_slow_ebs_state_is_dated_by_the_end_of_the_drive_torque(trigger):
+    """A 10 Hz EBS state bounds the trigger to 100 ms; a car driven at the trigger starts to slow
+    down there (the shutdown circuit ends the drive torque), before its brakes: the IMU dates it."""
+    ev, = find_events(_ebs_stop(trigger, driven=True), VEH)
+    assert ev.t_start_s == pytest.approx(trigger, abs=0.004)
+    assert 0.002 < ev.t_start_std_s < 0.01
+    assert any("drive torque" in n for n in ev.notes)
+
+
+def test_a_coasting_car_keeps_the_midpoint_and_its_period_std():
+    trigger = 1.9911
+    ev, = find_events(_ebs_stop(trigger, driven=False), VEH)
+    assert ev.t_start_s == pytest.approx(0.5 * (1.9371 + 2.0371))
+    assert ev.t_start_std_s == pytest.approx(0.1 / np.sqrt(12.0), rel=1e-6)
+    assert not any("drive torque" in n for n in ev.notes)
+
+
+def test_a_fast_ebs_state_keeps_the_midpoint():
+    """At 50 Hz the midpoint's +-10 ms is as good as the drive's response is known: not used."""
+    ev, = find_events(_ebs_stop(1.9911, driven=True, ebs_hz=50.0), VEH)
+    assert not any("drive torque" in n for n in ev.notes)
+    assert ev.t_start_std_s == pytest.approx(0.02 / np.sqrt(12.0), rel=1e-3)
