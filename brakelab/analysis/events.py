@@ -17,14 +17,6 @@ midpoint between the last sample at rest and the first triggered one. brakelab's
 the EBS state on change as well, so the two share the trigger instant and the start is exact;
 a log that samples the state only periodically (at 100 Hz) gives the trigger to +/- 5 ms, which
 is +/- 0.9 % of the stopping distance of a 40 km/h EBS test.
-
-A slower EBS state (10 Hz: +/- 50 ms, 5 % of that stop) has a second witness of its trigger: the
-trigger opens the shutdown circuit, which ends the drive torque, so a car driven at the trigger
-starts to slow down at once (rolling resistance and drag, 0.2-0.5 m/s^2 in 30-60 ms on the
-bench's car) and well before its brakes act (the EBS delay). Between the last sample at rest and
-the first triggered one, before the brake pressure rises, the IMU's departure from the cruise's
-level (:func:`drive_cut`) dates the trigger to a few milliseconds; a car coasting at the trigger
-shows no such departure and keeps the midpoint.
 """
 
 from __future__ import annotations
@@ -229,80 +221,6 @@ _KIND_CHANNELS = {"ebs": ("ebs_triggered",), "demand": ("demand_decel_mps2",), "
                   "regen": ("motor_torque_rl_nm", "motor_torque_rr_nm"), "decel": ("accel_x_mps2",)}
 
 
-DRIVE_CUT_MIN_PERIOD_S = 0.04  # EBS state periods from this long (25 Hz and slower): look for the drive cut
-DRIVE_CUT_CRUISE_S = 0.3  # cruise before the last sample at rest, for the IMU's level and noise
-DRIVE_CUT_SMOOTHING_S = 0.02  # the IMU's moving mean, over this long ...
-DRIVE_CUT_MIN_SAMPLES = 3  # ... and at least this many samples
-DRIVE_CUT_SIGMAS = 4.0  # a departure: the moving mean this many of its noise std below the cruise ...
-DRIVE_CUT_MIN_MPS2 = 0.08  # ... and at least this far
-DRIVE_CUT_HOLD_S = 0.015  # ... staying below for this long
-DRIVE_CUT_STD_FLOOR_S = 0.004  # the drive's own response (inverter, motor) is not known better
-
-
-def drive_cut(signals: dict[str, Signal], t_rest: float, t_on: float,
-              t_brake: float | None) -> tuple[float, float] | None:
-    """(time, std) of the drive torque's end between ``t_rest`` (the EBS state's last sample at
-    rest) and ``t_on`` (its first triggered sample), from the longitudinal IMU, before ``t_brake``
-    (the brake pressure's onset). The departure: the IMU's moving mean ``DRIVE_CUT_SIGMAS`` of its
-    noise (at least ``DRIVE_CUT_MIN_MPS2``) below the cruise's level, held ``DRIVE_CUT_HOLD_S``;
-    its start: a hinge, the cruise's level until t and a straight fall after it, fitted by least
-    squares to the samples up to the departure's detection (t on a grid of a quarter of the IMU's
-    period within the EBS interval). None without an IMU, a steady cruise before, or a departure
-    starting inside the interval (a car coasting at the trigger)."""
-    sig = signals.get("accel_x_mps2")
-    if sig is None or len(sig) < 20:
-        return None
-    t = np.asarray(sig.t_s, dtype=float)
-    y = np.asarray(sig.values, dtype=float)
-    ok = np.isfinite(y)
-    t, y = t[ok], y[ok]
-    if len(t) < 20:
-        return None
-    period = float(np.median(np.diff(t)))
-    if not period > 0:
-        return None
-    n = max(int(round(DRIVE_CUT_SMOOTHING_S / period)), DRIVE_CUT_MIN_SAMPLES)
-    cruise = (t >= t_rest - DRIVE_CUT_CRUISE_S) & (t <= t_rest)
-    if cruise.sum() < max(3 * n, 10):
-        return None
-    level = float(np.mean(y[cruise]))
-    noise = float(np.std(np.diff(y[cruise])) / np.sqrt(2.0))
-    sm = _moving_mean(y, n)  # the mean of the n samples up to each (trailing)
-    drop = max(DRIVE_CUT_SIGMAS * noise / np.sqrt(n), DRIVE_CUT_MIN_MPS2)
-    hold = max(int(round(DRIVE_CUT_HOLD_S / period)), 1)
-    t_last = t_brake if t_brake is not None else t_on + DRIVE_CUT_CRUISE_S
-    below = level - sm > drop
-    k_det = None
-    for k in np.flatnonzero(below & (t > t_rest) & (t <= t_last)):
-        if k + hold <= len(sm) and below[k:k + hold].all():
-            k_det = int(k)
-            break
-    if k_det is None:
-        return None
-    win = (t >= t_rest - 0.5 * DRIVE_CUT_CRUISE_S) & (t <= t[k_det])
-    tw, dy = t[win], level - y[win]
-    # t on a grid from a little before the interval to the detection: a fall that starts
-    # before the last sample at rest is not the drive's end
-    taus = np.arange(t_rest - 2 * period, float(t[k_det]) + 1e-12, 0.25 * period)
-    if taus.size == 0:
-        return None
-    r = np.maximum(tw[None, :] - taus[:, None], 0.0)  # (taus, samples)
-    rr = np.sum(r * r, axis=1)
-    slope = np.where(rr > 0, np.sum(r * dy[None, :], axis=1) / np.maximum(rr, 1e-300), 0.0)
-    sse = np.sum((dy[None, :] - slope[:, None] * r) ** 2, axis=1)
-    sse = np.where(slope > 0, sse, np.inf)
-    if not np.isfinite(sse).any():
-        return None
-    i = int(np.argmin(sse))
-    t_cut, s_fall = float(taus[i]), float(slope[i])
-    if t_cut < t_rest or t_cut > t_on + 2 * period:
-        return None  # a fall that started before the state's last sample at rest, or after its change
-    t_cut = min(t_cut, t_on)  # the first triggered sample bounds the trigger
-    after = int(np.count_nonzero(tw > t_cut))
-    std = float(np.hypot(DRIVE_CUT_STD_FLOOR_S, noise / (s_fall * np.sqrt(max(after, 1))) * np.sqrt(3.0)))
-    return t_cut, max(std, period / np.sqrt(12.0))
-
-
 def onset_std(signals: dict[str, Signal], kind: str, t_on: float) -> float:
     """Standard uncertainty of an actuation's onset ``t_on`` from its channel's sample timing [s].
 
@@ -354,22 +272,9 @@ def find_events(signals: dict[str, Signal], vehicle: Vehicle,
         if control:
             t_off = max(m[1] for m in control)
         t_calib = max(t_on - settings.calibration_window_s, t_data0, prev_release + settings.post_window_s)
-        t_std = onset_std(signals, first[2], t_on)
-        notes = []
-        if first[2] == "ebs" and t_std * np.sqrt(12.0) >= DRIVE_CUT_MIN_PERIOD_S:
-            te = np.asarray(signals["ebs_triggered"].t_s, dtype=float)
-            j = int(np.clip(np.searchsorted(te, t_on), 1, len(te) - 1))
-            t_rest, t_first = float(te[j - 1]), float(te[j])  # the samples the midpoint lies between
-            brakes = [m[0] for m in members if m[2] == "pressure"]
-            cut = drive_cut(signals, t_rest, t_first, min(brakes) if brakes else None)
-            if cut is not None:
-                notes.append(f"EBS trigger dated by the end of the drive torque at {cut[0]:.3f} s (+- {cut[1] * 1e3:.0f} ms), "
-                             f"between the EBS state's samples at {t_rest:.3f} and {t_first:.3f} s")
-                t_on, t_std = cut
-                t_calib = max(t_on - settings.calibration_window_s, t_data0, prev_release + settings.post_window_s)
         ev = BrakingEvent(index=len(events), t_start_s=t_on, t_release_s=min(t_off, t_data1), trigger=first[2],
                           t_control_s=t_on if control else None, t_calib_start_s=t_calib,
-                          t_start_std_s=t_std, notes=notes)
+                          t_start_std_s=onset_std(signals, first[2], t_on))
         events.append(ev)
         _gate(signals, vehicle, ev, settings, prev_release, t_data0, t_off in ends or ev.t_release_s >= t_data1)
         prev_release = ev.t_release_s
