@@ -2,10 +2,10 @@
 
 Anything with the ``concurrent.futures.Executor`` interface will do (``submit`` returning a
 ``concurrent.futures.Future``); a Dask client is used through ``Client.get_executor``. The
-work of one run, :func:`execute_run`, simulates, writes the log and analyses it in the worker,
-from the file it has just written, and returns compact results with the outcome. Workers
-without the campaign's disk (a cluster) write into a temporary directory of their own and
-send the log's bytes back with the outcome (``RunTask.return_log``).
+work of one run, :func:`execute_run`, simulates, encodes the log and analyses it in the worker,
+from the bytes in memory, and returns compact results with the outcome; only a kept log is
+written. Workers without the campaign's disk (a cluster) write nothing and send the bytes of
+a kept log back with the outcome (``RunTask.return_log``).
 """
 
 from __future__ import annotations
@@ -14,19 +14,21 @@ import concurrent.futures as cf
 import contextlib
 import multiprocessing
 import os
-import shutil
+import hashlib
 import signal
 import sys
-import tempfile
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
-from brakelab.api import write_run_log
+import numpy as np
+
 from brakelab.errors import BrakelabInputError
-from brakelab.io.manifest import file_sha256, is_out_dir_error, log_relpath
+from brakelab.io.manifest import is_out_dir_error, log_relpath
+from brakelab.io.mcap_log import log_bytes, write_log_bytes
 from brakelab.simulation.engine import simulate
+from brakelab.simulation.recording import log_contents
 from brakelab.simulation.scenario import Scenario
 from brakelab.vehicle.model import Vehicle
 
@@ -39,8 +41,8 @@ class RunTask:
     ``entry``: the run's manifest entry (id, case, parameters, seed, criteria), to analyse the
     log right after writing it (None: no analysis); ``keep_log``: ``all``, ``failed`` (only a
     run that fails or is unavailable on a criterion, or could not be analysed) or ``none``;
-    ``return_log``: write into a temporary directory of the worker and return the bytes of a
-    kept log (a worker that does not share the campaign's disk).
+    ``return_log``: write nothing and return the bytes of a kept log (a worker that does not
+    share the campaign's disk).
     """
 
     id: str
@@ -84,37 +86,48 @@ def _keep(policy: str, passed: bool | None) -> bool:
     return passed is not True  # failed, unavailable, in error, or not analysed
 
 
+def _truth_finite(samples) -> bool:
+    """Every ground-truth sample finite: the reader would drop (and warn about) none of them."""
+    return all(np.isfinite(values).all() for topic, data in samples.items() if topic.startswith("/truth/")
+               for values in data.values())
+
+
 def execute_run(task: RunTask) -> RunOutcome:
-    """Simulate one run, write its log (temporary name, then renamed), analyse it from the
-    file just written, keep it or not. Errors are returned, never raised."""
-    scratch = tempfile.mkdtemp(prefix="brakelab-run-") if task.return_log else None
-    out_dir = Path(scratch) if scratch else Path(task.out_dir)
-    path = out_dir / log_relpath(task.id)
+    """Simulate one run, encode its log, analyse it from the bytes in memory, then write the
+    log (temporary name, then renamed) when it is kept, or send its bytes back
+    (``return_log``). Errors are returned, never raised.
+
+    The bytes are decoded once, by the reader every log goes through
+    (:func:`brakelab.io.log_reader.read_log_bytes`, the same LogData as reading the file), without
+    the ground-truth topics, which the analysis never reads (unless a truth sample is not
+    finite: its reader warning is then part of the results, as for a log read from disk).
+    """
+    out_dir = Path(task.out_dir)
+    rel = log_relpath(task.id)
     try:
-        if scratch:
-            path.parent.mkdir(parents=True)
         result = simulate(task.vehicle, task.scenario, seed=task.seed)
-        write_run_log(result, path, seed=task.seed)
-        sha = file_sha256(path)
+        samples, metadata = log_contents(result, task.seed)
+        data = log_bytes(samples, metadata)
+        del result
+        sha = hashlib.sha256(data).hexdigest()
         analysis = passed = None
         if task.entry is not None:
+            from brakelab.io.log_reader import read_log_bytes
+            from brakelab.io.manifest_check import run_log_path
             from brakelab.report.runs import analyse_run, cache_record  # the report's own analysis of a run
 
-            entry = {**task.entry, "status": "done", "error": None, "log": log_relpath(task.id), "log_sha256": sha}
-            run = analyse_run(out_dir, entry).result
+            entry = {**task.entry, "status": "done", "error": None, "log": rel, "log_sha256": sha}
+            log = read_log_bytes(data, run_log_path(out_dir, rel), truth=not _truth_finite(samples))
+            run = analyse_run(out_dir, entry, log).result
             analysis, passed = cache_record(entry, run), run.passed
         kept = _keep(task.keep_log, passed)
-        data = path.read_bytes() if scratch and kept else None
-        if not kept or scratch:
-            path.unlink()
+        if kept and not task.return_log:
+            write_log_bytes(out_dir / rel, data)
         return RunOutcome(task.id, "done", log_sha256=sha, analysis=analysis, passed=passed, log_kept=kept,
-                          log_bytes=data)
+                          log_bytes=data if kept and task.return_log else None)
     except Exception as exc:  # a failed run is recorded, the campaign goes on
         return RunOutcome(task.id, "failed", error=f"{type(exc).__name__}: {exc}", fatal=is_out_dir_error(exc),
                           os_errno=getattr(exc, "errno", None))
-    finally:
-        if scratch:
-            shutil.rmtree(scratch, ignore_errors=True)
 
 
 class InProcessExecutor(cf.Executor):

@@ -323,10 +323,10 @@ def _mapping_targets(mapping: Mapping) -> list[_Target]:
 class _Collector:
     """What the files of one log add up to: buffers, topic statistics, issues, warnings."""
 
-    def __init__(self, mapping: Mapping | None) -> None:
+    def __init__(self, mapping: Mapping | None, truth: bool = True) -> None:
         self.builtin = mapping is None
         self.mapping = builtin_mapping() if mapping is None else mapping
-        self.targets = _mapping_targets(self.mapping) + _truth_targets()
+        self.targets = _mapping_targets(self.mapping) + (_truth_targets() if truth else [])
         self.by_topic: dict[str, list[_Target]] = {}
         for target in self.targets:
             self.by_topic.setdefault(target.topic, []).append(target)
@@ -609,8 +609,9 @@ def _channel_damage(stats: _TopicStats, origin: int) -> list[Damage]:
 class _FileReader:
     """One MCAP file, record by record (file order), into a :class:`_Collector`."""
 
-    def __init__(self, path: Path, collector: _Collector, label: str) -> None:
+    def __init__(self, path: Path, collector: _Collector, label: str, data: bytes | None = None) -> None:
         self.path = path
+        self.data = data  # the file's bytes, already in memory (None: read the file)
         self.col = collector
         self.label = label
         self.factory = DecoderFactory()  # caches decoders by schema id: one per file
@@ -789,8 +790,8 @@ class _FileReader:
     # -- the file -----------------------------------------------------------------------------
 
     def read(self, progress: Progress | None, done: int, total: int) -> None:
-        size = self.path.stat().st_size
-        with open(self.path, "rb", buffering=_PROGRESS_BYTES) as f:
+        size = self.path.stat().st_size if self.data is None else len(self.data)
+        with open(self.path, "rb", buffering=_PROGRESS_BYTES) if self.data is None else io.BytesIO(self.data) as f:
             magic = f.read(len(MCAP0_MAGIC))
             _check_magic(self.path, magic, size)
             crc = zlib.crc32(magic)
@@ -1083,6 +1084,18 @@ def read_log(path: str | Path, mapping: Mapping | None = None, progress: Progres
         _FileReader(file, collector, label).read(progress, done, total)
         done += file.stat().st_size
     return collector.result(str(path), _sha256(files))
+
+
+def read_log_bytes(data: bytes, path: str | Path, *, truth: bool = True) -> LogData:
+    """Read one MCAP log held in memory (``data``, the bytes of the file ``path`` names; the
+    path is only its label) as :func:`read_log` reads the file: the same LogData.
+
+    ``truth=False``: the ``/truth/...`` topics are counted, not decoded (``LogData.truth`` is
+    empty; the analysis never reads it): for the campaign worker, which has just written the log.
+    """
+    collector = _Collector(None, truth=truth)
+    _FileReader(Path(path), collector, str(path), data).read(None, 0, len(data))
+    return collector.result(str(path), hashlib.sha256(data).hexdigest())
 
 
 def signal_rate_hz(signal: Signal) -> float | None:

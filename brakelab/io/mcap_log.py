@@ -594,7 +594,13 @@ def write_log(path: str | Path, samples: Samples, metadata: Mapping[str, str]) -
             "the log's directory does not exist", file=str(path), expected="an existing directory",
             found=str(path.parent),
         )
-    data = log_bytes(samples, metadata)
+    return write_log_bytes(path, log_bytes(samples, metadata))
+
+
+def write_log_bytes(path: str | Path, data: bytes) -> Path:
+    """Write the bytes of a log (:func:`log_bytes`) at ``path`` as :func:`write_log` does
+    (temporary file beside it, renamed over it once complete). Returns the path."""
+    path = Path(path)
     tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
     try:
         with open(tmp, "wb") as stream:

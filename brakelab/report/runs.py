@@ -179,13 +179,15 @@ def load_run(out_dir: Path, entry: dict[str, Any], *, cache: bool = True) -> Run
     return RunData.lazy(r, out_dir, entry) if data.log is not None else RunData(r)
 
 
-def analyse_run(out_dir: Path, entry: dict[str, Any]) -> RunData:
+def analyse_run(out_dir: Path, entry: dict[str, Any], log: LogData | None = None) -> RunData:
     """One manifest entry, its log read and analysed (no cache).
 
     Messages name the log by its path relative to ``out_dir`` (as the manifest does), so the
     results do not depend on where the campaign directory or a worker's copy of it lies.
+    ``log``: the entry's log, already read (the campaign worker reads the bytes it has just
+    written, :func:`brakelab.io.log_reader.read_log_bytes`, labelled with the path of the file).
     """
-    data = _analyse_run(Path(out_dir), entry)
+    data = _analyse_run(Path(out_dir), entry, log)
     r = data.result
     if r.log:
         where = str(Path(out_dir) / r.log)
@@ -195,7 +197,7 @@ def analyse_run(out_dir: Path, entry: dict[str, Any]) -> RunData:
     return data
 
 
-def _analyse_run(out_dir: Path, entry: dict[str, Any]) -> RunData:
+def _analyse_run(out_dir: Path, entry: dict[str, Any], given: LogData | None = None) -> RunData:
     result = _entry_result(entry)
     criteria = _criteria(entry)
     if result.status != "done":
@@ -209,11 +211,11 @@ def _analyse_run(out_dir: Path, entry: dict[str, Any]) -> RunData:
     except BrakelabInputError as exc:
         result.error = f"log path refused: {exc}"
         return RunData(result)
-    if not path.is_file():
+    if given is None and not path.is_file():
         result.error = f"log missing: {result.log}"
         return RunData(result)
     try:
-        log = _log_reader.read_log(path)
+        log = given if given is not None else _log_reader.read_log(path)
     except (BrakelabDataError, BrakelabInputError) as exc:
         result.error = f"log not readable: {exc}"
         return RunData(result)
