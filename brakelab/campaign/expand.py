@@ -13,6 +13,7 @@ import dataclasses
 import hashlib
 import itertools
 import json
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -52,12 +53,65 @@ class RunSpec:
 
 
 @dataclass(frozen=True)
+class RunRef:
+    """A run without its vehicle and scenario (what the manifest lists): id, case, parameters,
+    seed and criteria, and where it is in the campaign (case index, sweep point, repeat)."""
+
+    id: str
+    case: str
+    parameters: dict[str, Any]
+    seed: int
+    criteria: dict[str, Criterion]  # shared by the runs of a case
+    where: tuple[int, int, int]  # case index, sweep point, repeat
+
+
+class RunList(Sequence):
+    """The runs of a plan in order, built on demand: a 10,000-run plan holds a :class:`RunRef`
+    per run (a few hundred bytes), not 10,000 vehicles and scenarios. Indexing or iterating
+    gives the :class:`RunSpec`, the same as expanding the campaign again (``refs`` gives the
+    compact runs, without building anything)."""
+
+    def __init__(self, refs: Sequence[RunRef], build: Callable[[RunRef], RunSpec] | None) -> None:
+        self.refs = tuple(refs)
+        self._build = build
+
+    def __len__(self) -> int:
+        return len(self.refs)
+
+    def __getitem__(self, index):
+        if isinstance(index, slice):
+            return RunList(self.refs[index], self._build)
+        return self._spec(self.refs[index])
+
+    def __iter__(self) -> Iterator[RunSpec]:
+        return map(self._spec, self.refs)
+
+    def _spec(self, ref: RunRef | RunSpec) -> RunSpec:
+        return ref if isinstance(ref, RunSpec) else self._build(ref)  # type: ignore[misc]
+
+    def __eq__(self, other: object) -> bool:
+        if isinstance(other, (RunList, tuple, list)):
+            return len(self) == len(other) and all(a == b for a, b in zip(self, other))
+        return NotImplemented
+
+    __hash__ = None  # type: ignore[assignment]
+
+
+@dataclass(frozen=True)
 class CampaignPlan:
-    """A validated campaign and its runs in a fixed order (cases, sweep points, repeats)."""
+    """A validated campaign and its runs in a fixed order (cases, sweep points, repeats).
+
+    ``runs``: a :class:`RunList` (built on demand) or any sequence of :class:`RunSpec`."""
 
     campaign: Campaign
     source: CampaignSource
-    runs: tuple[RunSpec, ...]
+    runs: Sequence[RunSpec]
+
+    @property
+    def refs(self) -> Sequence[RunRef | RunSpec]:
+        """Each run's id, case, parameters, seed and criteria, without building its vehicle and
+        scenario (a RunSpec has these attributes too)."""
+        return self.runs.refs if isinstance(self.runs, RunList) else self.runs
 
 
 def derive_seed(*parts: Any) -> int:
@@ -216,6 +270,35 @@ def _lookup(values: dict, dotted: str) -> Any:
     return node
 
 
+_CACHED_VEHICLES = 256  # vehicles (and their JSON) kept by an expander
+
+
+def _overridden(values: dict, overrides: dict[str, Any]) -> dict | None:
+    """``values`` with the dotted keys of ``overrides`` set, copying only the dicts on their
+    paths (the rest is shared with ``values``, which is not changed); None when a path is not
+    in ``values`` or a value is text (:func:`apply_overrides` then gives the error or parses it)."""
+    out = dict(values)
+    copied: set[tuple[str, ...]] = set()
+    for dotted, value in overrides.items():
+        if isinstance(value, str):
+            return None
+        parts = dotted.split(".")
+        node = out
+        for depth, part in enumerate(parts[:-1]):
+            child = node.get(part) if isinstance(node, dict) else None
+            if not isinstance(child, dict):
+                return None
+            path = tuple(parts[: depth + 1])
+            if path not in copied:
+                child = node[part] = dict(child)
+                copied.add(path)
+            node = child
+        if not isinstance(node, dict) or parts[-1] not in node:
+            return None
+        node[parts[-1]] = value
+    return out
+
+
 class _Expander:
     def __init__(self, campaign: Campaign, source: CampaignSource) -> None:
         self.campaign = campaign
@@ -233,6 +316,8 @@ class _Expander:
                 raise
             raise _vehicle_error(source, exc) from None
         self._vehicles: dict[str, tuple[Vehicle, dict]] = {"{}": (base, self.vehicle_values)}
+        self._json: dict[int, tuple[Vehicle, str]] = {}
+        self._bases: dict[int, tuple] = {}
 
     def _check_finite(self, values: dict, origins: dict[str, Loc] | None = None, case_loc: Loc = ()) -> None:
         bad = finite_problem(values)
@@ -243,24 +328,31 @@ class _Expander:
             raise self.source.error(f"not a finite number: {value} (vehicle parameter {key})", origins[key])
         raise BrakelabInputError(f"not a finite number: {value}", file=self.vehicle_label, field=key)
 
-    def vehicle(self, overrides: dict[str, Any], origins: dict[str, Loc], case_loc: Loc) -> tuple[Vehicle, dict]:
-        """The validated vehicle and its values after ``overrides`` (cached per set of overrides:
-        the points of a sweep over scenario fields share one vehicle)."""
+    def vehicle(self, overrides: dict[str, Any], origins: dict[str, Loc], case_loc: Loc, check: bool = True
+                ) -> tuple[Vehicle, dict]:
+        """The validated vehicle and its values after ``overrides`` (cached per set of overrides,
+        the last few hundred: the points of a sweep over scenario fields share one vehicle).
+        ``check``: check the values are finite (off for a plan already expanded)."""
         key = json.dumps(overrides, sort_keys=True, default=str)
         cached = self._vehicles.get(key)
         if cached is not None:
             return cached
-        try:
-            values = apply_overrides(self.vehicle_values, overrides, self.vehicle_label)
-        except BrakelabInputError as exc:
-            raise _relocate(self.source, exc, origins.get(exc.field or "", case_loc)) from None
-        self._check_finite(values, origins, case_loc)
+        values = _overridden(self.vehicle_values, overrides)
+        if values is None:  # an unknown key, or a value given as text: the reader's rules and errors
+            try:
+                values = apply_overrides(self.vehicle_values, overrides, self.vehicle_label)
+            except BrakelabInputError as exc:
+                raise _relocate(self.source, exc, origins.get(exc.field or "", case_loc)) from None
+        if check and finite_problem(overrides) is not None:  # the base values are finite (checked once)
+            self._check_finite(values, origins, case_loc)
         try:
             vehicle = Vehicle.model_validate(values)
         except ValidationError as err:
             exc = _input_error(err, Vehicle)
             loc = origins.get(exc.field or "", case_loc + ("vehicle_overrides",))
             raise _relocate(self.source, exc, loc, f" (vehicle parameter {exc.field})") from None
+        if len(self._vehicles) >= _CACHED_VEHICLES:
+            self._vehicles.pop(next(iter(self._vehicles)))
         self._vehicles[key] = (vehicle, values)
         return vehicle, values
 
@@ -293,7 +385,13 @@ class _Expander:
             drawn[key] = value
         return drawn
 
-    def case_runs(self, case: Case, i: int) -> list[RunSpec]:
+    def _case_base(self, i: int) -> tuple[dict, dict, dict, dict[str, Criterion], list]:
+        """Scenario values, vehicle overrides, their origins, the criteria and the sweep points
+        of case ``i`` (computed once per case: the criteria are shared by its runs)."""
+        cached = self._bases.get(i)
+        if cached is not None:
+            return cached
+        case = self.campaign.cases[i]
         base: dict[str, Any] = scenario_values(self.campaign.defaults)
         base_origins: dict[str, Loc] = {key: ("defaults", key) for key in base}
         own = scenario_values(case)
@@ -304,26 +402,47 @@ class _Expander:
         base_overrides.update(case.vehicle_overrides)
         base_origins.update({key: ("cases", i, "vehicle_overrides", key) for key in case.vehicle_overrides})
         criteria = {**self.campaign.criteria, **case.criteria}
+        self._bases[i] = (base, base_overrides, base_origins, criteria, _sweep_points(case, i))
+        return self._bases[i]
 
-        runs = []
-        for point in _sweep_points(case, i):
+    def run(self, i: int, k: int, repeat: int, check: bool = True) -> RunSpec:
+        """Run ``repeat`` of sweep point ``k`` of case ``i`` (id not set). ``check``: validate
+        what the file gave (off when building a run of a plan already expanded)."""
+        case = self.campaign.cases[i]
+        base, base_overrides, base_origins, criteria, points = self._case_base(i)
+        scenario, overrides, origins = dict(base), dict(base_overrides), dict(base_origins)
+        parameters: dict[str, Any] = {}
+        for key, value, loc in points[k]:
+            (scenario if key in SCENARIO_FIELDS else overrides)[key] = value
+            origins[key] = loc
+            parameters[key] = value
+        seed = derive_seed(self.campaign.seed, case.name, repeat)
+        parameters.update(self.draw(case, i, seed, scenario, overrides, origins))
+        if case.repeats > 1:
+            parameters["repeat"] = repeat
+        vehicle, _ = self.vehicle(overrides, origins, ("cases", i), check=check)
+        run = RunSpec("", case.name, parameters, seed, vehicle, self.scenario(scenario, origins, i, parameters),
+                      criteria)
+        if check:
+            self.check_simulable(run, origins, i)
+        return run
+
+    def case_runs(self, case: Case, i: int) -> Iterator[tuple[RunSpec, tuple[int, int, int]]]:
+        """The runs of case ``i`` in order (sweep points, then repeats), each with where it is."""
+        for k in range(len(self._case_base(i)[4])):
             for repeat in range(case.repeats):
-                scenario, overrides, origins = dict(base), dict(base_overrides), dict(base_origins)
-                parameters: dict[str, Any] = {}
-                for key, value, loc in point:
-                    (scenario if key in SCENARIO_FIELDS else overrides)[key] = value
-                    origins[key] = loc
-                    parameters[key] = value
-                seed = derive_seed(self.campaign.seed, case.name, repeat)
-                parameters.update(self.draw(case, i, seed, scenario, overrides, origins))
-                if case.repeats > 1:
-                    parameters["repeat"] = repeat
-                vehicle, _ = self.vehicle(overrides, origins, ("cases", i))
-                run = RunSpec("", case.name, parameters, seed, vehicle, self.scenario(scenario, origins, i, parameters),
-                              criteria)
-                self.check_simulable(run, origins, i)
-                runs.append(run)
-        return runs
+                yield self.run(i, k, repeat), (i, k, repeat)
+
+    def vehicle_json(self, vehicle: Vehicle) -> str:
+        """:func:`_vehicle_json` of ``vehicle``, cached while the vehicle is in the cache (a
+        campaign's runs share few vehicles, unless a vehicle parameter is spread)."""
+        key = id(vehicle)
+        cached = self._json.get(key)
+        if cached is None or cached[0] is not vehicle:
+            if len(self._json) >= _CACHED_VEHICLES:
+                self._json.pop(next(iter(self._json)))
+            cached = self._json[key] = (vehicle, _vehicle_json(vehicle))
+        return cached[1]
 
     def check_simulable(self, run: RunSpec, origins: dict[str, Loc], i: int) -> None:
         """What the simulator rejects for this vehicle and scenario together (e.g. mass + payload)."""
@@ -364,19 +483,17 @@ class _Expander:
 def expand(campaign: Campaign, source: CampaignSource, max_runs: int = MAX_RUNS) -> CampaignPlan:
     """All runs of ``campaign``, validated, with seeds and ids. Identical runs are an error.
 
-    The number of runs is counted first: more than ``max_runs`` is refused before anything is built.
+    The number of runs is counted first: more than ``max_runs`` is refused before anything is
+    built. Every run is built and checked here once; the plan keeps only its :class:`RunRef`
+    and builds the :class:`RunSpec` again when asked (:class:`RunList`).
     """
     _check_size(campaign, source, max_runs)
     expander = _Expander(campaign, source)
-    runs: list[RunSpec] = []
+    refs: list[RunRef] = []
     seen: dict[str, tuple[str, int]] = {}
-    vehicle_json: dict[int, str] = {}  # by id() of the cached Vehicle objects, alive in the expander
     for i, case in enumerate(campaign.cases):
-        for k, run in enumerate(expander.case_runs(case, i)):
-            key = id(run.vehicle)
-            if key not in vehicle_json:
-                vehicle_json[key] = _vehicle_json(run.vehicle)
-            rid = run_id(run.vehicle, run.scenario, run.seed, vehicle_json=vehicle_json[key])
+        for k, (run, where) in enumerate(expander.case_runs(case, i)):
+            rid = run_id(run.vehicle, run.scenario, run.seed, vehicle_json=expander.vehicle_json(run.vehicle))
             if rid in seen:
                 other, n = seen[rid]
                 raise source.error(
@@ -385,8 +502,12 @@ def expand(campaign: Campaign, source: CampaignSource, max_runs: int = MAX_RUNS)
                     ("cases", i),
                 )
             seen[rid] = (case.name, k)
-            runs.append(dataclasses.replace(run, id=rid))
-    return CampaignPlan(campaign=campaign, source=source, runs=tuple(runs))
+            refs.append(RunRef(rid, run.case, run.parameters, run.seed, run.criteria, where))
+
+    def build(ref: RunRef) -> RunSpec:
+        return dataclasses.replace(expander.run(*ref.where, check=False), id=ref.id)
+
+    return CampaignPlan(campaign=campaign, source=source, runs=RunList(refs, build))
 
 
 def plan_campaign(path: str | Path, max_runs: int = MAX_RUNS) -> CampaignPlan:

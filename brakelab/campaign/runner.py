@@ -29,7 +29,7 @@ from typing import Any
 
 from brakelab import __version__
 from brakelab.campaign.executors import InProcessExecutor, RunOutcome, RunTask, execute_run
-from brakelab.campaign.expand import CampaignPlan, RunSpec, plan_campaign
+from brakelab.campaign.expand import CampaignPlan, RunRef, RunSpec, plan_campaign
 from brakelab.campaign.postprocess import PostProcessResult, post_process
 from brakelab.errors import BrakelabInputError
 from brakelab.io.manifest import (KEEP_LOGS, MANIFEST_FORMAT, MANIFEST_FORMAT_VERSION, file_sha256, is_out_dir_error,
@@ -72,7 +72,13 @@ class CampaignOutcome:
         return self.failed == 0 and self.post.failed_criteria == 0
 
 
-def _entry(run: RunSpec) -> dict[str, Any]:
+def _criteria_json(criteria: dict[str, Any]) -> dict[str, Any]:
+    return {name: c.model_dump(exclude_defaults=True) for name, c in criteria.items()}
+
+
+def _entry(run: RunRef | RunSpec, criteria: dict[str, Any] | None = None) -> dict[str, Any]:
+    """The manifest entry of a planned run (``criteria``: its criteria as JSON, when known:
+    the runs of a case share one dict)."""
     return {
         "id": run.id,
         "case": run.case,
@@ -83,7 +89,7 @@ def _entry(run: RunSpec) -> dict[str, Any]:
         "log": None,
         "log_sha256": None,
         "log_kept": False,
-        "criteria": {name: c.model_dump(exclude_defaults=True) for name, c in run.criteria.items()},
+        "criteria": criteria if criteria is not None else _criteria_json(run.criteria),
     }
 
 
@@ -130,8 +136,14 @@ class _Entries:
 
     def __init__(self, plan: CampaignPlan) -> None:
         self.plan = plan
-        self.by_id = {run.id: _entry(run) for run in plan.runs}
-        self.order = [run.id for run in plan.runs]
+        shared: dict[int, tuple[Any, dict[str, Any]]] = {}  # criteria JSON by id() of the plan's criteria
+        self.by_id = {}
+        for run in plan.refs:
+            key = id(run.criteria)
+            if key not in shared or shared[key][0] is not run.criteria:
+                shared[key] = (run.criteria, _criteria_json(run.criteria))
+            self.by_id[run.id] = _entry(run, shared[key][1])
+        self.order = [run.id for run in plan.refs]
         self.lines = {rid: manifest_dumps(e) for rid, e in self.by_id.items()}
         self.counts = {"done": 0, "failed": 0, "pending": len(self.order)}
 
@@ -317,10 +329,11 @@ def _run_locked(plan: CampaignPlan, out: Path, executor: cf.Executor, window: in
     try:
         save()
         notify()
-        todo_runs = [run for run in plan.runs if entries.by_id[run.id]["status"] != "done"]
+        # runs are built from the plan as they are submitted (a RunList holds only their refs)
+        todo_runs = [k for k, ref in enumerate(plan.refs) if entries.by_id[ref.id]["status"] != "done"]
         if started is not None:
             started(len(todo_runs))
-        todo = iter(todo_runs)
+        todo = (plan.runs[k] for k in todo_runs)
         in_flight: dict[cf.Future, str] = {}  # submitted and not yet recorded
         stop: list[OSError] = []  # the output directory failed: submit no more
 
@@ -365,12 +378,13 @@ def _run_locked(plan: CampaignPlan, out: Path, executor: cf.Executor, window: in
 
         def regenerate(wanted: list[dict[str, Any]]) -> list[dict[str, Any]]:
             """The logs of runs the report draws that were not kept, made again (same bytes)."""
-            by_id = {run.id: run for run in plan.runs}
+            position = {ref.id: k for k, ref in enumerate(plan.refs)}
             fresh = []
             for entry in wanted:
-                run = by_id.get(entry.get("id"))
-                if run is None or entry.get("status") != "done" or entry.get("log"):
+                k = position.get(entry.get("id"))
+                if k is None or entry.get("status") != "done" or entry.get("log"):
                     continue
+                run = plan.runs[k]
                 outcome = execute_run(task(run, "all", False))
                 if outcome.fatal:
                     raise _OutDirFailed(_os_error(outcome))

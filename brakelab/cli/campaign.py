@@ -112,7 +112,7 @@ def validate_command(
 
     plan = plan_campaign(file, max_runs=max_runs)
     per_case: dict[str, int] = {}
-    for run in plan.runs:
+    for run in plan.refs:
         per_case[run.case] = per_case.get(run.case, 0) + 1
     say(f"{file}: valid, {len(plan.runs)} runs")
     for case, count in per_case.items():
