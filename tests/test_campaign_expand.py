@@ -204,3 +204,64 @@ def test_a_spread_of_a_vehicle_parameter_uses_the_overridden_nominal(tmp_path):
         """))
     masses = np.array([r.vehicle.chassis.mass_kg for r in plan.runs])
     assert abs(masses.mean() - 300.0) < 4 * 5.0 / np.sqrt(50)
+
+
+# The bundled campaigns expanded by the eager expander of brakelab 0.2.0 (before plans were
+# built on demand): sha256 of every run's case, parameters, seed, vehicle, scenario and
+# criteria, in plan order. It changes with the FENICE data or the schemas, like PINNED_ID.
+BUNDLED_RUNS = 1091
+BUNDLED_DIGEST = "18259680e68661df576565f90cc689f31c236ba4ea6fb3801e5b76d8324c684a"
+
+
+def _run_digest(files) -> tuple[int, str]:
+    import hashlib
+    import json
+
+    digest, n = hashlib.sha256(), 0
+    for f in files:
+        for r in plan_campaign(f).runs:
+            n += 1
+            digest.update(json.dumps([f.stem, r.case, r.parameters, r.seed, r.vehicle.model_dump(mode="json"),
+                                      r.scenario.model_dump(mode="json"),
+                                      {k: c.model_dump(mode="json") for k, c in r.criteria.items()}],
+                                     sort_keys=True).encode())
+    return n, digest.hexdigest()
+
+
+def test_plans_built_on_demand_give_the_runs_of_the_eager_expansion_in_order():
+    bundled = sorted((VEHICLE_DATA.parents[2] / "campaigns").glob("*.yaml"))
+    assert _run_digest(bundled) == (BUNDLED_RUNS, BUNDLED_DIGEST)
+
+
+def test_a_run_built_again_is_the_run_expanded_and_keeps_its_id(tmp_path):
+    from brakelab.campaign.expand import RunList, RunRef, RunSpec
+
+    plan = plan_campaign(write(tmp_path, """\
+        name: mc
+        seed: 4
+        defaults: {manoeuvre: ebs}
+        cases:
+          - name: a
+            repeats: 300
+            spread:
+              brakes.pad_friction: {normal_std: 0.02}
+              initial_speed_kmh: {uniform: [38, 42]}
+          - name: b
+            surface: wet
+            sweep: {mode: product, parameters: {initial_speed_kmh: [40, 50]}}
+            repeats: 2
+        """))
+    assert isinstance(plan.runs, RunList) and len(plan.runs) == 304
+    assert all(isinstance(r, RunRef) for r in plan.refs)  # compact: no vehicle, no scenario
+    forward = list(plan.runs)
+    assert all(isinstance(r, RunSpec) for r in forward)
+    # any order of access (the vehicle cache holds 256) gives the same runs, with the ids of the plan
+    backward = [plan.runs[k] for k in reversed(range(len(plan.runs)))][::-1]
+    assert forward == backward
+    assert [r.id for r in forward] == [ref.id for ref in plan.refs]
+    assert all(run_id(r.vehicle, r.scenario, r.seed) == r.id for r in forward)
+    assert [r.parameters for r in forward] == [ref.parameters for ref in plan.refs]
+    assert len({r.vehicle.brakes.pad_friction for r in forward[:300]}) == 300  # each run its own vehicle
+    assert plan.runs[1:3] == forward[1:3] and len(plan.runs[:1]) == 1
+    # the runs of a case share their criteria
+    assert plan.refs[0].criteria is plan.refs[299].criteria

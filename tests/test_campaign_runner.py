@@ -5,6 +5,7 @@ The report at the end of a campaign is tested with the report; here it is switch
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import shutil
@@ -539,3 +540,30 @@ def test_resume_with_nothing_new_does_no_work_report_included(judged, tmp_path):
     record.write_text(json.dumps(data))
     third = run_campaign(path, copy, resume=True)
     assert not third.post.reused
+
+
+def test_keep_logs_failed_with_two_jobs_gives_the_bytes_of_one_job_and_resumes(judged, tmp_path):
+    """Runs built from the plan as they are submitted, analysed from the bytes in memory on two
+    worker processes: the same manifest, analysis results and logs as in process; a campaign
+    cut short completes on --resume to the same bytes."""
+    path, _ = judged
+    one = tmp_path / "one"
+    run_campaign(path, one, keep_logs="failed", report=False)
+    with make_backend(jobs=2) as backend:
+        run_campaign(path, tmp_path / "two", executor=backend.executor, max_in_flight=backend.max_in_flight,
+                     keep_logs="failed", report=False)
+
+    def files(out: Path) -> dict[str, bytes]:
+        return {p.relative_to(out).as_posix(): p.read_bytes() for p in sorted(out.rglob("*")) if p.is_file()}
+
+    reference = files(one)
+    assert {k for k in reference if k.startswith("analysis/")} and {k for k in reference if k.startswith("runs/")}
+    assert files(tmp_path / "two") == reference
+    # cut short: the first two runs only (a plan's runs slice without being built), then resumed
+    plan = plan_campaign(path)
+    part = tmp_path / "part"
+    first = run_campaign(dataclasses.replace(plan, runs=plan.runs[:2]), part, keep_logs="failed", report=False)
+    assert first.simulated == 2
+    rest = run_campaign(plan, part, keep_logs="failed", report=False, resume=True)
+    assert (rest.simulated, rest.skipped) == (3, 2)
+    assert files(part) == reference
