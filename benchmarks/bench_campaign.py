@@ -177,14 +177,20 @@ def end_to_end(runs: int, jobs: int, keep_logs: str, tmp: Path) -> dict[str, flo
     sampler.join()
     if proc.returncode not in (0, 1):
         raise SystemExit(f"brakelab run failed ({proc.returncode}):\n{stdout}\n{stderr}")
+    warned = [line for line in stderr.splitlines() if "Warning" in line]  # issue 13 item 7: none may leak
+    if warned:
+        print(f"  {len(warned)} warning lines on stderr, e.g.: {warned[0][:200]}", flush=True)
     disk = sum(p.stat().st_size for p in out.rglob("*") if p.is_file())
+    analysis = sum(p.stat().st_size for p in (out / "analysis").iterdir())
+    manifest = (out / "manifest.json").stat().st_size
     logs = sum(p.stat().st_size for p in (out / "runs").iterdir())
     html = (out / "report" / "report.html").stat().st_size
     results = (out / "report" / "results.json").stat().st_size
     kept = len(list((out / "runs").iterdir()))
     shutil.rmtree(out)
     return {"wall_s": wall, "cpu_s": cpu, "rss_mb": peak[0] / 1024, "pss_mb": peak[1] / 1024, "disk_mb": disk / 1e6,
-            "logs_mb": logs / 1e6, "kept": kept, "html_mb": html / 1e6, "results_mb": results / 1e6}
+            "logs_mb": logs / 1e6, "kept": kept, "html_mb": html / 1e6, "results_mb": results / 1e6,
+            "analysis_mb": analysis / 1e6, "manifest_mb": manifest / 1e6, "warnings": len(warned)}
 
 
 TARGETS = {1000: (30.0, 600.0), 10000: (300.0, 1000.0)}  # runs: (wall time [s], peak memory [MB])
@@ -199,7 +205,7 @@ def main_end_to_end(args) -> None:
         # warm-up: numba compiles (or loads its cache) once, outside the timings
         end_to_end(2, 1, "all", Path(tmp))
         print(f"{'runs':>6} {'wall s':>8} {'ms/run':>7} {'CPU s':>7} {'RSS MB':>7} {'PSS MB':>7} {'disk MB':>8} {'logs MB':>8} "
-              f"{'kept':>5} {'html MB':>8} {'json MB':>8}  target")
+              f"{'kept':>5} {'html MB':>8} {'json MB':>8} {'anal. MB':>8} {'manif. MB':>9}  target")
         for runs in args.runs:
             r = end_to_end(runs, jobs, args.keep_logs, Path(tmp))
             target = TARGETS.get(runs)
@@ -209,7 +215,7 @@ def main_end_to_end(args) -> None:
                 verdict = f"<= {target[0]:g} s, <= {target[1]:g} MB: {'met' if ok else 'NOT met'}"
             print(f"{runs:>6} {r['wall_s']:>8.1f} {r['wall_s'] / runs * 1e3:>7.1f} {r['cpu_s']:>7.1f} {r['rss_mb']:>7.0f} "
                   f"{r['pss_mb']:>7.0f} {r['disk_mb']:>8.1f} {r['logs_mb']:>8.1f} {r['kept']:>5} {r['html_mb']:>8.2f} "
-                  f"{r['results_mb']:>8.2f}  {verdict}", flush=True)
+                  f"{r['results_mb']:>8.2f} {r['analysis_mb']:>8.2f} {r['manifest_mb']:>9.2f}  {verdict}", flush=True)
         print(f"load average after: {', '.join(f'{x:.2f}' for x in os.getloadavg())}")
         print("CPU s: user + sys of the CLI and its workers; on a busy machine the wall time overstates what the "
               f"campaign needs, and CPU s / {jobs} is the wall time on {jobs} free cores")

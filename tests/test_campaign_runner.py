@@ -331,7 +331,8 @@ def test_a_stale_analysis_result_is_not_used(judged, tmp_path):
     run = json.loads(manifest_text(copy))["runs"][0]
     cache = copy / "analysis" / f"{run['id']}.json"
     record = json.loads(cache.read_text())
-    record["result"]["metrics"]["stopping_distance_m"] = 99.0  # a tampered result ...
+    assert "metrics" not in record["result"]  # compact: the metrics of the run are its first event's
+    record["result"]["events"][0]["stopping_distance_m"] = 99.0  # a tampered result ...
     for key, value in (("brakelab_version", "0.0.0"), ("log_sha256", "0" * 64), ("criteria", {})):
         cache.write_text(json.dumps({**record, key: value}))  # ... made for another version, log or criteria
         from brakelab.report.build import write_report

@@ -146,6 +146,18 @@ class InProcessExecutor(cf.Executor):
         return future
 
 
+WORKER_MODULES = ("brakelab.io.log_reader", "brakelab.analysis.pipeline", "brakelab.report.runs")
+
+
+def import_worker_modules() -> None:
+    """Import what :func:`execute_run` analyses with (the log reader, the analysis, the report's
+    run results; no plotting, no report pages, no Dask)."""
+    import importlib
+
+    for name in WORKER_MODULES:
+        importlib.import_module(name)
+
+
 def _worker_init() -> None:
     """Pool workers leave Ctrl-C to the parent, which stops submitting and keeps what is done."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
@@ -196,8 +208,11 @@ def make_backend(jobs: int | None = None, scheduler: str | None = None) -> Itera
     if jobs == 1:
         yield Backend(InProcessExecutor(), 1, "1 job, in process")
         return
-    # on Linux the workers are forked: they inherit the imported (and compiled) simulator
+    # on Linux the workers are forked: they inherit the imported (and compiled) simulator, and
+    # the modules a worker analyses with, imported once here and shared, not once per worker
     context = multiprocessing.get_context("fork") if sys.platform == "linux" else None
+    if context is not None:
+        import_worker_modules()
     with cf.ProcessPoolExecutor(max_workers=jobs, mp_context=context, initializer=_worker_init) as pool:
         pool.submit(_ready).result()  # start every worker now, before the caller starts threads
         try:

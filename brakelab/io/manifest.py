@@ -73,10 +73,15 @@ def analysis_relpath(run_id: str) -> str:
 
 def analysis_record(result: dict[str, Any], log_sha256: str, criteria: dict[str, Any], version: str) -> bytes:
     """The bytes of ``DIR/analysis/<run id>.json``: the RunResult JSON of one run, keyed by
-    what it was computed from (the log's sha256, the criteria, the brakelab version)."""
+    what it was computed from (the log's sha256, the criteria, the brakelab version). Compact
+    (about 4 kB a run): no spaces, and the run's ``metrics`` left out when they are those of its
+    first event (:func:`read_analysis` puts them back)."""
+    events = result.get("events")
+    if events and "metrics" in result and result["metrics"] == events[0]:  # the run's metrics are its first event's
+        result = {key: value for key, value in result.items() if key != "metrics"}
     record = {"format": ANALYSIS_FORMAT, "brakelab_version": version, "log_sha256": log_sha256,
               "criteria": criteria, "result": result}
-    return (json.dumps(record, allow_nan=False, ensure_ascii=False) + "\n").encode()
+    return (json.dumps(record, allow_nan=False, ensure_ascii=False, separators=(",", ":")) + "\n").encode()
 
 
 def write_analysis(out_dir: str | Path, run_id: str, data: bytes) -> Path:
@@ -110,7 +115,12 @@ def read_analysis(out_dir: str | Path, run_id: str, *, log_sha256: str | None, c
             or record.get("criteria") != criteria):
         return None
     result = record.get("result")
-    return result if isinstance(result, dict) and result.get("id") == run_id else None
+    if not isinstance(result, dict) or result.get("id") != run_id:
+        return None
+    events = result.get("events")
+    if "metrics" not in result and isinstance(events, list) and events and isinstance(events[0], dict):
+        result["metrics"] = dict(events[0])
+    return result
 
 
 def file_sha256(path: str | Path) -> str:
