@@ -2,10 +2,10 @@
 
 Anything with the ``concurrent.futures.Executor`` interface will do (``submit`` returning a
 ``concurrent.futures.Future``); a Dask client is used through ``Client.get_executor``. The
-work of one run, :func:`execute_run`, simulates, writes the log and analyses it in the worker,
-from the file it has just written, and returns compact results with the outcome. Workers
-without the campaign's disk (a cluster) write into a temporary directory of their own and
-send the log's bytes back with the outcome (``RunTask.return_log``).
+work of one run, :func:`execute_run`, simulates, encodes the log and analyses it in the worker,
+from the bytes in memory, and returns compact results with the outcome; only a kept log is
+written. Workers without the campaign's disk (a cluster) write nothing and send the bytes of
+a kept log back with the outcome (``RunTask.return_log``).
 """
 
 from __future__ import annotations
@@ -14,20 +14,22 @@ import concurrent.futures as cf
 import contextlib
 import multiprocessing
 import os
-import shutil
+import hashlib
 import signal
 import sys
-import tempfile
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
-from brakelab.api import write_run_log
+import numpy as np
+
 from brakelab.errors import BrakelabInputError
-from brakelab.io.manifest import file_sha256, is_out_dir_error, log_relpath
+from brakelab.io.manifest import is_out_dir_error, log_relpath
+from brakelab.io.mcap_log import log_bytes, write_log_bytes
 from brakelab.io.storage import write_url
 from brakelab.simulation.engine import simulate
+from brakelab.simulation.recording import log_contents
 from brakelab.simulation.scenario import Scenario
 from brakelab.vehicle.model import Vehicle
 
@@ -40,9 +42,9 @@ class RunTask:
     ``entry``: the run's manifest entry (id, case, parameters, seed, criteria), to analyse the
     log right after writing it (None: no analysis); ``keep_log``: ``all``, ``failed`` (only a
     run that fails or is unavailable on a criterion, or could not be analysed) or ``none``;
-    ``return_log``: write into a temporary directory of the worker and return the bytes of a
-    kept log (a worker that does not share the campaign's disk); ``store_url``: with
-    ``return_log``, write a kept log to this storage URL instead of returning its bytes.
+    ``return_log``: write nothing and return the bytes of a kept log (a worker that does not
+    share the campaign's disk); ``store_url``: with ``return_log``, write a kept log to this
+    storage URL instead of returning its bytes.
     """
 
     id: str
@@ -87,43 +89,55 @@ def _keep(policy: str, passed: bool | None) -> bool:
     return passed is not True  # failed, unavailable, in error, or not analysed
 
 
+def _truth_finite(samples) -> bool:
+    """Every ground-truth sample finite: the reader would drop (and warn about) none of them."""
+    return all(np.isfinite(values).all() for topic, data in samples.items() if topic.startswith("/truth/")
+               for values in data.values())
+
+
 def execute_run(task: RunTask) -> RunOutcome:
-    """Simulate one run, write its log (temporary name, then renamed), analyse it from the
-    file just written, keep it or not. Errors are returned, never raised."""
-    scratch = tempfile.mkdtemp(prefix="brakelab-run-") if task.return_log else None
-    out_dir = Path(scratch) if scratch else Path(task.out_dir)
-    path = out_dir / log_relpath(task.id)
+    """Simulate one run, encode its log, analyse it from the bytes in memory, then write the
+    log (temporary name, then renamed) when it is kept, or send its bytes back
+    (``return_log``). Errors are returned, never raised.
+
+    The bytes are decoded once, by the reader every log goes through
+    (:func:`brakelab.io.log_reader.read_log_bytes`, the same LogData as reading the file), without
+    the ground-truth topics, which the analysis never reads (unless a truth sample is not
+    finite: its reader warning is then part of the results, as for a log read from disk).
+    """
+    out_dir = Path(task.out_dir)
+    rel = log_relpath(task.id)
     try:
-        if scratch:
-            path.parent.mkdir(parents=True)
         result = simulate(task.vehicle, task.scenario, seed=task.seed)
-        write_run_log(result, path, seed=task.seed)
-        sha = file_sha256(path)
+        samples, metadata = log_contents(result, task.seed)
+        data = log_bytes(samples, metadata)
+        del result
+        sha = hashlib.sha256(data).hexdigest()
         analysis = passed = None
         if task.entry is not None:
+            from brakelab.io.log_reader import read_log_bytes
+            from brakelab.io.manifest_check import run_log_path
             from brakelab.report.runs import analyse_run, cache_record  # the report's own analysis of a run
 
-            entry = {**task.entry, "status": "done", "error": None, "log": log_relpath(task.id), "log_sha256": sha}
-            run = analyse_run(out_dir, entry).result
+            entry = {**task.entry, "status": "done", "error": None, "log": rel, "log_sha256": sha}
+            log = read_log_bytes(data, run_log_path(out_dir, rel), truth=not _truth_finite(samples))
+            run = analyse_run(out_dir, entry, log).result
             analysis, passed = cache_record(entry, run), run.passed
         kept = _keep(task.keep_log, passed)
-        data = path.read_bytes() if scratch and kept else None
-        if data is not None and task.store_url:
+        send = kept and task.return_log
+        if send and task.store_url:
             try:
-                write_url(task.store_url, log_relpath(task.id), data)
+                write_url(task.store_url, rel, data)
             except BrakelabInputError as exc:  # the store's error, not the run's: the campaign stops
                 return RunOutcome(task.id, "failed", error=str(exc), fatal=True)
-            data = None
-        if not kept or scratch:
-            path.unlink()
+            send = False
+        if kept and not task.return_log:
+            write_log_bytes(out_dir / rel, data)
         return RunOutcome(task.id, "done", log_sha256=sha, analysis=analysis, passed=passed, log_kept=kept,
-                          log_bytes=data)
+                          log_bytes=data if send else None)
     except Exception as exc:  # a failed run is recorded, the campaign goes on
         return RunOutcome(task.id, "failed", error=f"{type(exc).__name__}: {exc}", fatal=is_out_dir_error(exc),
                           os_errno=getattr(exc, "errno", None))
-    finally:
-        if scratch:
-            shutil.rmtree(scratch, ignore_errors=True)
 
 
 class InProcessExecutor(cf.Executor):
@@ -140,6 +154,18 @@ class InProcessExecutor(cf.Executor):
         except Exception as exc:
             future.set_exception(exc)
         return future
+
+
+WORKER_MODULES = ("brakelab.io.log_reader", "brakelab.analysis.pipeline", "brakelab.report.runs")
+
+
+def import_worker_modules() -> None:
+    """Import what :func:`execute_run` analyses with (the log reader, the analysis, the report's
+    run results; no plotting, no report pages, no Dask)."""
+    import importlib
+
+    for name in WORKER_MODULES:
+        importlib.import_module(name)
 
 
 def _worker_init() -> None:
@@ -192,8 +218,11 @@ def make_backend(jobs: int | None = None, scheduler: str | None = None) -> Itera
     if jobs == 1:
         yield Backend(InProcessExecutor(), 1, "1 job, in process")
         return
-    # on Linux the workers are forked: they inherit the imported (and compiled) simulator
+    # on Linux the workers are forked: they inherit the imported (and compiled) simulator, and
+    # the modules a worker analyses with, imported once here and shared, not once per worker
     context = multiprocessing.get_context("fork") if sys.platform == "linux" else None
+    if context is not None:
+        import_worker_modules()
     with cf.ProcessPoolExecutor(max_workers=jobs, mp_context=context, initializer=_worker_init) as pool:
         pool.submit(_ready).result()  # start every worker now, before the caller starts threads
         try:
