@@ -140,3 +140,38 @@ def test_held_wheels_take_their_force_from_the_vehicle_balance():
     total = we.total_ground_force_n[k]
     assert we.axle_force_n[k].sum() == pytest.approx(total)
     assert we.fx_n[k, 0] == pytest.approx((total - we.fx_n[k, 2] - we.fx_n[k, 3]) / 2)
+
+
+def _slip_states_by_call(v, omega, radii, sigma0, c1, c2, c3, dt, substeps):
+    """The recursion written with the two physics functions it inlines (the reference)."""
+    from brakelab.physics.plain import relaxation_length, slip_state_step
+
+    out = np.zeros((len(v), 4))
+    h = dt / substeps
+    for i in range(4):
+        kap = (v[0] - omega[0, i] * radii[i]) / v[0] if v[0] > 0.1 else 0.0
+        out[0, i] = kap
+        for k in range(1, len(v)):
+            for j in range(substeps):
+                f = (j + 1) / substeps
+                sig = relaxation_length(kap, sigma0, c1, c2, c3)
+                kap = slip_state_step(kap, v[k - 1] + (v[k] - v[k - 1]) * f,
+                                      omega[k - 1, i] + (omega[k, i] - omega[k - 1, i]) * f, radii[i], sig, h)
+            out[k, i] = kap
+    return out
+
+
+def test_inlined_slip_recursion_is_bit_for_bit_the_physics_functions():
+    from brakelab.analysis.wheels import _slip_states
+
+    rng = np.random.default_rng(7)
+    n = 400
+    v = np.maximum(0.0, np.linspace(25.0, -1.0, n) + rng.normal(0, 0.3, n))
+    radii = np.array([0.203, 0.203, 0.205, 0.205])
+    # free rolling, then wheels that lock, spin up and chatter (slips across the whole curve)
+    omega = (v[:, None] / radii) * np.clip(1.0 - np.abs(rng.normal(0, 0.4, (n, 4))), -0.2, 1.2)
+    omega[n // 2:, 0] = 0.0
+    for c in (DRY, Curve(1.1, 25.0, 0.45), Curve(0.9, 8.0, 0.0)):
+        got = _slip_states(v, omega, radii, 0.3, c.c1, c.c2, c.c3, 0.002, 4)
+        want = _slip_states_by_call(v, omega, radii, 0.3, c.c1, c.c2, c.c3, 0.002, 4)
+        assert np.array_equal(got, want, equal_nan=True)

@@ -23,6 +23,7 @@ acceleration, braking force Fx (seed eq. 2.10), normal load Fz (eq. 2.13) and fr
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -31,7 +32,7 @@ from brakelab.analysis.estimation import WHEELS, Grid, SpeedEstimate
 from brakelab.analysis.numerics import savgol_filter
 from brakelab.physics import plain
 from brakelab.physics.abs_cycle import wheel_locked
-from brakelab.physics.plain import caliper_gain_nm_per_pa, relaxation_length, slip_state_step
+from brakelab.physics.plain import caliper_gain_nm_per_pa
 from brakelab.vehicle.derived import rear_wheel_inertia
 from brakelab.units import G_MPS2, celsius_to_kelvin
 from brakelab.vehicle.model import Vehicle
@@ -84,12 +85,19 @@ class WheelEstimate:
 
 
 def _slip_states(v, omega, radii, sigma0, c1, c2, c3, dt, substeps):
-    """The slip state's recursion in time, per wheel (sequential: a plain-float loop, the
-    operations of the simulator's kernel in the same order)."""
+    """The slip state's recursion in time, per wheel (sequential: a plain-float loop).
+
+    The body is :func:`brakelab.physics.plain.relaxation_length` followed by
+    :func:`~brakelab.physics.plain.slip_state_step`, written out inline (two calls per sub-step
+    were half of a campaign run's analysis), with the same operations in the same order, so the
+    result is bit for bit the same; ``tests/test_analysis_wheels.py`` checks it against the two
+    functions."""
     n = v.shape[0]
     out = np.zeros((n, 4))
     vs = v.tolist()
     h = dt / substeps
+    slope = c1 * c2 - c3  # tyre.initial_slope
+    exp = math.exp
     fractions = [(j + 1) / substeps for j in range(substeps)]  # speeds at the end of the sub-step, as the simulator's step takes them
     for i in range(4):
         ws = omega[:, i].tolist()
@@ -102,8 +110,15 @@ def _slip_states(v, omega, radii, sigma0, c1, c2, c3, dt, substeps):
         for k in range(1, n):
             v0, dv, w0, dw = vs[k - 1], vs[k] - vs[k - 1], ws[k - 1], ws[k] - ws[k - 1]
             for f in fractions:
-                sig = relaxation_length(kap, sigma0, c1, c2, c3)
-                kap = slip_state_step(kap, v0 + dv * f, w0 + dw * f, r, sig, h)
+                s = abs(kap)
+                if s < 1e-4:
+                    sig = sigma0
+                else:
+                    s_curve = 1.0 if 1.0 < s else s  # min(s, 1.0)
+                    ratio = (c1 * (1.0 - exp(-c2 * s_curve)) - c3 * s_curve) / s / slope
+                    sig = sigma0 * (0.02 if 0.02 > ratio else ratio)  # max(ratio, 0.02)
+                vv = v0 + dv * f
+                kap = (kap + h * (vv - (w0 + dw * f) * r) / sig) / (1.0 + h * abs(vv) / sig)
             col[k] = kap
         out[:, i] = col
     return out
