@@ -66,6 +66,19 @@ def new_figure(width_in: float = 7.0, height_in: float = 4.2, constrained: bool 
     return Figure(figsize=(width_in, height_in), layout="constrained" if constrained else None)
 
 
+def render_rgba(fig: Figure) -> tuple[int, int, bytes]:
+    """(width, height [px], RGBA bytes) of the figure as :func:`render` draws it as PNG, the same
+    pixels without the PNG encoding (for a caller that encodes the image itself)."""
+    buf = io.BytesIO()
+    with style():
+        fig.savefig(buf, format="rgba", dpi=PNG_DPI)
+    data = buf.getvalue()
+    width, height = int(fig.get_figwidth() * PNG_DPI), int(fig.get_figheight() * PNG_DPI)
+    if width * height * 4 != len(data):  # pragma: no cover - matplotlib sized the canvas otherwise
+        raise ValueError(f"raw figure of {len(data)} bytes is not {width} x {height} RGBA")
+    return width, height, data
+
+
 def render(fig: Figure, fmt: str) -> bytes:
     """The figure as PNG or SVG bytes, identical for identical figures."""
     if fmt not in _METADATA:

@@ -368,3 +368,26 @@ def test_run_ids_must_exist(monte_carlo):
     with pytest.raises(BrakelabInputError, match="no such run"):
         compose_report(outcome.results, [], None, ("md",), runs="nonexistent")
     assert results_csv(CampaignResults({}, "", [])).startswith(b"run_id,")
+
+
+def test_report_png_is_the_quantised_png_of_the_figure():
+    """The run views' PNGs are drawn from the raw canvas (no PNG encoded and decoded on the way):
+    the same bytes as quantising the figure's own PNG."""
+    import io
+
+    from PIL import Image
+
+    from brakelab.plotting import new_figure, render, style
+    from brakelab.report.views import PNG_COLOURS, report_png
+
+    with style():
+        fig = new_figure(7.0, 4.2)
+        ax = fig.add_subplot()
+        ax.plot([0, 1, 2, 3], [3.0, 1.0, 2.5, 0.5], label="speed [m/s]")
+        ax.fill_between([0, 1], 0, 3, alpha=0.2)
+        ax.legend()
+    image = Image.open(io.BytesIO(render(fig, "png"))).convert("RGB")
+    quantised = image.quantize(colors=PNG_COLOURS, method=Image.Quantize.FASTOCTREE, dither=Image.Dither.NONE)
+    want = io.BytesIO()
+    quantised.save(want, "PNG", compress_level=9)
+    assert report_png(fig) == want.getvalue()

@@ -20,7 +20,7 @@ from brakelab.design import plots as design_plots
 from brakelab.physics import closed_form as cf
 from brakelab.physics import tyre
 from brakelab.report import plots, questions
-from brakelab.plotting import render
+from brakelab.plotting import render_rgba
 from brakelab.report.results import CampaignResults, RunResult, param_text, plain
 from brakelab.report.runs import RunData
 from brakelab.report.stats import group_stats, summarise
@@ -467,7 +467,8 @@ def report_png(fig: Figure) -> bytes:
 
     from PIL import Image  # noqa: PLC0415 (matplotlib's own dependency)
 
-    image = Image.open(io.BytesIO(render(fig, "png"))).convert("RGB")
+    width, height, rgba = render_rgba(fig)  # the PNG's pixels, without encoding and decoding a PNG
+    image = Image.frombuffer("RGBA", (width, height), rgba, "raw", "RGBA", 0, 1).convert("RGB")
     quantised = image.quantize(colors=PNG_COLOURS, method=Image.Quantize.FASTOCTREE, dither=Image.Dither.NONE)
     out = io.BytesIO()
     quantised.save(out, "PNG", compress_level=9)
