@@ -73,10 +73,18 @@ def render_rgba(fig: Figure) -> tuple[int, int, bytes]:
     with style():
         fig.savefig(buf, format="rgba", dpi=PNG_DPI)
     data = buf.getvalue()
-    width, height = int(fig.get_figwidth() * PNG_DPI), int(fig.get_figheight() * PNG_DPI)
-    if width * height * 4 != len(data):  # pragma: no cover - matplotlib sized the canvas otherwise
-        raise ValueError(f"raw figure of {len(data)} bytes is not {width} x {height} RGBA")
-    return width, height, data
+    # matplotlib truncates its own size in pixels (inches x dpi), which may lie an ulp either side
+    # of this product: of the two candidates per side, the pair that holds the bytes
+    sizes = [(w, h) for w in _pixels(fig.get_figwidth()) for h in _pixels(fig.get_figheight())
+             if w * h * 4 == len(data)]
+    if len(sizes) != 1:  # pragma: no cover - matplotlib sized the canvas otherwise
+        raise ValueError(f"raw figure of {len(data)} bytes: size in pixels not found")
+    return sizes[0][0], sizes[0][1], data
+
+
+def _pixels(inches: float) -> list[int]:
+    x = inches * PNG_DPI
+    return sorted({int(x), int(round(x))})
 
 
 def render(fig: Figure, fmt: str) -> bytes:

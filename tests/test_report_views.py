@@ -380,14 +380,16 @@ def test_report_png_is_the_quantised_png_of_the_figure():
     from brakelab.plotting import new_figure, render, style
     from brakelab.report.views import PNG_COLOURS, report_png
 
-    with style():
-        fig = new_figure(7.0, 4.2)
-        ax = fig.add_subplot()
-        ax.plot([0, 1, 2, 3], [3.0, 1.0, 2.5, 0.5], label="speed [m/s]")
-        ax.fill_between([0, 1], 0, 3, alpha=0.2)
-        ax.legend()
-    image = Image.open(io.BytesIO(render(fig, "png"))).convert("RGB")
-    quantised = image.quantize(colors=PNG_COLOURS, method=Image.Quantize.FASTOCTREE, dither=Image.Dither.NONE)
-    want = io.BytesIO()
-    quantised.save(want, "PNG", compress_level=9)
-    assert report_png(fig) == want.getvalue()
+    # 1.4 + 2.3 in (a one-metric ECDF): 3.6999999999999997 in, 480.99999999999994 px, drawn as 481 px
+    for width_in, height_in in [(7.0, 4.2), (7.2, 1.4 + 2.3), (8.4, 14.0), (6.3, 2.9)]:
+        with style():
+            fig = new_figure(width_in, height_in)
+            ax = fig.add_subplot()
+            ax.plot([0, 1, 2, 3], [3.0, 1.0, 2.5, 0.5], label="speed [m/s]")
+            ax.fill_between([0, 1], 0, 3, alpha=0.2)
+            ax.legend()
+        image = Image.open(io.BytesIO(render(fig, "png"))).convert("RGB")
+        quantised = image.quantize(colors=PNG_COLOURS, method=Image.Quantize.FASTOCTREE, dither=Image.Dither.NONE)
+        want = io.BytesIO()
+        quantised.save(want, "PNG", compress_level=9)
+        assert report_png(fig) == want.getvalue(), (width_in, height_in)
