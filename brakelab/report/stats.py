@@ -6,7 +6,10 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import stats
+
+from brakelab.lazy import lazy_module
+
+stats = lazy_module("scipy.stats")  # on first use: the run views import this module, not scipy
 
 CONFIDENCE = 0.95
 

@@ -15,12 +15,17 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 
-from brakelab.design import diagrams
-from brakelab.design import plots as design_plots
+from brakelab.lazy import lazy_module
 from brakelab.physics import closed_form as cf
 from brakelab.physics import tyre
-from brakelab.report import plots, questions
 from brakelab.plotting import render_rgba
+from brakelab.report import plots
+
+# imported on first use: a worker that draws run views needs neither the campaign questions nor
+# the design tool (nor the scipy.stats and pandas they bring: about 90 MB a process)
+diagrams = lazy_module("brakelab.design.diagrams")
+design_plots = lazy_module("brakelab.design.plots")
+questions = lazy_module("brakelab.report.questions")
 from brakelab.report.results import CampaignResults, RunResult, param_text, plain
 from brakelab.report.runs import RunData
 from brakelab.report.stats import group_stats, summarise
