@@ -406,7 +406,14 @@ def _run_locked(plan: CampaignPlan, out: Path, executor: cf.Executor, window: in
         if mirror is not None and report:
             mirror.fetch_logs(manifest["runs"])  # the logs the workers wrote to the store, for the report
         # workers without the campaign's disk cannot read its logs: the report is made here
-        post = post_process(manifest, out, report=report, ci=ci, executor=None if return_logs else executor,
+        figures = None if return_logs else executor
+        if report and isinstance(figures, cf.ProcessPoolExecutor):
+            # the local workers hold the simulator (numba) and would each load the report's
+            # plotting on top of it: they are closed, and the report draws here (issue 13: 1000
+            # runs with --jobs 2 peaked at 967 MB of RSS with the workers drawing)
+            figures.shutdown(wait=True)
+            figures = None
+        post = post_process(manifest, out, report=report, ci=ci, executor=figures,
                             regenerate=regenerate if keep_logs == "failed" else None, progress=report_progress,
                             previous_key=report_key[0])
         if set(post.outputs) - set(outputs):
