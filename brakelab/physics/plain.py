@@ -41,7 +41,8 @@ def load_factor(fz_n, nominal_load_n: float, sensitivity: float) -> np.ndarray:
 
 
 def relaxation_length(slip: float, sigma0_m: float, c1: float, c2: float, c3: float) -> float:
-    """tyre.relaxation_length for one float [m]."""
+    """Effective relaxation length: sigma0 x (secant / initial slope) of the curve, >= 2 % of sigma0 [m].
+    The simulator's kernel ``tyre.relaxation_length`` is this function compiled by numba."""
     s = abs(slip)
     if s < 1e-4:
         return sigma0_m
@@ -53,7 +54,8 @@ def relaxation_length(slip: float, sigma0_m: float, c1: float, c2: float, c3: fl
 
 def slip_state_step(slip: float, speed_mps: float, omega_radps: float, radius_m: float,
                     sigma_eff_m: float, dt_s: float) -> float:
-    """tyre.slip_state_step for one float [-]."""
+    """One step of sigma d(kappa)/dt = (V - omega r) - |V| kappa, implicit in the |V| kappa term [-].
+    The simulator's kernel ``tyre.slip_state_step`` is this function compiled by numba."""
     return (slip + dt_s * (speed_mps - omega_radps * radius_m) / sigma_eff_m) / (1.0 + dt_s * abs(speed_mps) / sigma_eff_m)
 
 

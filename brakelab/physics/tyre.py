@@ -24,6 +24,7 @@ from typing import NamedTuple
 from numba import njit
 
 from brakelab.errors import BrakelabInputError, did_you_mean
+from brakelab.physics import plain
 from brakelab.physics.plain import burckhardt_peak  # noqa: F401  (numba-free, for the analysis)
 
 
@@ -96,23 +97,10 @@ def steady_slip(speed_mps: float, omega_radps: float, radius_m: float, low_speed
     return (speed_mps - omega_radps * radius_m) / max(abs(speed_mps), low_speed_mps)
 
 
-@njit(cache=True)
-def relaxation_length(slip: float, sigma0_m: float, c1: float, c2: float, c3: float) -> float:
-    """Effective relaxation length: sigma0 x (secant / initial slope) of the curve, >= 2 % of sigma0 [m]."""
-    s = abs(slip)
-    if s < 1e-4:
-        return sigma0_m
-    s_curve = min(s, 1.0)
-    secant = (c1 * (1.0 - math.exp(-c2 * s_curve)) - c3 * s_curve) / s
-    ratio = secant / initial_slope(c1, c2, c3)
-    return sigma0_m * max(ratio, 0.02)
-
-
-@njit(cache=True)
-def slip_state_step(slip: float, speed_mps: float, omega_radps: float, radius_m: float,
-                    sigma_eff_m: float, dt_s: float) -> float:
-    """One step of sigma d(kappa)/dt = (V - omega r) - |V| kappa, implicit in the |V| kappa term [-]."""
-    return (slip + dt_s * (speed_mps - omega_radps * radius_m) / sigma_eff_m) / (1.0 + dt_s * abs(speed_mps) / sigma_eff_m)
+# The relaxation length and the slip state's step are defined once, as plain float functions in
+# brakelab.physics.plain (the analysis runs them without numba); the simulator compiles them.
+relaxation_length = njit(cache=True)(plain.relaxation_length)
+slip_state_step = njit(cache=True)(plain.slip_state_step)
 
 
 @njit(cache=True)
