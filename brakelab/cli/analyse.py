@@ -21,10 +21,6 @@ from brakelab.errors import BrakelabDataError, BrakelabInputError, did_you_mean
 
 from brakelab.lazy import lazy_module
 
-from brakelab.lazy import lazy_module
-
-from brakelab.lazy import lazy_module
-
 _pydantic = lazy_module("pydantic")
 
 _criteria = lazy_module("brakelab.criteria")
