@@ -106,7 +106,7 @@ RUN_PANELS = {
     "decel": ("Deceleration", "deceleration [m/s$^2$]"),
     "slip": ("Slip per wheel (eq. 2.12)", "slip [-]"),
     "pressure": ("Brake line pressure", "pressure [bar]"),
-    "torque": ("Brake and regen torque per wheel", "torque [N m]"),
+    "torque": ("Friction brake torque (from the line pressure) and regen torque per wheel", "torque [N m]"),
     "current": ("Accumulator current", "current [A]"),
     "energy": ("Energy into the accumulator", "energy [kJ]"),
     "disc": ("Brake disc temperature", "temperature [degC]"),

@@ -266,13 +266,13 @@ def run_series(d: RunData) -> plots.RunSeries:
             s.add("pressure", axle, p[0], p[1] / 1e5, "measured")
     if bt := _truth(d, "/truth/wheels.brake_torque_nm"):
         for i, w in enumerate(plots.WHEELS):
-            s.add("torque", f"friction truth {w}", bt[0], bt[1][:, i], "truth")
+            s.add("torque", f"truth {w}", bt[0], bt[1][:, i], "truth")
     if veh is not None:
         for w in ("rl", "rr"):
             if mt := _sig(d, f"motor_torque_{w}_nm"):
                 s.add(
                     "torque",
-                    f"regen at wheel {w.upper()}",
+                    f"regen {w.upper()}",
                     mt[0],
                     np.maximum(-mt[1], 0.0) * veh.motor.reduction_ratio,
                     "measured",
@@ -319,7 +319,7 @@ def estimate_series(d: RunData) -> list[tuple[str, str, np.ndarray, np.ndarray, 
                 out.append(
                     (
                         "torque",
-                        f"{hide}friction from pressure {w}",
+                        f"{hide}from pressure {w}",
                         t,
                         df[f"brake_torque_{w}_nm"].to_numpy(),
                         "estimate",
