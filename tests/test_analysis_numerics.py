@@ -156,6 +156,12 @@ def _env() -> dict[str, str]:
     return env
 
 
+# Not needed to analyse a brakelab log: YAML (mapping files, rosbag2 metadata), the MCAP writer,
+# the ROS 2 decoder (CDR channels), numpy.ma (np.median's first call), the other commands.
+STARTUP_EXTRAS = ("yaml", "mcap.writer", "mcap_ros2.decoder", "numpy.ma", "rich.progress", "brakelab.cli.campaign",
+                  "brakelab.cli.report", "brakelab.cli.design", "brakelab.cli.simulate", "brakelab.cli.vehicle")
+
+
 def test_analyse_imports_no_heavy_library(tmp_path):
     """In a fresh process, ``brakelab analyse`` of a log (and ``inspect``) leaves scipy, numba,
     pandas, matplotlib and dask unimported: an import-hygiene test, not a timing test."""
@@ -169,7 +175,10 @@ try:
     runpy.run_module("brakelab.cli.main", run_name="__main__")
 except SystemExit as exc:
     code = exc.code
-print(json.dumps({{"exit": code, "heavy": [m for m in {HEAVY!r} if m in sys.modules]}}))
+def executed(name):  # a lazy module (brakelab.lazy) in sys.modules whose code has not run does not count
+    return name in sys.modules and type(sys.modules[name]).__name__ != "_LazyModule"
+print(json.dumps({{"exit": code, "heavy": [m for m in {HEAVY!r} if m in sys.modules],
+                  "startup": [m for m in {STARTUP_EXTRAS!r} if executed(m)]}}))
 """
     for args in (["analyse", str(log)], ["analyse", str(log), "--format", "json"], ["inspect", str(log)]):
         run = subprocess.run([sys.executable, "-c", code, json.dumps(args)], capture_output=True, text=True,
@@ -177,6 +186,8 @@ print(json.dumps({{"exit": code, "heavy": [m for m in {HEAVY!r} if m in sys.modu
         out = json.loads(run.stdout.strip().splitlines()[-1])
         assert out["exit"] in (0, None), (args, run.stderr[-2000:])
         assert out["heavy"] == [], args
+        if args[0] == "analyse":  # nor what a brakelab log does not need (issue 12: start-up)
+            assert out["startup"] == [], args
 
 
 def test_analysis_pipeline_imports_no_heavy_library():

@@ -415,3 +415,12 @@ def test_inspect_foreign_log_lists_what_is_missing(cli, tmp_path):
     assert summary["quantities"]["found"]["gnss_speed_mps"]["rate_hz"] == pytest.approx(100.0)
     assert {t["name"]: t["count"] for t in summary["topics"]} == {"/can/vehicle": 400, "/imu": 400}
 
+
+
+def test_the_reader_magic_is_the_mcap_library_s():
+    """The reader keeps its own copy of the MCAP magic (importing mcap.writer for it cost start-up)."""
+    from mcap.writer import MCAP0_MAGIC
+
+    from brakelab.io import log_reader
+
+    assert log_reader.MCAP0_MAGIC == MCAP0_MAGIC

@@ -31,6 +31,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from brakelab.median import median, nanmedian
 from brakelab.analysis.kalman import KalmanFilter, Q_discrete_white_noise, rts_smoother  # filterpy's, without scipy
 from brakelab.analysis.numerics import block_diag, cubic_spline, filtfilt, pchip
 from brakelab.io.log_data import Signal
@@ -146,7 +147,7 @@ def _interpolate(name: str, ts: np.ndarray, ys: np.ndarray, t: np.ndarray, dt: f
         y[outside] = np.interp(t[outside], ts, ys)  # beyond the samples: the end value held
     else:
         y = np.interp(t, ts, ys)
-    period = float(np.median(np.diff(ts)))
+    period = float(median(np.diff(ts)))
     y[gap > 2.5 * max(period, dt)] = np.nan
     return y
 
@@ -264,11 +265,11 @@ def pitch_corrected_specific_force(grid: Grid, calib: slice, vehicle: Vehicle,
     if q is None or np.isfinite(q).mean() <= 0.9 or len(grid) < 16:
         return f.copy(), 1.0 + k_rad_per_g
     q_cal = q[calib][np.isfinite(q[calib])]
-    q0 = float(np.median(q_cal)) if q_cal.size else 0.0
+    q0 = float(median(q_cal)) if q_cal.size else 0.0
     rate = np.where(np.isfinite(q), q, q0) - q0  # a dropout adds no pitch
     theta_gyro = np.concatenate(([0.0], np.cumsum(0.5 * (rate[1:] + rate[:-1])) * grid.dt_s))
-    f_ok = np.where(np.isfinite(f), f, np.nanmedian(f))
-    f_cal = float(np.median(f_ok[calib])) if calib.stop > calib.start else 0.0
+    f_ok = np.where(np.isfinite(f), f, nanmedian(f))
+    f_cal = float(median(f_ok[calib])) if calib.stop > calib.start else 0.0
     theta_static = k_rad_per_g * (f_cal - f_ok) / (G_MPS2 * (1.0 + k_rad_per_g))  # K D / g, D from f
     alpha = grid.dt_s / (blend_s + grid.dt_s)
     drift = filtfilt([alpha], [1.0, alpha - 1.0], theta_gyro - theta_static)

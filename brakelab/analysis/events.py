@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from brakelab.median import median, nanmedian
 from brakelab.io.log_data import Signal
 from brakelab.units import KMH_PER_MPS
 from brakelab.vehicle.model import Vehicle
@@ -92,7 +93,7 @@ def _boolean_switch(t: np.ndarray, j: int) -> float:
     lo, hi = max(j - 20, 0), min(j + 22, len(t))
     spans = t[lo + 2:hi] - t[lo:hi - 2]
     if spans.size:
-        period = 0.5 * float(np.median(spans))
+        period = 0.5 * float(median(spans))
         if period > 0 and t[j + 1] - t[j - 1] < 1.5 * period:
             return float(t[j])
     return 0.5 * float(t[j - 1] + t[j])
@@ -162,7 +163,7 @@ def actuation_intervals(signals: dict[str, Signal], settings: EventSettings) -> 
             out.append((t_on, t_off, _KIND[name]))
     if not present and "accel_x_mps2" in signals and len(signals["accel_x_mps2"]) > 1:
         sig = signals["accel_x_mps2"]
-        period = float(np.median(np.diff(sig.t_s)))
+        period = float(median(np.diff(sig.t_s)))
         n = max(int(round(settings.decel_smoothing_s / period)), 1)
         smooth = Signal(sig.t_s, _moving_mean(np.nan_to_num(sig.values), n))
         for t_on, t_off in _intervals(smooth, settings.decel_on_mps2, 0.3 * settings.decel_on_mps2, False, -1.0):
@@ -205,7 +206,7 @@ def _entry(signals: dict[str, Signal], vehicle: Vehicle, ev: BrakingEvent,
             spread = None
             if len(free) > 1:
                 stack = np.column_stack(free)
-                spread = float(np.nanmedian((np.nanmax(stack, axis=1) - np.nanmin(stack, axis=1)) / np.maximum(vv, 1.0)))
+                spread = float(nanmedian((np.nanmax(stack, axis=1) - np.nanmin(stack, axis=1)) / np.maximum(vv, 1.0)))
             return float(icpt), float(slope), spread
     gnss = signals.get("gnss_speed_mps")
     if gnss is not None and len(gnss) >= 2:
@@ -237,7 +238,7 @@ def onset_std(signals: dict[str, Signal], kind: str, t_on: float) -> float:
         if kind == "ebs" and min(abs(t[j] - t_on), abs(t[j - 1] - t_on)) < 1e-9:
             return 0.0  # the switch's own message
         lo, hi = max(j - 10, 0), min(j + 10, len(t))
-        period = float(np.median(np.diff(t[lo:hi]))) if hi - lo > 1 else float(t[j] - t[j - 1])
+        period = float(median(np.diff(t[lo:hi]))) if hi - lo > 1 else float(t[j] - t[j - 1])
         std = max(period, 0.0) / np.sqrt(12.0)
         best = std if best is None else min(best, std)
     return float(best) if best is not None else 0.0

@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from brakelab.median import median
 from brakelab.analysis.estimation import CUBIC, MONOTONE
 from brakelab.analysis.events import CORE_CHANNELS, BrakingEvent
 from brakelab.analysis.metrics import METRIC_NAMES
@@ -97,7 +98,7 @@ def _s(t: float) -> str:
 def _period(sig: Signal) -> float:
     dt = np.diff(sig.t_s)
     dt = dt[dt > 0]
-    return float(np.median(dt)) if dt.size else 0.0
+    return float(median(dt)) if dt.size else 0.0
 
 
 def _shift(log: LogData, signals: dict[str, Signal], name: str, topic: str | None) -> float:

@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from brakelab.median import median
 from brakelab.analysis.estimation import WHEELS, Grid, SpeedEstimate
 from brakelab.analysis.pack_current import CurrentOffset, regen_energy
 from brakelab.analysis.friction import MU_NOISE, FrictionEstimate
@@ -123,7 +124,7 @@ def onset_level(est: SpeedEstimate, w: EventWindow) -> tuple[float, float]:
     k_base = max(int(np.searchsorted(t, w.t_start_s - ONSET_BASE_S)), 0)
     pre = -a[k_base:w.k_start]
     pre = pre[np.isfinite(pre)]
-    base = float(np.median(pre)) if pre.size else 0.0
+    base = float(median(pre)) if pre.size else 0.0
     noise = float(np.std(pre)) if pre.size > 2 else 0.0
     peak = float(np.max(-a[w.k_start:w.k_end + 1])) if w.k_end >= w.k_start else base
     return base + max(ONSET_RISE_MPS2, ONSET_NOISE_SIGMAS * noise, ONSET_PEAK_FRACTION * (peak - base)), base

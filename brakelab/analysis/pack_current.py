@@ -27,6 +27,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from brakelab.median import median
+
 MIN_REST_S = 2.0  # shortest steady, near-zero stretch taken as rest [s]
 MAX_STD_A = 0.5  # scatter of the reading at rest (sensor noise and quantum) [A]
 MAX_ABS_A = 5.0  # largest offset believed [A]
@@ -93,12 +95,12 @@ def estimate_current_offset(
     i = np.asarray(current_a, dtype=float)
     if t.size < 3:
         return CurrentOffset(np.empty(0), np.empty(0), (), max_abs_a)
-    dt = float(np.median(np.diff(t)))
+    dt = float(median(np.diff(t)))
     half = max(1, int(round(0.5 * min_rest_s / dt)))
     # rolling median and spread over +-half samples (edges use what exists)
     pad = np.pad(i, half, mode="edge")
     windows = np.lib.stride_tricks.sliding_window_view(pad, 2 * half + 1)
-    centre = np.median(windows, axis=1)
+    centre = median(windows, axis=1)
     spread = np.std(windows, axis=1)
     steady = (spread < max_std_a) & (np.abs(centre) < max_abs_a) & np.isfinite(i)
     if at_rest is not None:
@@ -109,8 +111,8 @@ def estimate_current_offset(
             continue
         seg = i[start:stop]
         times.append(0.5 * (t[start] + t[stop - 1]))
-        median = float(np.median(seg))
-        values.append(median if allow_positive else min(median, 0.0))
+        level = float(median(seg))
+        values.append(level if allow_positive else min(level, 0.0))
         # standard error of a median ~ 1.25 sigma / sqrt(n); samples are not independent
         # below the sensor's bandwidth, so count one per 0.1 s at most
         n_eff = max(1.0, min(seg.size, (t[stop - 1] - t[start]) / 0.1))

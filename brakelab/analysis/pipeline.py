@@ -16,6 +16,7 @@ import numpy as np
 from pydantic import ValidationError
 
 from brakelab import __version__
+from brakelab.median import median
 from brakelab.analysis.estimation import (WHEEL_SPEEDS, WHEELS, Grid, SpeedEstimate, SpeedSettings, align_latency,
                                           estimate_speed, pitch_corrected_specific_force, resample, standstill_mask,
                                           wheel_reference_speed)
@@ -211,7 +212,7 @@ def grid_phase(signals: dict[str, Signal], names: tuple[str, ...], t_s: float, r
         frac = np.mod(ts * rate_hz, 1.0)
         ref = frac[0]
         rel = np.mod(frac - ref + 0.5, 1.0) - 0.5  # offsets from the first, in (-0.5, 0.5]
-        return float(np.mod(ref + np.median(rel), 1.0)) % 1.0 * dt
+        return float(np.mod(ref + median(rel), 1.0)) % 1.0 * dt
     return 0.0
 
 

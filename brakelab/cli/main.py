@@ -3,6 +3,15 @@
 from __future__ import annotations
 
 import importlib
+import os
+import sys
+
+# pydantic scans every installed distribution's entry points for plugins when it builds the first
+# model's validator (5-15 ms at each start, with a hundred packages installed). brakelab's
+# schemas (vehicle, campaign, mapping, criteria) are not meant to be instrumented by pydantic
+# plugins: the command turns their loading off, as typer does for its own adapters. A value
+# the user set is kept.
+os.environ.setdefault("PYDANTIC_DISABLE_PLUGINS", "1")
 
 import typer
 
@@ -34,26 +43,45 @@ def _main(
     """brakelab: simulate, run campaigns, analyse logs and report on braking."""
 
 
-# Each module defines register(app). Order = order in --help.
-_COMMAND_MODULES = (
-    "brakelab.cli.simulate",
-    "brakelab.cli.vehicle",
-    "brakelab.cli.campaign",
-    "brakelab.cli.inspect",
-    "brakelab.cli.analyse",
-    "brakelab.cli.report",
-    "brakelab.cli.design",
-    "brakelab.cli.accumulator",
-)
+# Each module defines register(app). Order = order in --help. Each module is listed with the
+# top-level commands it registers.
+_COMMAND_MODULES: dict[str, tuple[str, ...]] = {
+    "brakelab.cli.simulate": ("simulate",),
+    "brakelab.cli.vehicle": ("vehicle",),
+    "brakelab.cli.campaign": ("run", "campaign"),
+    "brakelab.cli.inspect": ("inspect",),
+    "brakelab.cli.analyse": ("analyse",),
+    "brakelab.cli.report": ("report",),
+    "brakelab.cli.design": ("design",),
+    "brakelab.cli.accumulator": ("accumulator",),
+}
 
-for _name in _COMMAND_MODULES:
-    try:
-        _mod = importlib.import_module(_name)
-    except ModuleNotFoundError as _exc:  # an area not built yet
-        if _exc.name != _name:
-            raise
-        continue
-    _mod.register(app)
+
+def _modules_for(argv: list[str]) -> list[str]:
+    """The command modules to import for this command line: only the one that defines the
+    command it names (``brakelab analyse LOG`` does not compile and import the campaign, report
+    or design commands: issue 12, start-up), else all of them (``--help``, ``--version``, shell
+    completion, a misspelt command that needs the list for its suggestion, or ``app`` imported
+    as a library, e.g. by tests)."""
+    first = argv[1] if len(argv) > 1 else ""
+    for module, commands in _COMMAND_MODULES.items():
+        if first in commands:
+            return [module]
+    return list(_COMMAND_MODULES)
+
+
+def _register(modules: list[str]) -> None:
+    for name in modules:
+        try:
+            mod = importlib.import_module(name)
+        except ModuleNotFoundError as exc:  # an area not built yet
+            if exc.name != name:
+                raise
+            continue
+        mod.register(app)
+
+
+_register(_modules_for(sys.argv))
 
 
 if __name__ == "__main__":

@@ -40,24 +40,36 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from operator import attrgetter, itemgetter
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import lz4.frame
 import numpy as np
 import orjson
-import yaml
 import zstandard
 from mcap.data_stream import ReadDataStream
 from mcap.exceptions import McapError
 from mcap.opcode import Opcode
 from mcap.records import Channel, Chunk, Header, Metadata, Schema
-from mcap.writer import MCAP0_MAGIC
-from mcap_ros2.decoder import DecoderFactory
 
 from brakelab.errors import BrakelabDataError, BrakelabInputError, did_you_mean
 from brakelab.io.log_data import (CHUNK_LOST, CRC, DROPOUT, DUPLICATE, GAP, METADATA, OUT_OF_ORDER,
                                    QUANTITIES, RECORD, SUMMARY, TRUNCATED, Damage, LogData, Signal)
 from brakelab.io.log_schema import METADATA_NAME, TRUTH_TOPICS, log_epoch_ns
+from brakelab.lazy import lazy_module
+from brakelab.median import median
+
+if TYPE_CHECKING:
+    from mcap_ros2.decoder import DecoderFactory
+
+# Off the start-up path of `brakelab analyse` on brakelab's own logs (issue 12): the ROS 2 (CDR)
+# decoder is made only for a channel that needs it, and YAML is read only for a rosbag2
+# directory's metadata.yaml.
+yaml = lazy_module("yaml")
+mcap_ros2_decoder = lazy_module("mcap_ros2.decoder")
+
+#: The MCAP magic bytes (the spec's ``0x89 MCAP0 \r\n``; equal to ``mcap.writer.MCAP0_MAGIC``,
+#: which a test checks: importing the writer only for this constant cost 3 ms of start-up).
+MCAP0_MAGIC = b"\x89MCAP0\r\n"
 from brakelab.io.mapping import Mapping, Select, builtin_mapping, format_field_path
 from brakelab.units import to_si
 
@@ -344,7 +356,7 @@ class _Collector:
             self._warned.add(text)
             self.warnings.append(text)
 
-    def channel(self, channel: Channel, schema: Schema | None, factory: DecoderFactory) -> _Channel:
+    def channel(self, channel: Channel, schema: Schema | None, factory: _Ros2Decoders) -> _Channel:
         """The plan for a channel: which fields to take and how to decode its messages."""
         schema_name = schema.name if schema else ""
         schema_encoding = schema.encoding if schema else ""
@@ -377,7 +389,7 @@ class _Collector:
         plan.stamp_getter = _stamp_getter(attributes)
         return plan
 
-    def _cdr_decoder(self, channel: Channel, schema: Schema, factory: DecoderFactory, names: str):
+    def _cdr_decoder(self, channel: Channel, schema: Schema, factory: _Ros2Decoders, names: str):
         captured = io.StringIO()
         try:
             with contextlib.redirect_stderr(captured):  # the ros2msg parser prints its complaints
@@ -574,11 +586,11 @@ def _channel_damage(stats: _TopicStats, origin: int) -> list[Damage]:
     positive = dt[dt > 0]
     if positive.size < 2:
         return out
-    period = float(np.median(positive))
-    jitter = float(np.median(np.abs(positive - period)))
+    period = float(median(positive))
+    jitter = float(median(np.abs(positive - period)))
     limit = GAP_PERIODS * period + JITTER_MADS * jitter
     dq = np.diff(q)
-    by_sequence = bool(np.median(dq) == 1 and np.mean(dq == 1) >= 0.5)
+    by_sequence = bool(median(dq) == 1 and np.mean(dq == 1) >= 0.5)
     if by_sequence:
         skipped = dq > 1
         gap = skipped & (dt > limit)
@@ -606,6 +618,19 @@ def _channel_damage(stats: _TopicStats, origin: int) -> list[Damage]:
     return out
 
 
+class _Ros2Decoders:
+    """mcap_ros2's :class:`DecoderFactory`, made (and mcap_ros2 imported) at the first CDR
+    channel: a log of brakelab's JSON messages never needs it."""
+
+    def __init__(self) -> None:
+        self._factory: DecoderFactory | None = None
+
+    def decoder_for(self, message_encoding: str, schema: Schema | None):
+        if self._factory is None:
+            self._factory = mcap_ros2_decoder.DecoderFactory()
+        return self._factory.decoder_for(message_encoding, schema)
+
+
 class _FileReader:
     """One MCAP file, record by record (file order), into a :class:`_Collector`."""
 
@@ -614,7 +639,7 @@ class _FileReader:
         self.data = data  # the file's bytes, already in memory (None: read the file)
         self.col = collector
         self.label = label
-        self.factory = DecoderFactory()  # caches decoders by schema id: one per file
+        self.factory = _Ros2Decoders()  # caches decoders by schema id: one per file
         self.schemas: dict[int, Schema] = {}
         self.plans: dict[int, _Channel] = {}
         self.pending: dict[int, tuple[list[int], list[bytes] | None, list[int]]] = {}  # times, payloads, seqs

@@ -37,16 +37,23 @@ import re
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, ValidationError, field_validator, model_validator
 
 from brakelab.errors import BrakelabInputError, did_you_mean
 from brakelab.io.log_data import QUANTITIES
 from brakelab.io.log_schema import SENSOR_TOPICS
-from brakelab.io.safe_yaml import YamlSource, parse_yaml_text, read_yaml_file
+from brakelab.lazy import lazy_module
 from brakelab.io.validation import raise_for_validation
 from brakelab.units import UNIT_TO_SI
+
+if TYPE_CHECKING:
+    from brakelab.io.safe_yaml import YamlSource
+
+# YAML is read only for a mapping file (the built-in mapping of brakelab's logs needs none):
+# imported at first use, off the start-up path of `brakelab analyse` (issue 12)
+safe_yaml = lazy_module("brakelab.io.safe_yaml")
 
 # The SI unit each unit of UNIT_TO_SI converts to: a quantity accepts the units of its SI unit.
 SI_UNIT_OF: dict[str, str] = {
@@ -297,14 +304,14 @@ def load_mapping(name_or_path: str | Path) -> Mapping:
     key = str(name_or_path)
     bundled = bundled_mappings()
     if key in bundled:
-        source = parse_yaml_text(_bundled_dir().joinpath(f"{key}.yaml").read_bytes(), f"<bundled {key}>")
+        source = safe_yaml.parse_yaml_text(_bundled_dir().joinpath(f"{key}.yaml").read_bytes(), f"<bundled {key}>")
     else:
         if not Path(key).is_file():
             raise BrakelabInputError(
                 "no such mapping file or bundled mapping", field="mapping", found=key,
                 expected="a YAML file or one of " + ", ".join(bundled), suggestion=did_you_mean(key, bundled),
             )
-        source = read_yaml_file(key, "mapping file")
+        source = safe_yaml.read_yaml_file(key, "mapping file")
     data, label = source.data, source.label
     if not isinstance(data, dict):
         raise BrakelabInputError(

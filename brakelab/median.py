@@ -1,0 +1,47 @@
+"""Medians equal to numpy's, without numpy's first-call cost (issue 12: start-up).
+
+``np.median`` imports ``numpy.ma`` at its first call (its NaN check asks whether the data is a
+masked array): 7.5 ms of every ``brakelab analyse``, where the log reader and the analysis take
+the median of sample periods, calibration windows and noise levels. These functions do what
+``np.median`` does (partition at the middle, and at the last element to find a NaN; the mean of
+the two middle values for an even count; NaN if the data holds one) and give the same values bit
+for bit: ``tests/test_median.py`` compares them with numpy's on random, integer, NaN and 2-D data.
+Both modules outside the analysis (the log reader) and inside it use them, so they live here.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def median(a, axis: int | None = None):
+    """``np.median(a, axis)`` for ``axis`` None or one axis; a float for ``axis`` None."""
+    x = np.asarray(a)
+    if axis is None:
+        x = x.ravel()
+        axis = 0
+    n = x.shape[axis]
+    if n == 0:
+        return np.median(x, axis=axis)  # numpy's own empty-slice warning and NaN
+    half = n // 2
+    inexact = np.issubdtype(x.dtype, np.inexact)
+    kth = [half - 1, half] if n % 2 == 0 else [half]
+    if inexact and n > 1:
+        kth.append(-1)  # NaNs sort last: partitioning at the end finds one
+    part = np.partition(x, kth, axis=axis)
+    middle = [half - 1, half] if n % 2 == 0 else [half]
+    mid = np.mean(np.take(part, middle, axis=axis), axis=axis)  # as numpy: the mean of the middle
+    if inexact:
+        last = np.take(part, -1, axis=axis)
+        mid = np.where(np.isnan(last), last, mid)
+    return mid[()] if isinstance(mid, np.ndarray) and mid.ndim == 0 else mid
+
+
+def nanmedian(a) -> float:
+    """``np.nanmedian(a)`` of all the data (NaNs left out; NaN if nothing is left, without the
+    warning numpy gives then)."""
+    x = np.asarray(a, dtype=float).ravel()
+    x = x[~np.isnan(x)]
+    if x.size == 0:
+        return float("nan")
+    return median(x)
