@@ -132,3 +132,13 @@ def test_campaign_list_names_every_bundled_campaign():
     names = list(bundled_campaign_paths())
     assert {"quick", "fs_ebs_test", "fs_ebs_monte_carlo"} <= set(names)
     assert all(n in res.output for n in names)
+
+
+def test_names_are_printed_as_written(tmp_path):
+    """A ":name:" in a file name is not turned into an emoji (rich's emoji codes are off)."""
+    log = tmp_path / ":fire:.mcap"
+    log.write_bytes(SAMPLE.read_bytes())
+    run = subprocess.run([sys.executable, "-m", "brakelab.cli.main", "analyse", str(log)], capture_output=True,
+                         text=True, env=_env())
+    assert run.returncode == 0, run.stderr
+    assert f"log: {log}" in run.stdout

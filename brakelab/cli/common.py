@@ -33,8 +33,10 @@ def _plain_width() -> int | None:
     return int(columns) if columns.isdigit() and int(columns) > 0 else 250
 
 
-console = Console(width=_plain_width())
-err_console = Console(stderr=True, width=_plain_width())
+# emoji=False: a ":name:" in a file or run name is printed as written (and rich's emoji table, 3 ms
+# of start-up, is never loaded)
+console = Console(width=_plain_width(), emoji=False)
+err_console = Console(stderr=True, width=_plain_width(), emoji=False)
 
 
 def table_box():

@@ -67,7 +67,7 @@ def report_command(
         if mirror is not None:  # the new report (and analysis results) back to the URL
             mirror.push()
             outcome = dataclasses.replace(outcome, out_dir=store.url)
-    print_outcome(outcome, Console(color_system=None, highlight=False) if ci or is_ci() else console)
+    print_outcome(outcome, Console(color_system=None, highlight=False, emoji=False) if ci or is_ci() else console)
     if outcome.exit_code:
         raise typer.Exit(EXIT_FAILED)
 
