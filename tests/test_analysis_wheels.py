@@ -175,3 +175,55 @@ def test_inlined_slip_recursion_is_bit_for_bit_the_physics_functions():
         got = _slip_states(v, omega, radii, 0.3, c.c1, c.c2, c.c3, 0.002, 4)
         want = _slip_states_by_call(v, omega, radii, 0.3, c.c1, c.c2, c.c3, 0.002, 4)
         assert np.array_equal(got, want, equal_nan=True)
+
+
+
+def test_loads_on_a_grade_read_from_the_imu_offset_less_its_declared_bias():
+    """The offset b less the declared bias is g sin(grade) (beyond 3 of b's std): the loads are
+    eq. 2.13 with W cos(grade) and the ground force m D - drag - m g sin(grade); within 3 std, or
+    without a std, the road is level."""
+    from dataclasses import replace
+
+    from brakelab.analysis.wheels import road_grade
+
+    t = np.arange(0.0, 0.1, DT)
+    n = t.size
+    bias = VEH.sensors.imu_accel.bias
+    grade = math.atan(0.05)
+    est = replace(_estimate(t, np.full(n, 15.0), np.full(n, -12.0)),
+                  bias_mps2=np.full(n, bias + G_MPS2 * math.sin(grade)), bias_std_mps2=0.005)
+    assert road_grade(est, VEH) == pytest.approx(grade, rel=1e-9)
+    loads, ground = axle_loads(est, VEH)
+    c, ae = VEH.chassis, VEH.aero
+    drag = drag_force(15.0, ae.air_density_kgpm3, ae.drag_coefficient, ae.frontal_area_m2)
+    assert ground[0] == pytest.approx(c.mass_kg * 12.0 - drag - c.mass_kg * G_MPS2 * math.sin(grade))
+    w = c.mass_kg * G_MPS2 * math.cos(grade)
+    lr = c.wheelbase_m - c.cg_to_front_axle_m
+    assert loads[0, 0] == pytest.approx((w * lr + c.cg_height_m * ground[0]) / c.wheelbase_m)
+    assert loads[0].sum() == pytest.approx(w)
+    # an offset within 3 std of the declared bias, or one without a std: level
+    assert road_grade(replace(est, bias_mps2=np.full(n, bias + 0.014)), VEH) == 0.0
+    assert road_grade(replace(est, bias_std_mps2=float("nan")), VEH) == 0.0
+    assert road_grade(replace(est, bias_mps2=np.full(n, bias + 0.016)), VEH) > 0.0
+
+
+def test_uphill_stop_peak_friction_with_the_grade(tmp_path):
+    """A 5 % uphill EBS stop of the simulator (quasi-static loads, its own logs): the peak read
+    2.2 % high when the analysis took the road as level (held wheels' forces m g sin(grade) too
+    large); with the grade from the offset it is within 1 % of the truth."""
+    from brakelab.analysis.pipeline import analyse_log, truth_comparison, validation_vehicle
+    from brakelab.api import write_run_log
+    from brakelab.io.log_reader import read_log
+    from brakelab.simulation.engine import simulate
+    from brakelab.simulation.scenario import Scenario
+
+    veh = validation_vehicle(VEH)
+    log = read_log(write_run_log(simulate(veh, Scenario(grade_pct=5.0), seed=107), tmp_path / "uphill.mcap"))
+    result = analyse_log(log)
+    metrics, cmp = result.events[0].metrics, truth_comparison(result, log)[0]
+    assert metrics["mu_observable"]
+    assert abs(cmp["mu_peak_rel_err"]) < 0.01
+    # the axle loads add up to W cos(grade), not W
+    s = result.events[0].series
+    total = (s["fz_front_n"] + s["fz_rear_n"]).to_numpy()
+    assert float(np.median(total)) == pytest.approx(veh.chassis.mass_kg * G_MPS2 * math.cos(math.atan(0.05)), rel=2e-4)

@@ -239,6 +239,7 @@ class SpeedEstimate:
     radius_scale: float = 0.0  # estimated rolling-radius error rho (v = omega r (1 + rho)) [-]
     radius_scale_std: float = 0.0
     imu_noise_mps2: float = float("nan")  # IMU noise std from the cruise (successive differences)
+    bias_std_mps2: float = float("nan")  # std of the IMU offset b (median over the window) [m/s^2]
 
 
 def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
@@ -529,5 +530,5 @@ def estimate_speed(grid: Grid, vehicle: Vehicle, calib: slice, settings: SpeedSe
         f_corr_mps2=f_corr, v_wheel_mps=v_wheel, wheel_used=used, standstill=still, imu_gain=h_a,
         imu_scale=float(s_imu), imu_scale_std=float(np.sqrt(s_var)),
         radius_scale=float(rho), radius_scale_std=float(np.sqrt(rho_var)),
-        imu_noise_mps2=float(sf),
+        imu_noise_mps2=float(sf), bias_std_mps2=float(median(np.sqrt(np.maximum(Psm[:, 2, 2], 0.0)))),
     )

@@ -233,7 +233,8 @@ def estimate_on(est: SpeedEstimate, t_s: np.ndarray) -> SpeedEstimate:
         v_std_mps=lin(est.v_std_mps), a_std_mps2=lin(est.a_std_mps2), f_corr_mps2=lin(est.f_corr_mps2),
         v_wheel_mps=lin(est.v_wheel_mps), wheel_used=est.wheel_used[nearest], standstill=est.standstill[nearest],
         imu_gain=est.imu_gain, imu_scale=est.imu_scale, imu_scale_std=est.imu_scale_std,
-        radius_scale=est.radius_scale, radius_scale_std=est.radius_scale_std, imu_noise_mps2=est.imu_noise_mps2)
+        radius_scale=est.radius_scale, radius_scale_std=est.radius_scale_std, imu_noise_mps2=est.imu_noise_mps2,
+        bias_std_mps2=est.bias_std_mps2)
 
 
 def _speed_series(grid: Grid, est: SpeedEstimate) -> dict[str, np.ndarray]:

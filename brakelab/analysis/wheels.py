@@ -15,7 +15,8 @@ acceleration, braking force Fx (seed eq. 2.10), normal load Fz (eq. 2.13) and fr
   the vehicle balance instead.
 * Regen torque: motor shaft torque x reduction ratio, through the gearbox efficiency, plus the
   driveline drag; the rotor inertia is reflected onto the rear wheels (I = I_w + I_rotor n^2).
-* Fz: static loads plus load transfer from the ground braking force m D - drag (eq. 2.13), less
+* Fz: static loads plus load transfer from the ground braking force m D - drag - m g sin(grade)
+  (eq. 2.13; the grade from the IMU offset less its declared bias, :func:`road_grade`), less
   the body's pitching moment I_yy theta'' / L when a pitch-rate gyro is logged (the moment balance
   of the whole car: a body that pitches on its suspension takes load off the front while it
   accelerates nose-down and puts it back as it rebounds, whatever its anti-dive geometry).
@@ -30,6 +31,7 @@ import numpy as np
 
 from brakelab.analysis.estimation import WHEELS, Grid, SpeedEstimate
 from brakelab.analysis.numerics import savgol_filter
+from brakelab.median import median
 from brakelab.physics import plain
 from brakelab.physics.abs_cycle import wheel_locked
 from brakelab.physics.plain import caliper_gain_nm_per_pa
@@ -149,18 +151,37 @@ def _brake_torques(p_axle, omega, gain, t_max_f, t_max_r, ambient_k, onset_k, fu
     return np.where(np.isnan(p) | np.isnan(omega), np.nan, out)
 
 
-def _loads(a, v, mass, wheelbase, lf, h, rho, cx, cz, area, front_share):
-    ground = -mass * a - plain.drag_force(v, rho, cx, area)
-    fz_f, fz_r = plain.axle_normal_loads(mass, G_MPS2, 0.0, wheelbase, lf, h, ground, plain.downforce(v, rho, cz, area),
-                                         front_share)
+GRADE_SIGMAS = 3.0  # a grade is read from the IMU offset only beyond this many of its std
+
+
+def _loads(a, v, mass, wheelbase, lf, h, rho, cx, cz, area, front_share, grade=0.0):
+    ground = -mass * a - plain.drag_force(v, rho, cx, area) - mass * G_MPS2 * math.sin(grade)
+    fz_f, fz_r = plain.axle_normal_loads(mass, G_MPS2, grade, wheelbase, lf, h, ground,
+                                         plain.downforce(v, rho, cz, area), front_share)
     return np.column_stack([fz_f, fz_r]), ground
+
+
+def road_grade(est: SpeedEstimate, vehicle: Vehicle, sigmas: float = GRADE_SIGMAS) -> float:
+    """The road's grade [rad, uphill positive] from the speed filter's IMU offset: at a steady
+    speed the accelerometer reads ``g sin(grade)`` plus its bias, so the offset (its median over
+    the window) less the vehicle file's declared bias (``sensors.imu_accel.bias``), over the
+    IMU's scale. Level (0) when that difference is within ``sigmas`` of the offset's std (the
+    data do not tell such a grade from none) or the estimate has no std. An undeclared bias or mounting pitch of the IMU
+    reads as grade (0.1 m/s^2: 1 %)."""
+    b = est.bias_mps2[np.isfinite(est.bias_mps2)]
+    if not b.size or not np.isfinite(est.bias_std_mps2):
+        return 0.0
+    d = float(median(b)) - vehicle.sensors.imu_accel.bias
+    if abs(d) <= sigmas * est.bias_std_mps2:
+        return 0.0
+    return math.asin(min(max(d / (G_MPS2 * (1.0 + est.imu_scale)), -0.5), 0.5))
 
 
 def axle_loads(est: SpeedEstimate, vehicle: Vehicle,
                pitch_acc_radps2: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """((n, 2) axle normal loads front, rear [N], (n,) ground braking force m D - drag [N]).
+    """((n, 2) axle normal loads front, rear [N], (n,) ground braking force m D - drag - m g sin(grade) [N]).
 
-    Eq. 2.13 with the estimated deceleration (level road: a grade hides in the IMU offset). With
+    Eq. 2.13 with the estimated deceleration, on the grade of :func:`road_grade`. With
     the body's pitch acceleration (nose down positive), the moment balance of the whole car about
     its centre of gravity also holds the body's pitching moment: the front axle carries
     I_yy theta'' / L less (the rear as much more), so the loads follow a body that pitches on its
@@ -170,7 +191,7 @@ def axle_loads(est: SpeedEstimate, vehicle: Vehicle,
     cz = ae.downforce_coefficient_aero_kit if ae.aero_kit else 0.0
     loads, ground = _loads(np.ascontiguousarray(est.a_mps2), np.ascontiguousarray(est.v_mps), c.mass_kg, c.wheelbase_m,
                            c.cg_to_front_axle_m, c.cg_height_m, ae.air_density_kgpm3, cx, cz, ae.frontal_area_m2,
-                           ae.downforce_front_share)
+                           ae.downforce_front_share, road_grade(est, vehicle))
     if pitch_acc_radps2 is not None:
         shift = c.pitch_inertia_kgm2 * np.nan_to_num(pitch_acc_radps2) / c.wheelbase_m
         total = loads.sum(axis=1)
