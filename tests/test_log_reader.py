@@ -94,7 +94,7 @@ def test_truth_is_kept_apart_and_arrays_keep_their_wheels(stop, data):
         for f in topic.fields:
             got = data.truth[f"{topic.name}.{f.name}"]
             np.testing.assert_array_equal(got.t_s, truth[topic.name]["t_s"])
-            np.testing.assert_allclose(got.values, truth[topic.name][f.name], rtol=1e-11, atol=1e-12)  # 12 digits
+            np.testing.assert_allclose(got.values, truth[topic.name][f.name], rtol=1e-8, atol=1e-12)  # 9 digits
     assert data.truth["/truth/wheels.slip"].values.shape == (len(truth["/truth/wheels"]["t_s"]), 4)
     assert data.truth["/truth/powertrain.line_pressure_bar"].values.shape[1] == 2
 

@@ -120,12 +120,13 @@ def test_values_read_back(log, stop):
     for topic in ALL_TOPICS:
         rows = got[topic.name]
         np.testing.assert_allclose([r["t_s"] for r in rows], samples[topic.name]["t_s"], rtol=0, atol=1e-12)
+        rtol = 10.0 ** (1 - mcap_log.significant_digits(topic))  # 12 digits; 9 in the truth topics
         for f in topic.fields:
             values = [r[f.name] for r in rows]
             if f.kind in ("boolean", "string"):
                 assert values == samples[topic.name][f.name].tolist()
             else:
-                np.testing.assert_allclose(values, samples[topic.name][f.name], rtol=1e-11, atol=1e-12)
+                np.testing.assert_allclose(values, samples[topic.name][f.name], rtol=rtol, atol=1e-12)
 
 
 def test_messages_are_compact_canonical_json(log):
@@ -316,6 +317,24 @@ def test_numbers_print_exactly_as_printf_g12():
         t_text = "%.15g" % t_s[k]
         expected = "{" + f'"t_s":{t_text}' + "".join(f',"v{j}":' + "%.12g" % (v + 0.0) for j, v in enumerate(row)) + "}"
         assert message == expected.encode(), (k, row.tolist())
+
+
+def test_truth_numbers_print_exactly_as_printf_g9():
+    """Truth topics carry 9 significant digits: the bytes of Python's correctly rounded ``"%.9g"``,
+    ties at the 9th digit included; the sensor topic of the same values keeps ``"%.12g"``."""
+    rng = np.random.default_rng(20261220)
+    ties9 = (np.floor(rng.uniform(1e8, 1e9, 1000)) + 0.5) * 10.0 ** rng.integers(-20, 8, 1000).astype(float)
+    values = np.concatenate([_edge_values(rng, 2000), ties9, np.nextafter(ties9, -np.inf), [999999999.5, 1e9, 1.5e9]])
+    rows = values[: len(values) // 4 * 4].reshape(-1, 4)
+    t_s = np.arange(len(rows)) / 200
+    data = {"t_s": t_s} | {f"v{j}": rows[:, j] for j in range(4)}
+    fields = tuple(Field(f"v{j}", "1", "value") for j in range(4))
+    for truth, fmt in ((True, "%.9g"), (False, "%.12g")):
+        topic = Topic("/truth/t" if truth else "/t", "test", fields, truth=truth)
+        assert mcap_log.significant_digits(topic) == (9 if truth else 12)
+        for k, (message, row) in enumerate(zip(encode_topic(topic, data), rows)):
+            expected = "{" + f'"t_s":{"%.15g" % t_s[k]}' + "".join(f',"v{j}":' + fmt % (v + 0.0) for j, v in enumerate(row))
+            assert message == (expected + "}").encode(), (truth, k, row.tolist())
 
 
 def test_sample_times_are_the_log_time_in_seconds():

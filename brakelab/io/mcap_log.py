@@ -14,8 +14,9 @@ This module only writes what it is given: the caller samples the sensors (the si
 and the metadata record (string values).
 
 Speed: the JSON of all messages is printed by one compiled pass over the rows (numbers with 12
-significant digits, identical to ``"%.12g" % x``: digits are computed in floating point and the
-few values too close to a rounding tie for that to be exact are printed by Python), and the
+significant digits, identical to ``"%.12g" % x``, 9 in the ``/truth/...`` topics, ``"%.9g" % x``:
+digits are computed in floating point and the few values too close to a rounding tie for that to
+be exact are printed by Python), and the
 MCAP records are laid out with numpy, not one ``Writer.add_message`` call per message.
 """
 
@@ -52,7 +53,8 @@ CHUNK_SIZE_BYTES = 256 * 1024  # uncompressed; a chunk is closed as soon as it h
 ZSTD_LEVEL = 1  # measured by benchmarks/bench_log_write.py: see docs/log-format.md
 MESSAGE_ENCODING = "json"
 SCHEMA_ENCODING = "jsonschema"
-SIGNIFICANT_DIGITS = 12  # numbers in messages: "%.12g"
+SIGNIFICANT_DIGITS = 12  # numbers in sensor and control messages: "%.12g"
+TRUTH_SIGNIFICANT_DIGITS = 9  # numbers in /truth/... messages: "%.9g" (validation only; see docs/log-format.md)
 _MAX_T_S = 1e9  # sample times [s from the epoch]: log times stay far inside int64 / uint64 ns
 
 # metadata values that are JSON documents, and those that are integers / floats
@@ -77,8 +79,9 @@ _KIND_NUMBER, _KIND_ARRAY, _KIND_TOKEN = 0, 1, 2
 
 
 @numba.njit(cache=True)
-def _decimal12(values, p10):  # pragma: no cover - compiled
-    """12 significant decimal digits of each value: mantissa m in [1e11, 1e12) and exponent.
+def _decimal(values, p10, digits):  # pragma: no cover - compiled
+    """``digits`` significant decimal digits of each value: mantissa m in [10^(digits-1), 10^digits)
+    and exponent.
 
     m = -1 for NaN, m = 0 for zero. ``exact`` is False where the product of the value and a
     power of ten lies within 1e-3 of a rounding tie (or out of the handled range): there the
@@ -89,7 +92,10 @@ def _decimal12(values, p10):  # pragma: no cover - compiled
     m = np.zeros(n, np.int64)
     e = np.zeros(n, np.int64)
     exact = np.ones(n, np.bool_)
-    lo, hi = 100_000_000_000, 1_000_000_000_000
+    lo = np.int64(1)
+    for _ in range(digits - 1):
+        lo *= 10
+    hi = lo * 10
     for i in range(n):
         v = values[i]
         if v != v:
@@ -104,7 +110,7 @@ def _decimal12(values, p10):  # pragma: no cover - compiled
         x = int(math.floor((math.frexp(a)[1] - 1) * 0.3010299956639812))  # log10(a), maybe 1 low
         done = False
         for _ in range(5):
-            s = 11 - x
+            s = digits - 1 - x
             if s >= 0:
                 p = a * p10[s] if s <= 22 else (a * p10[22]) * p10[s - 22]
             else:
@@ -144,8 +150,9 @@ def _put_digits(out, pos, value, scratch):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True)
-def _put_number(out, pos, neg, m, e, scratch):  # pragma: no cover - compiled
-    """``"%.12g"`` of the value with 12-digit mantissa ``m`` and decimal exponent ``e``."""
+def _put_number(out, pos, neg, m, e, scratch, prec):  # pragma: no cover - compiled
+    """``"%.<prec>g"`` of the value with decimal exponent ``e`` and mantissa ``m``: ``prec``
+    significant digits scaled to 12 (``m`` in [1e11, 1e12), its last ``12 - prec`` digits 0)."""
     if m == 0:
         out[pos] = 48  # "0"
         return pos + 1
@@ -160,7 +167,7 @@ def _put_number(out, pos, neg, m, e, scratch):  # pragma: no cover - compiled
     nd = 12
     while scratch[nd - 1] == 0:
         nd -= 1
-    if e < -4 or e >= 12:  # d.ddde+XX
+    if e < -4 or e >= prec:  # d.ddde+XX
         out[pos] = 48 + scratch[0]
         pos += 1
         if nd > 1:
@@ -201,15 +208,16 @@ def _put_number(out, pos, neg, m, e, scratch):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True)
-def _encode(msg_topic, msg_row, header, epoch, t_ns, t_base, neg, mant, expo, num_base, num_cols, tokens, tok_base,
-            tok_cols, kinds, cols, widths, f_start, keys, key_off, toks, tok_off, bound):  # pragma: no cover
+def _encode(msg_topic, msg_row, header, epoch, t_ns, t_base, neg, mant, expo, num_base, num_cols, precision, tokens,
+            tok_base, tok_cols, kinds, cols, widths, f_start, keys, key_off, toks, tok_off, bound):  # pragma: no cover
     """Messages ``(msg_topic[k], msg_row[k])`` back to back: their JSON, each behind an MCAP
     Message record header (opcode 0x05, length, channel = topic + 1, sequence = row, log time =
     publish time = ``epoch + t_ns``) if ``header``; and the start of each (``starts[n]`` = end).
 
     Per topic p: row i's values are at ``num_base[p] + i * num_cols[p] + col`` of ``neg`` /
     ``mant`` / ``expo`` (mantissa -1: NaN, the field is left out, an array with any NaN
-    element too) and ``tok_base[p] + i * tok_cols[p] + col`` of ``tokens`` (indexes into the
+    element too), printed with ``precision[p]`` significant digits, and ``tok_base[p] + i *
+    tok_cols[p] + col`` of ``tokens`` (indexes into the
     ``toks`` table); its fields are ``f_start[p]`` .. ``f_start[p + 1]``, each with its key
     ``,"<name>":`` in ``keys``.
     """
@@ -225,6 +233,7 @@ def _encode(msg_topic, msg_row, header, epoch, t_ns, t_base, neg, mant, expo, nu
     pos = 0
     for k in range(n):
         p, i = msg_topic[k], msg_row[k]
+        prec = precision[p]
         starts[k] = pos
         begin = pos
         if header:
@@ -274,7 +283,7 @@ def _encode(msg_topic, msg_row, header, epoch, t_ns, t_base, neg, mant, expo, nu
                     pos += 1
             elif kind == 0:
                 j = row + c
-                pos = _put_number(out, pos, neg[j], mant[j], expo[j], scratch)
+                pos = _put_number(out, pos, neg[j], mant[j], expo[j], scratch, prec)
             else:
                 out[pos] = 91  # "["
                 pos += 1
@@ -282,7 +291,7 @@ def _encode(msg_topic, msg_row, header, epoch, t_ns, t_base, neg, mant, expo, nu
                     if j > row + c:
                         out[pos] = 44
                         pos += 1
-                    pos = _put_number(out, pos, neg[j], mant[j], expo[j], scratch)
+                    pos = _put_number(out, pos, neg[j], mant[j], expo[j], scratch, prec)
                 out[pos] = 93
                 pos += 1
         out[pos] = 125  # "}"
@@ -306,13 +315,22 @@ def _encode(msg_topic, msg_row, header, epoch, t_ns, t_base, neg, mant, expo, nu
     return out[:pos], starts
 
 
-def _digits(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(mantissa, exponent) of 12 significant digits of each value, exactly as ``%.12g`` rounds."""
-    m, e, exact = _decimal12(values, _P10)
+def _digits(values: np.ndarray, digits: int = SIGNIFICANT_DIGITS) -> tuple[np.ndarray, np.ndarray]:
+    """(mantissa, exponent) of ``digits`` significant digits of each value, exactly as
+    ``"%.<digits>g"`` rounds; the mantissa scaled to 12 digits (what :func:`_put_number` prints)."""
+    m, e, exact = _decimal(values, _P10, digits)
     for i in np.flatnonzero(~exact).tolist():  # near a rounding tie: Python's correctly rounded printf
-        mantissa, _, exponent = f"{abs(values[i]):.{SIGNIFICANT_DIGITS - 1}e}".partition("e")
+        mantissa, _, exponent = f"{abs(values[i]):.{digits - 1}e}".partition("e")
         m[i], e[i] = int(mantissa.replace(".", "")), int(exponent)
+    if digits < 12:
+        m = np.where(m > 0, m * 10 ** (12 - digits), m)
     return m, e
+
+
+def significant_digits(topic: Topic) -> int:
+    """Significant digits of the numbers of a topic's messages: 12 for sensor and control
+    topics, :data:`TRUTH_SIGNIFICANT_DIGITS` for the ``/truth/...`` topics."""
+    return TRUTH_SIGNIFICANT_DIGITS if topic.truth else SIGNIFICANT_DIGITS
 
 
 _WIDTH = {"number": 1, "array4": 4, "array2": 2}
@@ -400,7 +418,11 @@ class _Rows:
                 longest += max(map(len, texts), default=0)
             tok_parts.append(tok.reshape(-1))
             bound += n * (31 + 8 + 30 + sum(map(len, lay.keys)) + 26 * lay.columns + 2 * len(lay.keys) + longest)
-        self.mant, self.expo = _digits(values)
+        self.mant = np.empty(values.size, np.int64)
+        self.expo = np.empty(values.size, np.int64)
+        self.precision = np.array([significant_digits(t) for t in topics], np.int64)
+        for base, end, digits in zip(num_base[:-1].tolist(), num_base[1:].tolist(), self.precision.tolist()):
+            self.mant[base:end], self.expo[base:end] = _digits(values[base:end], digits)
         self.neg = values < 0
         self.t_ns = np.concatenate(t_parts) if t_parts else np.zeros(0, np.int64)
         self.t_base = np.cumsum([0] + self.counts).astype(np.int64)
@@ -423,15 +445,16 @@ class _Rows:
     def encode(self, msg_topic: np.ndarray, msg_row: np.ndarray, header: bool) -> tuple[np.ndarray, np.ndarray]:
         return _encode(
             msg_topic, msg_row, header, LOG_EPOCH_NS, self.t_ns, self.t_base, self.neg, self.mant, self.expo,
-            self.num_base, self.num_cols, self.tokens, self.tok_base, self.tok_cols, self.kinds, self.cols,
-            self.widths, self.f_start, self.keys, self.key_off, self.toks, self.tok_off, self.bound,
+            self.num_base, self.num_cols, self.precision, self.tokens, self.tok_base, self.tok_cols, self.kinds,
+            self.cols, self.widths, self.f_start, self.keys, self.key_off, self.toks, self.tok_off, self.bound,
         )
 
 
 def encode_topic(topic: Topic, data: Mapping[str, np.ndarray]) -> list[bytes]:
     """The JSON messages of one topic, one per sample, keys in schema order.
 
-    Compact JSON (no spaces); numbers as ``"%.12g"``; ``t_s`` as the log time to the
+    Compact JSON (no spaces); numbers as ``"%.12g"`` (``"%.9g"`` in a truth topic,
+    :func:`significant_digits`); ``t_s`` as the log time to the
     nanosecond; a NaN number left out (an array with a NaN element left out as a whole);
     booleans and strings as JSON. Infinite values raise ValueError.
     """
