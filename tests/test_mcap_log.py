@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import ast
+import io
 import datetime
 import json
 import math
+import re
 import struct
 import zlib
 from pathlib import Path
@@ -540,3 +542,45 @@ def test_real_run_log_validates_and_is_reproducible(tmp_path):
     assert Scenario.model_validate(meta["scenario"]) == scenario
     demand = decoded(messages)["/control/demand"]
     assert {row["strategy"] for row in demand} == {"series"}
+
+
+def test_monte_carlo_stop_reads_everywhere_and_stays_small():
+    """The issue-13 Monte Carlo's stop (FENICE EBS at 43 km/h on a wet track): its bytes are
+    deterministic, so the size bound holds exactly; mcap's reader reads it in full, by topic and
+    by time range; every chunk keeps its message indexes (Foxglove's and Lichtblick's
+    ``@mcap/core`` reader refuses a chunk without them) and is zstd; truth numbers have at most
+    9 significant digits, sensor numbers keep theirs."""
+    from brakelab.io.vehicle_file import load_vehicle
+    from brakelab.simulation.engine import simulate
+
+    vehicle = load_vehicle("fenice")
+    vehicle = vehicle.model_copy(update={"brakes": vehicle.brakes.model_copy(update={"pad_friction": 0.42})})
+    run = simulate(vehicle, Scenario(manoeuvre="ebs", initial_speed_kmh=43.0, surface="wet"), seed=13)
+    data = log_bytes(*log_contents(run, 13))
+    assert 200_000 < len(data) <= 258_000  # 253,816 bytes; 281,134 with the truth at 12 digits
+    reader = make_reader(io.BytesIO(data), validate_crcs=True)
+    summary = reader.get_summary()
+    everything = list(reader.iter_messages())
+    assert len(everything) == summary.statistics.message_count == 5472
+    times = [m.log_time for _s, _c, m in everything]
+    assert times == sorted(times)
+    by_topic = {}
+    for _s, channel, message in everything:
+        by_topic.setdefault(channel.topic, []).append(message)
+    wheels = list(reader.iter_messages(topics=["/truth/wheels", "/sensors/imu"]))
+    assert len(wheels) == len(by_topic["/truth/wheels"]) + len(by_topic["/sensors/imu"])
+    start, end = times[0] + 1_000_000_000, times[0] + 2_000_000_000
+    window = list(reader.iter_messages(starting_at=start, ending_before=end))
+    assert window and len(window) == sum(start <= t < end for t in times)
+    for index in summary.chunk_indexes:
+        assert index.compression == "zstd" and index.message_index_offsets and index.message_index_length > 0
+    assert sum(len(i.message_index_offsets) for i in summary.chunk_indexes) >= len(summary.channels)
+    def significant(token: bytes) -> int:
+        return len(token.partition(b"e")[0].replace(b".", b"").lstrip(b"-0").rstrip(b"0"))
+
+    most = {}
+    for _s, channel, message in everything:
+        tokens = re.findall(rb"-?\d[\d.]*(?:e[-+]\d+)?", message.data.partition(b",")[2])  # after t_s
+        key = channel.topic.startswith("/truth/")
+        most[key] = max([most.get(key, 0)] + [significant(t) for t in tokens])
+    assert most == {True: 9, False: 12}  # "%.9g" in /truth/..., "%.12g" elsewhere (the exact demand values)
