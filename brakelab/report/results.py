@@ -376,14 +376,17 @@ def param_text(value: Any) -> str:
 
 
 def results_json(results: CampaignResults, extra: dict[str, Any] | None = None) -> bytes:
-    """``results.json`` bytes (keys in a fixed order, two-space indent)."""
+    """``results.json`` bytes (keys in a fixed order; one run per line)."""
     return b"".join(results_json_chunks(results, extra))
 
 
 def results_json_chunks(results: CampaignResults, extra: dict[str, Any] | None = None) -> Iterator[bytes]:
     """``results.json`` piece by piece, one run at a time, so that writing the results of
-    10,000 runs never holds their text at once (two-space indent; orjson, which writes the
-    shortest float that reads back, as Python's json does, with exponents as ``1e-7``)."""
+    10,000 runs never holds their text at once. The head, the answer, the repeat statistics and
+    the baseline comparison are indented by two spaces; each run is one line of compact JSON
+    (``grep <run id> results.json`` finds it whole; indenting the runs made the file 45 % larger).
+    orjson writes the shortest float that reads back, as Python's json does, with exponents as
+    ``1e-7``."""
     head = results.head_json()
     tail = plain(extra) if extra else {}
 
@@ -401,6 +404,6 @@ def results_json_chunks(results: CampaignResults, extra: dict[str, Any] | None =
             yield b"[]"
         else:
             for k, run in enumerate(results.runs):
-                yield (b",\n    " if k else b"[\n    ") + dumps(run.to_json(), 2)
+                yield (b",\n    " if k else b"[\n    ") + orjson.dumps(run.to_json())
             yield b"\n  ]"
     yield b"\n}\n"
