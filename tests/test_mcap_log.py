@@ -335,8 +335,8 @@ def test_truth_numbers_print_exactly_as_printf_g9():
         topic = Topic("/truth/t" if truth else "/t", "test", fields, truth=truth)
         assert mcap_log.significant_digits(topic) == (9 if truth else 12)
         for k, (message, row) in enumerate(zip(encode_topic(topic, data), rows)):
-            expected = "{" + f'"t_s":{"%.15g" % t_s[k]}' + "".join(f',"v{j}":' + fmt % (v + 0.0) for j, v in enumerate(row))
-            assert message == (expected + "}").encode(), (truth, k, row.tolist())
+            numbers = "".join(f',"v{j}":' + fmt % (v + 0.0) for j, v in enumerate(row))
+            assert message == ("{" + f'"t_s":{"%.15g" % t_s[k]}' + numbers + "}").encode(), (truth, k, row.tolist())
 
 
 def test_sample_times_are_the_log_time_in_seconds():

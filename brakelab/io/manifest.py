@@ -71,14 +71,20 @@ def analysis_relpath(run_id: str) -> str:
     return f"{ANALYSIS_DIR}/{run_id}.json"
 
 
+# what the manifest entry of a run holds: not repeated in its analysis record (the manifest's win)
+MANIFEST_RESULT_KEYS = ("case", "parameters", "seed", "status", "log", "log_sha256")
+
+
 def analysis_record(result: dict[str, Any], log_sha256: str, criteria: dict[str, Any], version: str) -> bytes:
     """The bytes of ``DIR/analysis/<run id>.json``: the RunResult JSON of one run, keyed by
     what it was computed from (the log's sha256, the criteria, the brakelab version). Compact
-    (about 4 kB a run): no spaces, and the run's ``metrics`` left out when they are those of its
-    first event (:func:`read_analysis` puts them back)."""
+    (about 3.4 kB a run): no spaces, the run's ``metrics`` left out when they are those of its
+    first event (:func:`read_analysis` puts them back), and the keys its manifest entry holds
+    (:data:`MANIFEST_RESULT_KEYS`: the reader takes them from there)."""
     events = result.get("events")
-    if events and "metrics" in result and result["metrics"] == events[0]:  # the run's metrics are its first event's
-        result = {key: value for key, value in result.items() if key != "metrics"}
+    same = bool(events) and "metrics" in result and result["metrics"] == events[0]  # the first event's
+    result = {key: value for key, value in result.items()
+              if key not in MANIFEST_RESULT_KEYS and not (same and key == "metrics")}
     record = {"format": ANALYSIS_FORMAT, "brakelab_version": version, "log_sha256": log_sha256,
               "criteria": criteria, "result": result}
     return (json.dumps(record, allow_nan=False, ensure_ascii=False, separators=(",", ":")) + "\n").encode()
@@ -103,7 +109,8 @@ def write_analysis(out_dir: str | Path, run_id: str, data: bytes) -> Path:
 def read_analysis(out_dir: str | Path, run_id: str, *, log_sha256: str | None, criteria: dict[str, Any],
                   version: str) -> dict[str, Any] | None:
     """The cached RunResult JSON of a run, or None when there is none or it is stale: made by
-    another brakelab version, from another log (sha256) or for other criteria, or unreadable."""
+    another brakelab version, from another log (sha256) or for other criteria, or unreadable.
+    Without the keys of :data:`MANIFEST_RESULT_KEYS`: the caller takes them from the manifest."""
     path = Path(out_dir) / analysis_relpath(run_id)
     try:
         record = json.loads(path.read_bytes())

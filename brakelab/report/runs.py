@@ -36,7 +36,7 @@ from brakelab.criteria import Criterion, evaluate_criteria
 from brakelab.errors import BrakelabDataError, BrakelabInputError
 from brakelab.io.log_data import LogData
 from brakelab.io.mcap_log import read_log_metadata
-from brakelab.io.manifest import analysis_record, file_sha256, read_analysis, write_analysis
+from brakelab.io.manifest import MANIFEST_RESULT_KEYS, analysis_record, file_sha256, read_analysis, write_analysis
 from brakelab.io.manifest_check import log_hash_problem, run_log_path
 from brakelab.report.results import CriterionResult, RunResult, plain
 from brakelab.vehicle.model import Vehicle
@@ -151,9 +151,9 @@ def cached_run(out_dir: Path, entry: dict[str, Any]) -> RunData | None:
             return None
         if not path.is_file() or file_sha256(path) != entry["log_sha256"]:
             return None
-    result = RunResult.from_json(cached)
-    base = _entry_result(entry)  # what the manifest says wins over what the cache says
-    for name in ("case", "parameters", "seed", "status", "log", "log_sha256"):
+    base = _entry_result(entry)  # what the manifest says wins over what the cache says (and is not in it)
+    result = RunResult.from_json({"case": base.case, "status": base.status} | cached)
+    for name in MANIFEST_RESULT_KEYS:
         setattr(result, name, getattr(base, name))
     return RunData.lazy(result, out_dir, entry) if kept else RunData(result)
 
