@@ -25,6 +25,7 @@ from brakelab.campaign.runner import run_campaign
 from brakelab.errors import BrakelabInputError
 from brakelab.io.manifest import file_sha256, log_is_complete
 from brakelab.io.mcap_log import read_log_metadata
+from brakelab.report.results import plain
 
 REPO = Path(__file__).resolve().parents[1]
 CLI = [sys.executable, "-c", "from brakelab.cli.main import app; app()"]
@@ -312,6 +313,12 @@ def test_the_worker_analyses_each_run_and_the_report_builds_from_its_results(jud
         assert record["format"] == "brakelab-run-analysis"
         assert record["log_sha256"] == run["log_sha256"] and record["criteria"] == run["criteria"]
         assert record["result"]["id"] == run["id"] and run["log_kept"] is True
+        # the manifest's keys are not repeated in the record; results.json has them, from the manifest
+        assert not set(record["result"]) & {"case", "parameters", "seed", "status", "log", "log_sha256"}
+    reported = {r["id"]: r for r in results_runs(out)}
+    for run in manifest["runs"]:
+        for key in ("case", "parameters", "seed", "status", "log", "log_sha256"):
+            assert reported[run["id"]][key] == plain(run[key]), key
     # the same report from the logs alone (runs made elsewhere): byte-identical results
     copy = tmp_path / "copy"
     shutil.copytree(out, copy)

@@ -51,6 +51,10 @@ def test_every_file_is_written_and_the_verdicts_agree(quick):
     files = _files(out)
     assert set(outcome.outputs) == {f"report/{n}" for n in FILE_NAMES.values()}
     data = json.loads(files["results.json"])
+    # each run is one line of compact JSON (the head and the answer are indented)
+    lines = [line.strip().rstrip(b",") for line in files["results.json"].splitlines()]
+    assert [json.loads(line) for line in lines if line.startswith(b'{"id":')] == data["runs"]
+    assert b'\n  "summary": {\n' in files["results.json"]
     verdicts = [v for r in data["runs"] for v in r["verdicts"]]
     assert verdicts, "quick.yaml has criteria on every case"
     failed = [v for v in verdicts if v["status"] != "pass"]
