@@ -142,3 +142,19 @@ def test_names_are_printed_as_written(tmp_path):
                          text=True, env=_env())
     assert run.returncode == 0, run.stderr
     assert f"log: {log}" in run.stdout
+
+
+def test_the_command_imports_only_the_named_command_but_the_library_gets_all():
+    """`brakelab analyse` registers (and imports) only the analyse command; `app` imported by a
+    script whose own arguments look like a command still has every command (issue 12: start-up)."""
+    probe = ("import sys, json; sys.argv = {argv!r}; from brakelab.cli.main import app; import typer.main; "
+             "print(json.dumps(sorted(c.name for c in typer.main.get_command(app).commands.values())))")
+    every = {"simulate", "vehicle", "run", "campaign", "inspect", "analyse", "report", "design", "accumulator"}
+    for argv, expected in ((["/venv/bin/brakelab", "analyse", "x.mcap"], {"analyse"}),
+                           (["brakelab-script.py", "run", "quick"], {"run", "campaign"}),
+                           (["my_script.py", "run", "quick"], every),
+                           (["/venv/bin/brakelab", "--help"], every),
+                           (["/venv/bin/brakelab", "analyze"], every)):
+        out = subprocess.run([sys.executable, "-c", probe.format(argv=argv)], capture_output=True, text=True,
+                             env=_env(), check=True).stdout
+        assert set(json.loads(out)) == expected, argv

@@ -57,13 +57,14 @@ _COMMAND_MODULES: dict[str, tuple[str, ...]] = {
 }
 
 
-def _modules_for(argv: list[str]) -> list[str]:
-    """The command modules to import for this command line: only the one that defines the
-    command it names (``brakelab analyse LOG`` does not compile and import the campaign, report
-    or design commands: issue 12, start-up), else all of them (``--help``, ``--version``, shell
-    completion, a misspelt command that needs the list for its suggestion, or ``app`` imported
-    as a library, e.g. by tests)."""
-    first = argv[1] if len(argv) > 1 else ""
+def _modules_for(argv: list[str], command: bool) -> list[str]:
+    """The command modules to import: when this process is the ``brakelab`` command
+    (``command``), only the one that defines the command its command line names (``brakelab
+    analyse LOG`` does not compile and import the campaign, report or design commands: issue
+    12, start-up); else all of them: ``--help``, ``--version``, shell completion, a misspelt
+    command (its "Did you mean" needs the list), and ``app`` imported as a library (tests, a
+    script that calls ``app([...])`` with arguments of its own)."""
+    first = argv[1] if command and len(argv) > 1 else ""
     for module, commands in _COMMAND_MODULES.items():
         if first in commands:
             return [module]
@@ -81,7 +82,14 @@ def _register(modules: list[str]) -> None:
         mod.register(app)
 
 
-_register(_modules_for(sys.argv))
+def _is_the_command() -> bool:
+    """True in the ``brakelab`` console script (``brakelab``, ``brakelab.exe``,
+    ``brakelab-script.py``) and in ``python -m brakelab.cli.main``."""
+    name = os.path.splitext(os.path.basename(sys.argv[0] if sys.argv else ""))[0]
+    return __name__ == "__main__" or name.removesuffix("-script") == "brakelab"
+
+
+_register(_modules_for(sys.argv, _is_the_command()))
 
 
 if __name__ == "__main__":
