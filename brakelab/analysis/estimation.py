@@ -31,10 +31,10 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from brakelab.median import median, nanmedian
 from brakelab.analysis.kalman import KalmanFilter, Q_discrete_white_noise, rts_smoother  # filterpy's, without scipy
 from brakelab.analysis.numerics import block_diag, cubic_spline, filtfilt, pchip
 from brakelab.io.log_data import Signal
+from brakelab.median import median, nanmedian
 from brakelab.units import G_MPS2
 from brakelab.vehicle.model import Vehicle
 

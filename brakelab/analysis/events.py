@@ -25,8 +25,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from brakelab.median import median, nanmedian
 from brakelab.io.log_data import Signal
+from brakelab.median import median, nanmedian
 from brakelab.units import KMH_PER_MPS
 from brakelab.vehicle.model import Vehicle
 

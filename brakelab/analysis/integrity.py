@@ -27,11 +27,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from brakelab.median import median
 from brakelab.analysis.estimation import CUBIC, MONOTONE
 from brakelab.analysis.events import CORE_CHANNELS, BrakingEvent
 from brakelab.analysis.metrics import METRIC_NAMES
 from brakelab.io.log_data import GAP, TRUNCATED, LogData, Signal
+from brakelab.median import median
 
 # quantities that feed only some metrics; every other one feeds them all (through the speed estimate)
 ONLY_FEEDS: dict[str, tuple[str, ...]] = {

@@ -13,12 +13,12 @@ from typing import Any
 
 import numpy as np
 
-from brakelab.median import median
 from brakelab.analysis.estimation import WHEELS, Grid, SpeedEstimate
 from brakelab.analysis.pack_current import CurrentOffset, regen_energy
 from brakelab.analysis.friction import MU_NOISE, FrictionEstimate
 from brakelab.analysis.wheels import WheelEstimate
 from brakelab.criteria import KNOWN_METRICS
+from brakelab.median import median
 from brakelab.physics.abs_cycle import count_abs_cycles
 from brakelab.physics.closed_form import (braking_energy, ideal_front_share, mean_braking_power, mfdd,
                                           stopping_distance_with_drag)

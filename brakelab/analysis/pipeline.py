@@ -16,7 +16,6 @@ import numpy as np
 from pydantic import ValidationError
 
 from brakelab import __version__
-from brakelab.median import median
 from brakelab.analysis.estimation import (WHEEL_SPEEDS, WHEELS, Grid, SpeedEstimate, SpeedSettings, align_latency,
                                           estimate_speed, pitch_corrected_specific_force, resample, standstill_mask,
                                           wheel_reference_speed)
@@ -30,6 +29,7 @@ from brakelab.analysis.wheels import WheelEstimate, wheel_estimate
 from brakelab.criteria import Criterion, Verdict, evaluate_criteria
 from brakelab.errors import BrakelabDataError, BrakelabInputError
 from brakelab.io.log_data import INTEGRITY_KINDS, LogData, Signal
+from brakelab.median import median
 from brakelab.vehicle.model import Vehicle
 
 if TYPE_CHECKING:  # pandas (0.4 s, 40 MB) is imported when a series is first asked for

@@ -55,8 +55,10 @@ from brakelab.errors import BrakelabDataError, BrakelabInputError, did_you_mean
 from brakelab.io.log_data import (CHUNK_LOST, CRC, DROPOUT, DUPLICATE, GAP, METADATA, OUT_OF_ORDER,
                                    QUANTITIES, RECORD, SUMMARY, TRUNCATED, Damage, LogData, Signal)
 from brakelab.io.log_schema import METADATA_NAME, TRUTH_TOPICS, log_epoch_ns
+from brakelab.io.mapping import Mapping, Select, builtin_mapping, format_field_path
 from brakelab.lazy import lazy_module
 from brakelab.median import median
+from brakelab.units import to_si
 
 if TYPE_CHECKING:
     from mcap_ros2.decoder import DecoderFactory
@@ -70,8 +72,6 @@ mcap_ros2_decoder = lazy_module("mcap_ros2.decoder")
 #: The MCAP magic bytes (the spec's ``0x89 MCAP0 \r\n``; equal to ``mcap.writer.MCAP0_MAGIC``,
 #: which a test checks: importing the writer only for this constant cost 3 ms of start-up).
 MCAP0_MAGIC = b"\x89MCAP0\r\n"
-from brakelab.io.mapping import Mapping, Select, builtin_mapping, format_field_path
-from brakelab.units import to_si
 
 Progress = Callable[[int, int], None]  # (bytes read, total bytes)
 

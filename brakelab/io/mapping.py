@@ -44,8 +44,8 @@ from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, ValidationError,
 from brakelab.errors import BrakelabInputError, did_you_mean
 from brakelab.io.log_data import QUANTITIES
 from brakelab.io.log_schema import SENSOR_TOPICS
-from brakelab.lazy import lazy_module
 from brakelab.io.validation import raise_for_validation
+from brakelab.lazy import lazy_module
 from brakelab.units import UNIT_TO_SI
 
 if TYPE_CHECKING:
