@@ -25,7 +25,7 @@ from brakelab.criteria import Criterion, evaluate_criteria
 from brakelab.errors import BrakelabInputError
 from brakelab.report import questions
 from brakelab.report.build import MAX_RUN_VIEWS, compose_report, write_report
-from brakelab.report.results import CampaignResults, CriterionResult, results_csv
+from brakelab.report.results import CampaignResults, CriterionResult, RunResult, results_csv
 from brakelab.report.stats import rank_effect, wilson_interval
 
 REPO = Path(__file__).resolve().parents[1]
@@ -393,3 +393,19 @@ def test_report_png_is_the_quantised_png_of_the_figure():
         want = io.BytesIO()
         quantised.save(want, "PNG", compress_level=9)
         assert report_png(fig) == want.getvalue(), (width_in, height_in)
+
+
+def test_a_case_of_one_run_is_its_own_extreme():
+    """A campaign of single-run cases (the quick start's) draws each run; a case of several runs
+    draws the ends of each judged metric."""
+    from brakelab.report.views import extreme_runs
+
+    def run(rid, case, sd):
+        return RunResult(rid, case, {}, 1, "done", None, f"runs/{rid}.mcap", None,
+                         metrics={"stopping_distance_m": sd})
+
+    results = CampaignResults({}, "test", [run("a", "dry", 5.0), run("b", "wet", 9.0), run("c", "mc", 7.0),
+                                           run("d", "mc", 8.0), run("e", "mc", 7.5)])
+    assert extreme_runs(results) == [("a", "the only run of case dry"), ("b", "the only run of case wet"),
+                                     ("c", "lowest stopping_distance_m of case mc"),
+                                     ("d", "highest stopping_distance_m of case mc")]

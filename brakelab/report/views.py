@@ -201,14 +201,18 @@ def repeat_rows(results: CampaignResults) -> list[dict[str, Any]]:
 
 
 def extreme_runs(results: CampaignResults) -> list[tuple[str, str]]:
-    """Per case with more than one run: the runs at the ends of what the case spans, for each
-    judged metric (else the stopping distance): (run id, why), in case order."""
+    """Per case: the runs at the ends of what the case spans, for each judged metric (else the
+    stopping distance); a case of one run is its own extreme (a campaign of a few single-run
+    cases, like the quick start's, shows each of them). (run id, why), in case order."""
     out: list[tuple[str, str]] = []
     for case, runs in _cases(results).items():
+        if len(runs) == 1:
+            out.append((runs[0].id, f"the only run of case {case}"))
+            continue
         judged = list(dict.fromkeys(v.metric for r in runs for v in r.verdicts)) or ["stopping_distance_m"]
         for m in judged:
             scored = [(r.metrics[m], i, r) for i, r in enumerate(runs) if _is_number(r.metrics.get(m))]
-            if len(runs) < 2 or len(scored) < 2:
+            if len(scored) < 2:
                 continue
             lo, hi = min(scored)[2], max(scored)[2]
             out.append((lo.id, f"lowest {m} of case {case}"))
