@@ -148,3 +148,41 @@ def test_verdicts_follow_the_truth_unless_it_is_within_the_uncertainty(scored):
             else:
                 assert v["status"] == v["truth_status"] or near, (r["case"], v)
     assert judged >= 30
+
+
+def test_the_road_grade_on_the_independent_model(tmp_path):
+    """The grade read from the IMU offset (``wheels.road_grade``), checked on the independent
+    model (its own integrator on a road of +-5 %): read within 0.3 points, and the peak friction
+    on the grade within 1 % of the same stop on a level road (the grade's effect removed; without
+    the grade the downhill stop read 1.8 points lower)."""
+    import dataclasses
+
+    from independent import CASES, FaultSpec
+    from independent.score import analyse
+
+    import brakelab.analysis.wheels as wheels
+
+    grades: list[float] = []
+    read = wheels.road_grade
+
+    def spy(est, vehicle, *args, **kwargs):
+        grades.append(read(est, vehicle, *args, **kwargs))
+        return grades[-1]
+
+    mu = {}
+    for pct in (0.0, 5.0, -5.0):
+        spec = dataclasses.replace(CASES["ebs80_mu14_slide08"], name=f"grade{pct:+.0f}", grade_pct=pct)
+        case = make_case(spec, FaultSpec(), 1, tmp_path)
+        grades.clear()
+        wheels.road_grade = spy
+        try:
+            result, _ = analyse(case, "brakelab")
+        finally:
+            wheels.road_grade = read
+        sc = score_case(case, "brakelab", result)
+        assert sc["mu"]["observable"], pct
+        assert not [m for m in sc["misses"] if m in REL_TARGETS], (pct, sc["misses"])
+        assert math.tan(grades[0]) * 100 == pytest.approx(pct, abs=0.3)
+        mu[pct] = sc["mu"]["est"]
+    assert mu[5.0] == pytest.approx(mu[0.0], rel=0.01)
+    assert mu[-5.0] == pytest.approx(mu[0.0], rel=0.01)

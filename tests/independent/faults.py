@@ -122,7 +122,8 @@ def apply_faults(run: Run, faults: FaultSpec, seed: int) -> dict[str, Samples]:
     t = _times(tm, t_end, rng, window, faults.dropout_s, run.trigger_s)
     tv = t - tm.latency_s
     a = truth_at("a_mps2", tv)
-    th = truth_at("pitch_rad", tv) + math.radians(faults.imu_pitch_deg)
+    # tilt from gravity: the body's pitch (nose down +), the mounting pitch, less the road's grade (uphill +)
+    th = truth_at("pitch_rad", tv) + math.radians(faults.imu_pitch_deg) - math.atan(run.case.grade_pct / 100.0)
     ax = a * np.cos(th) - G_MPS2 * np.sin(th) + faults.imu_height_m * truth_at("pitch_acc_radps2", tv)
     az = a * np.sin(th) + G_MPS2 * np.cos(th)
     gain = 1.0 + faults.imu_scale

@@ -152,6 +152,7 @@ class CaseSpec:
     pitch_gradient_deg_per_g: float = 1.0  # suspension pitch stiffness, as the steady pitch per g of the sprung body
     pitch_damping_ratio: float = 0.45
     resistance: bool = True                # aero drag and rolling resistance (off: closed-form checks)
+    grade_pct: float = 0.0                 # road grade, uphill positive [%]
 
     @property
     def trigger_s(self) -> float:
@@ -163,8 +164,8 @@ class CaseSpec:
 
 # parameter vector indices (numba sees them as constants)
 (P_V0, P_T_COAST, P_T_TRIG, P_DELAY, P_RAMP, P_PF, P_PR, P_TAU_H, P_K_PITCH, P_C_PITCH, P_LAYOUT, P_T_END, P_AFTER,
- P_RES) = range(14)
-NP = 14
+ P_RES, P_GRADE) = range(15)
+NP = 15
 # per-wheel arrays: tyre (B, C, D, E, load sensitivity), gain factor, caliper tau
 # record columns
 (R_T, R_X, R_V, R_A, R_PITCH, R_PITCH_RATE, R_PITCH_ACC, R_W0, R_W1, R_W2, R_W3, R_S0, R_S1, R_S2, R_S3,
@@ -225,7 +226,7 @@ def _deriv(t, s, P, tyre, gain, ctau, locked, stopped, out, aux):
         tb[i] = max(p_cal, 0.0) * CALIPER_GAIN_NM_PER_BAR * gain[i]
     # motor: holds the cruise speed, off from the coast-down or the trigger
     if t < P[P_T_COAST] and t < P[P_T_TRIG]:
-        m_cmd = _resistance(v, P[P_RES]) * WHEEL_RADIUS_M / 2.0
+        m_cmd = (_resistance(v, P[P_RES]) + MASS_KG * G_MPS2 * math.sin(P[P_GRADE])) * WHEEL_RADIUS_M / 2.0
     else:
         m_cmd = 0.0
     out[S_M] = (m_cmd - s[S_M]) / MOTOR_TAU_S
@@ -240,8 +241,10 @@ def _deriv(t, s, P, tyre, gain, ctau, locked, stopped, out, aux):
             slip[i] = (v - s[S_W + i] * WHEEL_RADIUS_M) / max(v, V_LOW_MPS)
     # loads: static + transfer through the anti geometry, the pitch spring/damper and the
     # unsprung masses; the ground force enters through two fixed-point passes
-    fz_static_f = MASS_KG * G_MPS2 * CG_TO_REAR_M / WHEELBASE_M
-    fz_static_r = MASS_KG * G_MPS2 * CG_TO_FRONT_M / WHEELBASE_M
+    # on a grade the road carries the weight's normal part; gravity acts at the centre of gravity
+    # (no moment about it): the load moves between the axles with the ground forces alone
+    fz_static_f = MASS_KG * G_MPS2 * math.cos(P[P_GRADE]) * CG_TO_REAR_M / WHEELBASE_M
+    fz_static_r = MASS_KG * G_MPS2 * math.cos(P[P_GRADE]) * CG_TO_FRONT_M / WHEELBASE_M
     spring = P[P_K_PITCH] * s[S_TH] + P[P_C_PITCH] * s[S_THD]
     fx = np.zeros(4)
     fz = np.empty(4)
@@ -277,7 +280,7 @@ def _deriv(t, s, P, tyre, gain, ctau, locked, stopped, out, aux):
     else:
         decel = (fx_tot + resist) / MASS_KG
         out[S_X] = v
-        out[S_V] = -decel
+        out[S_V] = -decel - G_MPS2 * math.sin(P[P_GRADE])  # the ground forces and gravity along the road
         for i in range(4):
             if locked[i]:
                 out[S_W + i] = 0.0
@@ -440,6 +443,7 @@ def _params(case: CaseSpec) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndar
     P[P_T_END] = case.trigger_s + case.ebs_delay_s + case.ramp_s + P[P_V0] / 3.0 + case.after_stop_s + 1.0
     P[P_AFTER] = case.after_stop_s
     P[P_RES] = 1.0 if case.resistance else 0.0
+    P[P_GRADE] = math.atan(case.grade_pct / 100.0)
     B, C, D, E = case.tyre.coefficients()
     tyre = np.array([[B, C, D, E, case.tyre.load_sensitivity]] * 4)
     if case.brake_layout == "wheel":
@@ -459,7 +463,7 @@ def _initial_state(case: CaseSpec, P: np.ndarray) -> np.ndarray:
     s0 = np.zeros(NS)
     v0 = P[P_V0]
     resist = (0.5 * AIR_DENSITY_KGPM3 * DRAG_COEFFICIENT * FRONTAL_AREA_M2 * v0**2
-              + ROLLING_RESISTANCE * MASS_KG * G_MPS2) * P[P_RES]
+              + ROLLING_RESISTANCE * MASS_KG * G_MPS2) * P[P_RES] + MASS_KG * G_MPS2 * math.sin(P[P_GRADE])
     fz_r = 0.5 * MASS_KG * G_MPS2 * CG_TO_FRONT_M / WHEELBASE_M  # squat moves a few N only
     B, C, D, E = case.tyre.coefficients()
     ls = case.tyre.load_sensitivity
@@ -467,7 +471,12 @@ def _initial_state(case: CaseSpec, P: np.ndarray) -> np.ndarray:
     def force(slip):
         return float(mf_mu(slip, B, C, D, E)) * (1.0 - ls * (fz_r - NOMINAL_LOAD_N) / NOMINAL_LOAD_N) * fz_r
 
-    slip_r = brentq(lambda x: force(x) + 0.5 * resist, -case.tyre.peak_slip, 0.0, xtol=1e-15) if resist > 0 else 0.0
+    if resist > 0:  # the rear tyres drive against the resistance (and an uphill grade)
+        slip_r = brentq(lambda x: force(x) + 0.5 * resist, -case.tyre.peak_slip, 0.0, xtol=1e-15)
+    elif resist < 0:  # a downhill grade steeper than the resistance: the motors hold the car back
+        slip_r = brentq(lambda x: force(x) + 0.5 * resist, 0.0, case.tyre.peak_slip, xtol=1e-15)
+    else:
+        slip_r = 0.0
     s0[S_V] = v0
     for i in range(4):
         s0[S_W + i] = v0 * (1.0 - (slip_r if i >= 2 else 0.0)) / WHEEL_RADIUS_M
