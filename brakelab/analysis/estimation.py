@@ -473,27 +473,35 @@ def estimate_speed(grid: Grid, vehicle: Vehicle, calib: slice, settings: SpeedSe
     r_zupt = settings.zupt_noise_mps**2
     gate2 = settings.gate_sigma**2
     margin, inflation = settings.wheel_accel_margin_mps2, settings.inflation
-    xs = np.empty((n, 4))
-    Ps = np.empty((n, 4, 4))
     used = np.zeros(n, dtype=bool)
-    imu_ok = np.isfinite(f_corr)
-    wheel_ok = np.isfinite(v_wheel)
-    gnss_ok = np.isfinite(gnss_at)
-    H_v = np.array([1.0, 0.0, 0.0, 0.0])
-    H_a = np.array([0.0, 1.0, 0.0, 0.0])
+    # the loop reads plain floats and bools (the same values: numpy's scalars compute in the
+    # same IEEE doubles, ** 2 included, which both take from the C library's pow); the filter's
+    # arrays are built once where they do not change (the update neither keeps nor alters R or H)
+    imu_ok = np.isfinite(f_corr).tolist()
+    wheel_ok = np.isfinite(v_wheel).tolist()
+    gnss_ok = np.isfinite(gnss_at).tolist()
+    still_l, f_l, vw_l, aw_l, gnss_l = still.tolist(), f_corr.tolist(), v_wheel.tolist(), a_wheel.tolist(), gnss_at.tolist()
+    H_v = [1.0, 0.0, 0.0, 0.0]
+    H_a = [0.0, 1.0, 0.0, 0.0]
+    R_fixed: dict[tuple[float, ...], np.ndarray] = {}  # diag(rs) of the measurement sets without GNSS
+    # filterpy assigns new arrays to x and P at every predict and update (never in place): the
+    # states of the steps are kept as they are and stacked once
+    x_steps: list[np.ndarray] = []
+    P_steps: list[np.ndarray] = []
     for k in range(n):
         if k:
             kf.predict()
         # this step's measurements, judged on the prediction, then one (stacked) update; the
         # IMU's linearised at the prediction: z - h(x_p) + H x_p = H x
-        v_pred, a_pred, lam_pred = kf.x[0, 0], kf.x[1, 0], kf.x[3, 0]
-        p_vv = kf.P[0, 0]
+        v_pred, a_pred, _, lam_pred = kf.x.ravel().tolist()
+        p_vv = kf.P.item(0)
         rows, zs, rs = [], [], []
         if imu_ok[k]:
-            rows.append(np.array([0.0, h_a * (1.0 + lam_pred), 1.0, h_a * a_pred]))
-            zs.append(f_corr[k] + h_a * lam_pred * a_pred)
+            rows.append([0.0, h_a * (1.0 + lam_pred), 1.0, h_a * a_pred])
+            zs.append(f_l[k] + h_a * lam_pred * a_pred)
             rs.append(r_imu)
-        if still[k]:
+        gnss = False
+        if still_l[k]:
             rows += [H_v, H_a]
             zs += [0.0, 0.0]
             rs += [r_zupt, r_zupt]
@@ -501,22 +509,32 @@ def estimate_speed(grid: Grid, vehicle: Vehicle, calib: slice, settings: SpeedSe
             # a wheel changing faster than the car (locking, spinning up): let in with its
             # variance inflated, gated the same
             if wheel_ok[k]:
-                r = r_wheel * inflation if abs(a_wheel[k] - a_pred) > margin else r_wheel
-                if (v_wheel[k] - v_pred) ** 2 <= gate2 * (p_vv + r):
-                    rows.append(H_v), zs.append(v_wheel[k]), rs.append(r)
+                r = r_wheel * inflation if abs(aw_l[k] - a_pred) > margin else r_wheel
+                if (vw_l[k] - v_pred) ** 2 <= gate2 * (p_vv + r):
+                    rows.append(H_v), zs.append(vw_l[k]), rs.append(r)
                     used[k] = r == r_wheel
             # GNSS measures v itself, u / (1 + rho): on the wheels' scale with the radius's
             # uncertainty added
             r_g = r_gnss + (v_pred * radius_std) ** 2
-            if gnss_ok[k] and (gnss_at[k] - v_pred) ** 2 <= gate2 * (p_vv + r_g):
-                rows.append(H_v), zs.append(gnss_at[k]), rs.append(r_g)
+            if gnss_ok[k] and (gnss_l[k] - v_pred) ** 2 <= gate2 * (p_vv + r_g):
+                rows.append(H_v), zs.append(gnss_l[k]), rs.append(r_g)
+                gnss = True
         if rows:
-            kf.update(np.array(zs)[:, None], np.diag(rs), np.array(rows))
-        xs[k] = kf.x[:, 0]
-        Ps[k] = kf.P
-    Fs = np.broadcast_to(F, (n, 4, 4))
-    Qs = np.broadcast_to(Q, (n, 4, 4))
-    xsm, Psm, _, _ = rts_smoother(xs, Ps, Fs, Qs)
+            if gnss:
+                R = np.diag(rs)
+            else:
+                key = tuple(rs)
+                R = R_fixed.get(key)
+                if R is None:
+                    R = R_fixed[key] = np.diag(rs)
+            # one measurement: z a float (filterpy's z - H x is then the same (1, 1) array)
+            kf.update(zs[0] if len(zs) == 1 else np.array(zs)[:, None], R, np.array(rows))
+        x_steps.append(kf.x)
+        P_steps.append(kf.P)
+    xs = np.array(x_steps).reshape(n, 4)
+    Ps = np.array(P_steps)
+    # the same F and Q at every step, as lists (the smoother indexes them once a step)
+    xsm, Psm, _, _ = rts_smoother(xs, Ps, [F] * n, [Q] * n)
     lam, lam_var = float(xsm[-1, 3]), float(max(Psm[-1, 3, 3], 0.0))
     s_imu, s_var, rho, rho_var = split_scale(lam, lam_var, vertical_scale(grid, calib, vehicle.sensors.imu_accel.bias,
                                                                     _gravity_x(grid, v_wheel, calib, dt)), settings)
