@@ -161,8 +161,18 @@ def _slip_states_by_call(v, omega, radii, sigma0, c1, c2, c3, dt, substeps):
     return out
 
 
-def test_inlined_slip_recursion_is_bit_for_bit_the_physics_functions():
+@pytest.mark.parametrize("numba_loaded", [False, True])
+def test_inlined_slip_recursion_is_bit_for_bit_the_physics_functions(numba_loaded, monkeypatch):
+    """Both paths of the recursion: plain floats (``brakelab analyse``, no numba) and the kernel's
+    numba compilation (a process that has numba loaded, as a campaign worker)."""
+    import sys
+
     from brakelab.analysis.wheels import _slip_states
+
+    if numba_loaded:
+        import numba  # noqa: F401
+    else:
+        monkeypatch.delitem(sys.modules, "numba", raising=False)
 
     rng = np.random.default_rng(7)
     n = 400

@@ -41,6 +41,25 @@ def test_tyre_forms_equal_kernels(rng):
         assert plain.burckhardt_peak(*c) == tyre.burckhardt_peak(*c)
 
 
+def test_slip_state_series_equals_its_compilation(rng):
+    """The analysis' slip-state recursion (plain floats on lists) and its numba compilation (on
+    arrays, what a campaign worker runs) agree bit for bit: free rolling, lock-ups, spin-ups,
+    chatter, a start below 0.1 m/s, slips across the whole curve and past 1."""
+    n = 600
+    v = np.maximum(0.0, np.linspace(30.0, -1.0, n) + rng.normal(0, 0.3, n))
+    for start in (v[0], 0.05):
+        v[0] = start
+        for r in (0.203, 0.2251):
+            omega = (v / r) * np.clip(1.0 - np.abs(rng.normal(0, 0.4, n)), -0.3, 1.3)
+            omega[n // 3:n // 2] = 0.0
+            for c in ((1.872, 30.0, 0.35), (0.05, 306.39, 0.0), (1.2801, 23.99, 0.52)):
+                for sigma0, dt, sub in ((0.12, 0.005, 5), (0.3, 0.002, 4), (0.05, 0.01, 1)):
+                    want = plain.slip_state_series(v.tolist(), omega.tolist(), r, sigma0, *c, dt, sub)
+                    got = tyre.slip_state_series(v, omega, r, sigma0, *c, dt, sub)
+                    assert np.abs(want).max() > 0.5  # a lock-up is in it
+                    np.testing.assert_array_equal(got, want)
+
+
 def test_motion_forms_equal_kernels(rng):
     v = rng.uniform(-5, 40, N)
     np.testing.assert_array_equal(plain.drag_force(v, 1.2, 1.1, 1.3),

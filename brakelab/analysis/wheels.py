@@ -25,6 +25,7 @@ acceleration, braking force Fx (seed eq. 2.10), normal load Fz (eq. 2.13) and fr
 from __future__ import annotations
 
 import math
+import sys
 from dataclasses import dataclass
 
 import numpy as np
@@ -87,42 +88,27 @@ class WheelEstimate:
 
 
 def _slip_states(v, omega, radii, sigma0, c1, c2, c3, dt, substeps):
-    """The slip state's recursion in time, per wheel (sequential: a plain-float loop).
+    """The slip state's recursion in time, per wheel (sequential: :func:`brakelab.physics.plain.
+    slip_state_series`, which inlines :func:`~brakelab.physics.plain.relaxation_length` and
+    :func:`~brakelab.physics.plain.slip_state_step` bit for bit; ``tests/test_analysis_wheels.py``
+    checks it against the two functions).
 
-    The body is :func:`brakelab.physics.plain.relaxation_length` followed by
-    :func:`~brakelab.physics.plain.slip_state_step`, written out inline (two calls per sub-step
-    were half of a campaign run's analysis), with the same operations in the same order, so the
-    result is bit for bit the same; ``tests/test_analysis_wheels.py`` checks it against the two
-    functions."""
+    In plain floats (lists), unless the process has numba loaded already: a campaign worker
+    (it simulates) then runs the kernel's numba compilation, ``tyre.slip_state_series``, on
+    the arrays, with the same result bit for bit (``tests/test_physics_plain.py``). The
+    analysis itself never imports numba (``brakelab analyse``'s start-up)."""
     n = v.shape[0]
     out = np.zeros((n, 4))
-    vs = v.tolist()
-    h = dt / substeps
-    slope = c1 * c2 - c3  # tyre.initial_slope
-    exp = math.exp
-    fractions = [(j + 1) / substeps for j in range(substeps)]  # speeds at the end of the sub-step, as the simulator's step takes them
+    compiled = n > 0 and "numba" in sys.modules
+    if compiled:
+        from brakelab.physics.tyre import slip_state_series as kernel
+        vs = np.ascontiguousarray(v, dtype=np.float64)
+    else:
+        kernel = plain.slip_state_series
+        vs = v.tolist()
     for i in range(4):
-        ws = omega[:, i].tolist()
-        r = float(radii[i])
-        col = [0.0] * n
-        kap = 0.0
-        if vs[0] > 0.1:
-            kap = (vs[0] - ws[0] * r) / vs[0]
-        col[0] = kap
-        for k in range(1, n):
-            v0, dv, w0, dw = vs[k - 1], vs[k] - vs[k - 1], ws[k - 1], ws[k] - ws[k - 1]
-            for f in fractions:
-                s = abs(kap)
-                if s < 1e-4:
-                    sig = sigma0
-                else:
-                    s_curve = 1.0 if 1.0 < s else s  # min(s, 1.0)
-                    ratio = (c1 * (1.0 - exp(-c2 * s_curve)) - c3 * s_curve) / s / slope
-                    sig = sigma0 * (0.02 if 0.02 > ratio else ratio)  # max(ratio, 0.02)
-                vv = v0 + dv * f
-                kap = (kap + h * (vv - (w0 + dw * f) * r) / sig) / (1.0 + h * abs(vv) / sig)
-            col[k] = kap
-        out[:, i] = col
+        ws = np.ascontiguousarray(omega[:, i], dtype=np.float64) if compiled else omega[:, i].tolist()
+        out[:, i] = kernel(vs, ws, float(radii[i]), sigma0, c1, c2, c3, dt, substeps)
     return out
 
 

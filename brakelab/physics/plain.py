@@ -13,6 +13,7 @@ kernel must be made here too (that test fails otherwise).
 from __future__ import annotations
 
 import math
+from math import exp
 
 import numpy as np
 
@@ -57,6 +58,45 @@ def slip_state_step(slip: float, speed_mps: float, omega_radps: float, radius_m:
     """One step of sigma d(kappa)/dt = (V - omega r) - |V| kappa, implicit in the |V| kappa term [-].
     The simulator's kernel ``tyre.slip_state_step`` is this function compiled by numba."""
     return (slip + dt_s * (speed_mps - omega_radps * radius_m) / sigma_eff_m) / (1.0 + dt_s * abs(speed_mps) / sigma_eff_m)
+
+
+def slip_state_series(v_mps, omega_radps, radius_m: float, sigma0_m: float, c1: float, c2: float, c3: float,
+                      dt_s: float, substeps: int) -> np.ndarray:
+    """The slip state of one wheel over a series of samples (``v_mps``, ``omega_radps``: indexable,
+    at least one sample, a step ``dt_s`` apart) [-]: from the kinematic slip of the first sample
+    (0 at 0.1 m/s or less), :func:`relaxation_length` then :func:`slip_state_step` in ``substeps``
+    sub-steps a step, the speeds interpolated linearly to the end of each sub-step (as the
+    simulator's step takes them).
+
+    The two functions are written out inline, with the same operations in the same order (two
+    calls per sub-step were half of a campaign run's analysis): bit for bit the same result.
+    Sequential, in plain floats: the analysis runs it on lists; a process that has numba loaded
+    anyway (a campaign worker, which simulates) runs ``tyre.slip_state_series``, this function
+    compiled, on arrays (``tests/test_physics_plain.py`` checks the two agree bit for bit)."""
+    n = len(v_mps)
+    out = np.zeros(n)
+    h = dt_s / substeps
+    slope = c1 * c2 - c3  # tyre.initial_slope
+    fractions = [(j + 1) / substeps for j in range(substeps)]
+    kap = 0.0
+    if v_mps[0] > 0.1:
+        kap = (v_mps[0] - omega_radps[0] * radius_m) / v_mps[0]
+    out[0] = kap
+    for k in range(1, n):
+        v0, w0 = v_mps[k - 1], omega_radps[k - 1]
+        dv, dw = v_mps[k] - v0, omega_radps[k] - w0
+        for f in fractions:
+            s = abs(kap)
+            if s < 1e-4:
+                sig = sigma0_m
+            else:
+                s_curve = 1.0 if 1.0 < s else s  # min(s, 1.0)
+                ratio = (c1 * (1.0 - exp(-c2 * s_curve)) - c3 * s_curve) / s / slope
+                sig = sigma0_m * (0.02 if 0.02 > ratio else ratio)  # max(ratio, 0.02)
+            vv = v0 + dv * f
+            kap = (kap + h * (vv - (w0 + dw * f) * radius_m) / sig) / (1.0 + h * abs(vv) / sig)
+        out[k] = kap
+    return out
 
 
 # --- motion (brakelab.physics.motion) -----------------------------------------------------------

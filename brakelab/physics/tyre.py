@@ -101,6 +101,9 @@ def steady_slip(speed_mps: float, omega_radps: float, radius_m: float, low_speed
 # brakelab.physics.plain (the analysis runs them without numba); the simulator compiles them.
 relaxation_length = njit(cache=True)(plain.relaxation_length)
 slip_state_step = njit(cache=True)(plain.slip_state_step)
+# the analysis' slip state of a wheel over a log's samples, compiled for a process that has numba
+# anyway (a campaign worker); brakelab.analysis.wheels chooses
+slip_state_series = njit(cache=True)(plain.slip_state_series)
 
 
 @njit(cache=True)
