@@ -31,7 +31,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from brakelab.analysis.kalman import KalmanFilter, Q_discrete_white_noise, rts_smoother  # filterpy's, without scipy
+from brakelab.analysis.kalman import KalmanFilter, Q_discrete_white_noise, inv  # filterpy's, without scipy
 from brakelab.analysis.numerics import block_diag, cubic_spline, filtfilt, pchip
 from brakelab.io.log_data import Signal
 from brakelab.median import median, nanmedian
@@ -356,11 +356,11 @@ def _small_inverse(s: np.ndarray) -> np.ndarray:
     """Inverse of the (1x1 to 3x3) innovation covariance: closed form for 1x1 and 2x2 (one or two
     measurements a step, nearly always), numpy for larger; the filter's cost is mostly this call."""
     if s.shape == (1, 1):
-        return np.array([[1.0 / s[0, 0]]])
+        return 1.0 / s
     if s.shape == (2, 2):
-        a, b, c, d = s[0, 0], s[0, 1], s[1, 0], s[1, 1]
+        a, b, c, d = s.ravel().tolist()
         return np.array([[d, -b], [-c, a]]) / (a * d - b * c)
-    return np.linalg.inv(s)
+    return inv(s)
 
 
 def vertical_scale(grid: Grid, calib: slice, bias_mps2: float = 0.0, gravity_x_mps2: float = 0.0) -> float | None:
@@ -533,8 +533,9 @@ def estimate_speed(grid: Grid, vehicle: Vehicle, calib: slice, settings: SpeedSe
         P_steps.append(kf.P)
     xs = np.array(x_steps).reshape(n, 4)
     Ps = np.array(P_steps)
-    # the same F and Q at every step, as lists (the smoother indexes them once a step)
-    xsm, Psm, _, _ = rts_smoother(xs, Ps, [F] * n, [Q] * n)
+    # filterpy's RTS smoother, the filter's method form: the filter's F and Q at every step (the
+    # same computation as filterpy.kalman.rts_smoother with them), its inverse through the hook
+    xsm, Psm, _, _ = kf.rts_smoother(xs, Ps, inv=inv)
     lam, lam_var = float(xsm[-1, 3]), float(max(Psm[-1, 3, 3], 0.0))
     s_imu, s_var, rho, rho_var = split_scale(lam, lam_var, vertical_scale(grid, calib, vehicle.sensors.imu_accel.bias,
                                                                     _gravity_x(grid, v_wheel, calib, dt)), settings)

@@ -35,7 +35,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from brakelab.analysis.kalman import KalmanFilter  # filterpy's, without scipy
+from brakelab.analysis.kalman import KalmanFilter, inv  # filterpy's, without scipy
 from brakelab.analysis.wheels import Curve, WheelEstimate, _load_factor, nominal_friction
 from brakelab.physics.plain import burckhardt_peak
 from brakelab.vehicle.derived import rear_wheel_inertia
@@ -151,6 +151,7 @@ def _fit(slip: np.ndarray, mu: np.ndarray, var: np.ndarray, x_lin: np.ndarray) -
     z = np.concatenate([z, np.zeros(pad)])
     r = np.concatenate([r, np.ones(pad)])
     kf = KalmanFilter(dim_x=3, dim_z=CHUNK)
+    kf.inv = inv  # numpy.linalg.inv's result, with less overhead (brakelab.analysis.kalman.inv)
     kf.x = np.array([[PRIOR.c1], [PRIOR.c2], [PRIOR.c3]])
     kf.P = np.diag(np.square(PRIOR_STD))
     for i in range(0, n + pad, CHUNK):

@@ -34,9 +34,11 @@ from pathlib import Path
 from types import ModuleType
 from typing import Any, Callable
 
+import numpy as np
+
 from brakelab.analysis import numerics
 
-__all__ = ["KalmanFilter", "Q_discrete_white_noise", "rts_smoother"]
+__all__ = ["KalmanFilter", "Q_discrete_white_noise", "inv", "rts_smoother"]
 
 
 def _filterpy_dir() -> Path:
@@ -102,3 +104,48 @@ Q_discrete_white_noise = _discretization.Q_discrete_white_noise
 # found here by pickle (a filter handed to another process), the private modules being nowhere on sys.path
 for _obj in (KalmanFilter, rts_smoother, Q_discrete_white_noise):
     _obj.__module__ = __name__
+
+
+def _lapack_inv() -> Callable[[np.ndarray], np.ndarray] | None:
+    """``numpy.linalg.inv`` of a float64 square matrix without its wrapper's generic work: the
+    same LAPACK routine (numpy's ``_umath_linalg.inv`` gufunc, ``gesv`` against the identity)
+    under the same floating-point error state (a singular matrix raises ``LinAlgError``), so
+    the very same result. Those are numpy internals: None (use numpy.linalg.inv) where this
+    numpy has them not, or where they do not give numpy.linalg.inv's result on a test matrix."""
+    try:
+        from numpy._core._ufunc_config import _extobj_contextvar, _make_extobj
+        from numpy.linalg import _umath_linalg
+        from numpy.linalg._linalg import _raise_linalgerror_singular
+
+        # numpy.linalg.inv's errstate(call=..., invalid="call", over/divide/under="ignore")
+        state = _make_extobj(call=_raise_linalgerror_singular, all=None, divide="ignore", over="ignore",
+                             under="ignore", invalid="call")
+        gufunc, set_state, reset_state = _umath_linalg.inv, _extobj_contextvar.set, _extobj_contextvar.reset
+    except (ImportError, AttributeError, TypeError):
+        return None
+
+    def lapack_inv(a: np.ndarray) -> np.ndarray:
+        if type(a) is np.ndarray and a.ndim == 2 and a.dtype.char == "d" and a.shape[0] == a.shape[1] > 0:
+            token = set_state(state)
+            try:
+                return gufunc(a, signature="d->d")
+            finally:
+                reset_state(token)
+        return np.linalg.inv(a)
+
+    try:
+        test = np.array([[4.0, 1.0, 0.5], [1.0, 3.0, 0.25], [0.5, 0.25, 2.0]]) / 3.0
+        same = np.array_equal(lapack_inv(test), np.linalg.inv(test))
+        try:
+            lapack_inv(np.ones((2, 2)))
+            same = False  # singular: numpy.linalg.inv raises
+        except np.linalg.LinAlgError:
+            pass
+    except Exception:
+        return None
+    return lapack_inv if same else None
+
+
+#: ``numpy.linalg.inv``, the same result with less overhead for the filters' small matrices (the
+#: smoother inverts a 4 x 4 matrix at each step); for the filters' ``inv`` hooks
+inv: Callable[[np.ndarray], np.ndarray] = _lapack_inv() or np.linalg.inv
