@@ -20,6 +20,8 @@ def median(a, axis: int | None = None):
     if axis is None:
         x = x.ravel()
         axis = 0
+        if x.dtype.char == "d" and x.size > 1:
+            return _median_of_doubles(x)
     n = x.shape[axis]
     if n == 0:
         return np.median(x, axis=axis)  # numpy's own empty-slice warning and NaN
@@ -35,6 +37,23 @@ def median(a, axis: int | None = None):
         last = np.take(part, -1, axis=axis)
         mid = np.where(np.isnan(last), last, mid)
     return mid[()] if isinstance(mid, np.ndarray) and mid.ndim == 0 else mid
+
+
+def _median_of_doubles(x: np.ndarray) -> np.float64:
+    """:func:`median` of a 1-D float64 array of two or more values, the general path's steps on
+    the one axis without its generic indexing (the analysis takes some 70 medians a log): the
+    same partition, the middle value(s) summed by the same ``np.add.reduce`` the mean uses and
+    divided by their count, the NaN found at the end."""
+    n = x.size
+    half = n // 2
+    if n % 2:
+        part = np.partition(x, [half, -1])
+        mid = np.add.reduce(part[half:half + 1]) / 1
+    else:
+        part = np.partition(x, [half - 1, half, -1])
+        mid = np.add.reduce(part[half - 1:half + 1]) / 2
+    last = part[-1]
+    return last if last != last else mid  # NaN sorts last: the median is NaN
 
 
 def nanmedian(a) -> float:

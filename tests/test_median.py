@@ -40,6 +40,18 @@ def test_median_along_an_axis_and_with_nans(x, axis):
         assert median(x) == np.median(x)
 
 
+@settings(max_examples=400, deadline=None)
+@given(arrays(np.float64, st.integers(2, 40),
+              elements=st.sampled_from([0.0, -0.0, 1.0, -1.0, 2.5, 1e-300, float("inf"), float("-inf"), float("nan")])))
+def test_median_of_doubles_is_numpys_bit_for_bit(x):
+    """The 1-D float64 path: the same bits as numpy's (signed zeros, infinities, NaN), the same type."""
+    with np.errstate(invalid="ignore"):
+        got, want = median(x), np.median(x)
+    assert type(got) is type(want)
+    assert np.asarray(got).tobytes() == np.asarray(want).tobytes()
+    assert median(x.reshape(1, -1)).tobytes() == want.tobytes()
+
+
 def test_nanmedian():
     x = np.array([3.0, np.nan, 1.0, 2.0, np.nan, 10.0])
     assert nanmedian(x) == np.nanmedian(x) == 2.5
