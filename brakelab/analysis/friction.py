@@ -148,15 +148,18 @@ def _fit(slip: np.ndarray, mu: np.ndarray, var: np.ndarray, x_lin: np.ndarray) -
     n = len(slip)
     pad = (-n) % CHUNK
     H = np.vstack([H, np.zeros((pad, 3))])
-    z = np.concatenate([z, np.zeros(pad)])
+    z = np.concatenate([z, np.zeros(pad)])[:, None]
     r = np.concatenate([r, np.ones(pad)])
+    blocks = (n + pad) // CHUNK
+    R = np.zeros((blocks, CHUNK, CHUNK))  # the blocks' diag(r), built at once
+    R[:, np.arange(CHUNK), np.arange(CHUNK)] = r.reshape(blocks, CHUNK)
     kf = KalmanFilter(dim_x=3, dim_z=CHUNK)
     kf.inv = inv  # numpy.linalg.inv's result, with less overhead (brakelab.analysis.kalman.inv)
     kf.x = np.array([[PRIOR.c1], [PRIOR.c2], [PRIOR.c3]])
     kf.P = np.diag(np.square(PRIOR_STD))
-    for i in range(0, n + pad, CHUNK):
-        sl = slice(i, i + CHUNK)
-        kf.update(z[sl, None], np.diag(r[sl]), H[sl])
+    for j in range(blocks):
+        sl = slice(j * CHUNK, (j + 1) * CHUNK)
+        kf.update(z[sl], R[j], H[sl])
     x = kf.x.copy()
     x[0, 0] = max(x[0, 0], C1_MIN)
     x[1, 0] = min(max(x[1, 0], C2_RANGE[0]), C2_RANGE[1])
@@ -261,7 +264,7 @@ def _largest_used(mu_nom: np.ndarray, wheels: WheelEstimate, v_mps: np.ndarray, 
     vals = np.where(ok, mu_nom, np.nan)
     if len(vals) >= LOWER_BOUND_SAMPLES:
         kernel = np.ones(LOWER_BOUND_SAMPLES) / LOWER_BOUND_SAMPLES
-        vals = np.apply_along_axis(lambda c: np.convolve(c, kernel, "valid"), 0, vals)
+        vals = np.column_stack([np.convolve(vals[:, i], kernel, "valid") for i in range(vals.shape[1])])
     if not np.isfinite(vals).any():
         return math.nan, math.nan
     return float(np.nanmax(vals)), MU_NOISE / math.sqrt(LOWER_BOUND_SAMPLES)

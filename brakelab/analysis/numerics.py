@@ -14,6 +14,7 @@ Importing ``scipy.signal``, ``scipy.interpolate`` and ``scipy.linalg`` costs the
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -45,6 +46,18 @@ def _poly_derivative_rows(t: np.ndarray, at: np.ndarray, polyorder: int, deriv: 
     return basis @ pinv
 
 
+@functools.lru_cache(maxsize=16)
+def _savgol_rows(window_length: int, polyorder: int, deriv: int) -> tuple[np.ndarray, np.ndarray]:
+    """(centre weights, edge rows) of :func:`savgol_filter`, computed once per filter (read-only)."""
+    half = window_length // 2
+    centred = np.arange(-half, half + 1, dtype=float)
+    weights = _poly_derivative_rows(centred, np.zeros(1), polyorder, deriv)[0]
+    t = np.arange(window_length, dtype=float)
+    edge = _poly_derivative_rows(t, t, polyorder, deriv)
+    weights.flags.writeable = edge.flags.writeable = False
+    return weights, edge
+
+
 def savgol_filter(x: np.ndarray, window_length: int, polyorder: int, deriv: int = 0, delta: float = 1.0) -> np.ndarray:
     """Savitzky-Golay filter of the 1-D ``x`` (``window_length`` odd, > ``polyorder``): the
     ``deriv``-th derivative (per ``delta``) of a local polynomial fit; at each end the polynomial
@@ -54,13 +67,10 @@ def savgol_filter(x: np.ndarray, window_length: int, polyorder: int, deriv: int 
     if window_length % 2 != 1 or window_length <= polyorder or n < window_length:
         raise ValueError("window_length must be odd, larger than polyorder and at most len(x)")
     half = window_length // 2
-    centred = np.arange(-half, half + 1, dtype=float)
-    weights = _poly_derivative_rows(centred, np.zeros(1), polyorder, deriv)[0]
+    weights, edge = _savgol_rows(window_length, polyorder, deriv)
     out = np.empty(n)
     windows = np.lib.stride_tricks.sliding_window_view(x, window_length)
     out[half:n - half] = windows @ weights
-    t = np.arange(window_length, dtype=float)
-    edge = _poly_derivative_rows(t, t, polyorder, deriv)
     out[:half] = edge[:half] @ x[:window_length]
     out[n - half:] = edge[window_length - half:] @ x[n - window_length:]
     return out / delta**deriv
@@ -72,6 +82,14 @@ def _lfilter(b: np.ndarray, a: np.ndarray, x: np.ndarray, zi: np.ndarray) -> np.
     z = [float(v) for v in zi]
     bb = [float(v) for v in b]
     aa = [float(v) for v in a]
+    if order == 1:  # first order (the pitch blend's): the loop below with its one state a local
+        z0, b0, b1, a1 = z[0], bb[0], bb[1], aa[1]
+        ys = []
+        for xk in x.tolist():
+            yk = z0 + b0 * xk
+            z0 = b1 * xk - a1 * yk
+            ys.append(yk)
+        return np.array(ys, dtype=float)
     out = np.empty(x.size)
     for k, xk in enumerate(x.tolist()):
         yk = z[0] + bb[0] * xk
