@@ -126,7 +126,8 @@ def resample(signals: dict[str, Signal], t0_s: float, t1_s: float, rate_hz: floa
             grid.gnss = (idx, ys[inside])
             continue
         good = np.isfinite(ys)
-        ts, ys = ts[good], ys[good]
+        if not good.all():
+            ts, ys = ts[good], ys[good]
         if len(ts) < 2:
             continue
         grid.channels[name] = _interpolate(name, ts, ys, t, dt)
@@ -136,7 +137,7 @@ def resample(signals: dict[str, Signal], t0_s: float, t1_s: float, rate_hz: floa
 def _interpolate(name: str, ts: np.ndarray, ys: np.ndarray, t: np.ndarray, dt: float) -> np.ndarray:
     """Samples (finite, at least 2) at the times ``t``: cubic for CUBIC, PCHIP for MONOTONE,
     else linear; NaN farther than 2.5 sample periods from a sample."""
-    pos = np.clip(np.searchsorted(ts, t), 1, len(ts) - 1)
+    pos = np.minimum(np.maximum(np.searchsorted(ts, t), 1), len(ts) - 1)
     gap = np.minimum(np.abs(t - ts[pos - 1]), np.abs(ts[pos] - t))
     on_samples = bool(np.all(gap < 1e-7))  # every grid point is a sample: nothing to interpolate
     if name in CUBIC and len(ts) >= 4 and not on_samples:

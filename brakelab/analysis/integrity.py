@@ -145,10 +145,10 @@ def event_damage(log: LogData, signals: dict[str, Signal], ev: BrakingEvent, t_e
     for name, sig in signals.items():
         if len(sig) < 2:
             continue
-        tol = 2.5 * _period(sig) + 1e-6
         fed = metrics_fed_by(name)
-        if not fed:
+        if not fed or (sig.t_s[0] <= t0 and sig.t_s[-1] >= t1):  # (tol > 0: covers the span)
             continue
+        tol = 2.5 * _period(sig) + 1e-6
         if sig.t_s[0] > t0 + tol:
             out.mark(f"{name} starts at {_s(sig.t_s[0])} s, inside the event ({span})",
                      fed)
