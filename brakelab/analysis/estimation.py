@@ -482,8 +482,10 @@ def estimate_speed(grid: Grid, vehicle: Vehicle, calib: slice, settings: SpeedSe
     wheel_ok = np.isfinite(v_wheel).tolist()
     gnss_ok = np.isfinite(gnss_at).tolist()
     still_l, f_l, vw_l, aw_l, gnss_l = still.tolist(), f_corr.tolist(), v_wheel.tolist(), a_wheel.tolist(), gnss_at.tolist()
-    H_v = [1.0, 0.0, 0.0, 0.0]
-    H_a = [0.0, 1.0, 0.0, 0.0]
+    # the rows of H by measurement: the IMU (its two linearised entries filled in each step),
+    # the speed (wheels, GNSS, zero velocity) and the acceleration (zero)
+    rows_of = {"f": [0.0, 0.0, 1.0, 0.0], "v": [1.0, 0.0, 0.0, 0.0], "a": [0.0, 1.0, 0.0, 0.0]}
+    H_sets: dict[str, np.ndarray] = {}  # H of each set of measurements a step can have ("f", "fva", "fv", ...)
     R_fixed: dict[tuple[float, ...], np.ndarray] = {}  # diag(rs) of the measurement sets without GNSS
     # filterpy assigns new arrays to x and P at every predict and update (never in place): the
     # states of the steps are kept as they are and stacked once
@@ -496,14 +498,14 @@ def estimate_speed(grid: Grid, vehicle: Vehicle, calib: slice, settings: SpeedSe
         # IMU's linearised at the prediction: z - h(x_p) + H x_p = H x
         v_pred, a_pred, _, lam_pred = kf.x.ravel().tolist()
         p_vv = kf.P.item(0)
-        rows, zs, rs = [], [], []
+        kinds, zs, rs = "", [], []
         if imu_ok[k]:
-            rows.append([0.0, h_a * (1.0 + lam_pred), 1.0, h_a * a_pred])
+            kinds = "f"
             zs.append(f_l[k] + h_a * lam_pred * a_pred)
             rs.append(r_imu)
         gnss = False
         if still_l[k]:
-            rows += [H_v, H_a]
+            kinds += "va"
             zs += [0.0, 0.0]
             rs += [r_zupt, r_zupt]
         else:
@@ -512,15 +514,25 @@ def estimate_speed(grid: Grid, vehicle: Vehicle, calib: slice, settings: SpeedSe
             if wheel_ok[k]:
                 r = r_wheel * inflation if abs(aw_l[k] - a_pred) > margin else r_wheel
                 if (vw_l[k] - v_pred) ** 2 <= gate2 * (p_vv + r):
-                    rows.append(H_v), zs.append(vw_l[k]), rs.append(r)
+                    kinds += "v"
+                    zs.append(vw_l[k]), rs.append(r)
                     used[k] = r == r_wheel
             # GNSS measures v itself, u / (1 + rho): on the wheels' scale with the radius's
             # uncertainty added
-            r_g = r_gnss + (v_pred * radius_std) ** 2
-            if gnss_ok[k] and (gnss_l[k] - v_pred) ** 2 <= gate2 * (p_vv + r_g):
-                rows.append(H_v), zs.append(gnss_l[k]), rs.append(r_g)
-                gnss = True
-        if rows:
+            if gnss_ok[k]:
+                r_g = r_gnss + (v_pred * radius_std) ** 2
+                if (gnss_l[k] - v_pred) ** 2 <= gate2 * (p_vv + r_g):
+                    kinds += "v"
+                    zs.append(gnss_l[k]), rs.append(r_g)
+                    gnss = True
+        if kinds:
+            # filterpy's update keeps neither H nor R, nor changes them: one array of each per set
+            H = H_sets.get(kinds)
+            if H is None:
+                H = H_sets[kinds] = np.array([rows_of[c] for c in kinds])
+            if imu_ok[k]:
+                H[0, 1] = h_a * (1.0 + lam_pred)
+                H[0, 3] = h_a * a_pred
             if gnss:
                 R = np.diag(rs)
             else:
@@ -529,7 +541,7 @@ def estimate_speed(grid: Grid, vehicle: Vehicle, calib: slice, settings: SpeedSe
                 if R is None:
                     R = R_fixed[key] = np.diag(rs)
             # one measurement: z a float (filterpy's z - H x is then the same (1, 1) array)
-            kf.update(zs[0] if len(zs) == 1 else np.array(zs)[:, None], R, np.array(rows))
+            kf.update(zs[0] if len(zs) == 1 else np.array(zs)[:, None], R, H)
         x_steps.append(kf.x)
         P_steps.append(kf.P)
     xs = np.array(x_steps).reshape(n, 4)
