@@ -153,6 +153,52 @@ def test_loaded_kalman_filter_equals_filterpy_exactly():
                                       filterpy.common.Q_discrete_white_noise(dim, dt=0.01, var=2.0))
 
 
+def test_inv_is_numpys_bit_for_bit():
+    """kalman.inv (numpy's LAPACK inverse called directly) gives numpy.linalg.inv's bits, raises
+    its LinAlgError on a singular matrix (no warning), and hands anything else to numpy."""
+    import warnings
+
+    from brakelab.analysis import kalman
+
+    assert kalman.inv is not np.linalg.inv  # the direct path is in use on this numpy
+    rng = np.random.default_rng(3)
+    for dim in (1, 2, 3, 4, 25):
+        for _ in range(50):
+            a = rng.normal(size=(dim, dim))
+            a = a @ a.T + dim * np.eye(dim) * rng.uniform(1e-6, 10.0)
+            assert kalman.inv(a).tobytes() == np.linalg.inv(a).tobytes()
+            view = np.stack([a, a])[1]  # a view, as the smoother's Pp[k]
+            assert kalman.inv(view).tobytes() == np.linalg.inv(a).tobytes()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(np.linalg.LinAlgError):
+            kalman.inv(np.ones((3, 3)))
+    np.testing.assert_array_equal(kalman.inv(np.eye(3, dtype=np.float32)), np.linalg.inv(np.eye(3, dtype=np.float32)))
+    np.testing.assert_array_equal(kalman.inv([[2.0, 0.0], [0.0, 4.0]]), np.linalg.inv([[2.0, 0.0], [0.0, 4.0]]))
+    stack = rng.normal(size=(3, 2, 2)) + 3 * np.eye(2)
+    np.testing.assert_array_equal(kalman.inv(stack), np.linalg.inv(stack))
+
+
+def test_smoother_method_with_the_inv_hook_equals_filterpys_function():
+    """The speed filter's smoother, KalmanFilter.rts_smoother (its F and Q at every step) with
+    kalman.inv, gives filterpy.kalman.rts_smoother's results with constant F and Q, bit for bit."""
+    import filterpy.kalman
+
+    from brakelab.analysis import kalman
+
+    for seed in range(3):
+        (xs, ps, _, _), _ = _run_filter(kalman.KalmanFilter, lambda *a: None, kalman.Q_discrete_white_noise, seed)
+        kf = kalman.KalmanFilter(dim_x=4, dim_z=1)
+        kf.F = np.eye(4)
+        kf.F[0, 1] = 0.005
+        kf.Q = numerics.block_diag(kalman.Q_discrete_white_noise(dim=2, dt=0.005, var=4.0), [[1e-6 * 0.005]], [[1e-14]])
+        ours = kf.rts_smoother(xs, ps, inv=kalman.inv)
+        n = len(xs)
+        theirs = filterpy.kalman.rts_smoother(xs, ps, np.broadcast_to(kf.F, (n, 4, 4)), np.broadcast_to(kf.Q, (n, 4, 4)))
+        for a, b in zip(ours[:2], theirs[:2]):
+            assert a.tobytes() == b.tobytes()
+
+
 def test_loaded_kalman_filter_defers_scipy_to_the_likelihood():
     """The deferred filterpy.stats.logpdf works when asked for (and only then imports scipy)."""
     code = """
