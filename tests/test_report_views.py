@@ -114,6 +114,44 @@ def test_rank_effect_is_spearman():
     assert math.isnan(rank_effect("p", "m", x, [1, 1, 1, 1, 1]).rho)
 
 
+def test_statistics_equal_scipy_stats():
+    """The report computes with scipy.special (a lighter import): the same numbers as scipy.stats."""
+    import numpy as np
+    from scipy import stats as st
+
+    from brakelab.report.stats import average_ranks, summarise, t_quantile
+
+    rng = np.random.default_rng(7)
+    for dof in (1, 2, 5, 29, 999, 9999):
+        assert t_quantile(0.975, dof) == pytest.approx(float(st.t.ppf(0.975, dof)), rel=1e-12, abs=0)
+    values = rng.normal(3.0, 0.4, 40)
+    s = summarise(values)
+    half = float(st.t.ppf(0.975, 39)) * float(np.std(values, ddof=1)) / math.sqrt(40)
+    assert (s.ci_low, s.ci_high) == pytest.approx((values.mean() - half, values.mean() + half), rel=1e-12)
+    z = float(st.norm.ppf(0.975))
+    lo, hi = wilson_interval(7, 50)
+    p, n = 7 / 50, 50
+    centre, spread = (p + z * z / (2 * n)) / (1 + z * z / n), z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
+    assert (lo, hi) == pytest.approx((centre - spread / (1 + z * z / n), centre + spread / (1 + z * z / n)), rel=1e-12)
+    cases = [
+        (rng.normal(size=1000), None),  # continuous, no ties
+        (rng.integers(0, 7, 300).astype(float), None),  # many ties
+        (rng.normal(size=3), None),  # the fewest pairs
+        (np.arange(50.0), "same"),  # rho = 1 exactly
+        (np.arange(50.0), "reversed"),  # rho = -1
+    ]
+    for x, how in cases:
+        y = x.copy() if how == "same" else -x if how == "reversed" else 0.3 * x + rng.normal(size=x.size)
+        if x.size > 100:
+            y = np.round(y, 1)  # ties on the other side as well
+        ours = rank_effect("p", "m", x, y)
+        ref = st.spearmanr(x, y)
+        assert np.array_equal(average_ranks(x), st.rankdata(x))
+        assert ours.rho == pytest.approx(float(ref.statistic), rel=1e-12, abs=1e-15)
+        assert ours.p_value == pytest.approx(float(ref.pvalue), rel=1e-12, abs=1e-300)
+        assert ours.n == x.size
+
+
 # --- Monte Carlo ------------------------------------------------------------------------------------
 
 

@@ -9,7 +9,10 @@ import numpy as np
 
 from brakelab.lazy import lazy_module
 
-stats = lazy_module("scipy.stats")  # on first use: the run views import this module, not scipy
+# on first use: the run views import this module, not scipy. scipy.special, not scipy.stats:
+# the same functions (scipy.stats' t.ppf, norm.ppf and spearmanr's p-value call these), for a
+# quarter of the import time (about 0.2 s against 0.9 s, and less memory)
+special = lazy_module("scipy.special")
 
 CONFIDENCE = 0.95
 
@@ -36,7 +39,7 @@ def summarise(values) -> Summary | None:
     if x.size == 1:
         return Summary(1, mean, 0.0, mean, mean)
     std = float(x.std(ddof=1))
-    half = float(stats.t.ppf(0.5 + CONFIDENCE / 2, x.size - 1)) * std / math.sqrt(x.size)
+    half = t_quantile(0.5 + CONFIDENCE / 2, x.size - 1) * std / math.sqrt(x.size)
     return Summary(int(x.size), mean, std, mean - half, mean + half)
 
 
@@ -72,7 +75,7 @@ def wilson_interval(failures: int, n: int, confidence: float = CONFIDENCE) -> tu
     empty at 0 or n failures."""
     if n <= 0:
         return 0.0, 1.0
-    z = float(stats.norm.ppf(0.5 + confidence / 2))
+    z = float(special.ndtri(0.5 + confidence / 2))
     p = failures / n
     denom = 1.0 + z * z / n
     centre = (p + z * z / (2 * n)) / denom
@@ -106,5 +109,33 @@ def rank_effect(parameter: str, metric: str, x, y) -> RankEffect:
     a, b = a[keep], b[keep]
     if a.size < 3 or np.ptp(a) == 0 or np.ptp(b) == 0:
         return RankEffect(parameter, metric, int(a.size), math.nan, math.nan)
-    res = stats.spearmanr(a, b)
-    return RankEffect(parameter, metric, int(a.size), float(res.statistic), float(res.pvalue))
+    rho, p_value = spearman(a, b)
+    return RankEffect(parameter, metric, int(a.size), rho, p_value)
+
+
+def t_quantile(q: float, dof: int) -> float:
+    """Quantile ``q`` of Student's t with ``dof`` degrees of freedom (``scipy.stats.t.ppf``)."""
+    return float(special.stdtrit(dof, q))
+
+
+def average_ranks(x: np.ndarray) -> np.ndarray:
+    """Ranks 1..n of ``x``, ties given the mean of their ranks (``scipy.stats.rankdata``)."""
+    order = np.argsort(x, kind="mergesort")
+    xs = x[order]
+    first = np.concatenate(([True], xs[1:] != xs[:-1]))  # starts of the runs of equal values
+    starts = np.flatnonzero(first)
+    ends = np.concatenate((starts[1:], [x.size]))  # one past the end of each run
+    ranks = np.empty(x.size, dtype=float)
+    ranks[order] = np.repeat((starts + ends + 1) / 2.0, ends - starts)  # mean of ranks start+1..end
+    return ranks
+
+
+def spearman(x: np.ndarray, y: np.ndarray) -> tuple[float, float]:
+    """Spearman's rho of finite, non-constant ``x`` and ``y`` (at least 3 pairs) and its two-sided
+    p-value from Student's t with n - 2 degrees of freedom, computed as ``scipy.stats.spearmanr``
+    does: the Pearson correlation of the average ranks."""
+    rs = np.corrcoef(np.column_stack((average_ranks(x), average_ranks(y))), rowvar=False)[1, 0]
+    dof = x.size - 2
+    with np.errstate(divide="ignore"):
+        t = rs * np.sqrt(max(dof / ((rs + 1.0) * (1.0 - rs)), 0.0))
+    return float(rs), float(2 * special.stdtr(dof, -abs(t)))

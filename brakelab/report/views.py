@@ -472,11 +472,15 @@ def report_png(fig: Figure) -> bytes:
     """The figure as a palette PNG (quantised to :data:`PNG_COLOURS` colours, no dithering,
     deterministic): about a quarter of the size of the RGBA PNG, so that 20 run views and the
     campaign figures keep report.html under 5 MB."""
+    return png_of_rgba(*render_rgba(fig))  # the PNG's pixels, without encoding and decoding a PNG
+
+
+def png_of_rgba(width: int, height: int, rgba: bytes) -> bytes:
+    """The report's palette PNG of ``width`` x ``height`` RGBA pixels (see :func:`report_png`)."""
     import io  # noqa: PLC0415
 
     from PIL import Image  # noqa: PLC0415 (matplotlib's own dependency)
 
-    width, height, rgba = render_rgba(fig)  # the PNG's pixels, without encoding and decoding a PNG
     image = Image.frombuffer("RGBA", (width, height), rgba, "raw", "RGBA", 0, 1).convert("RGB")
     quantised = image.quantize(colors=PNG_COLOURS, method=Image.Quantize.FASTOCTREE, dither=Image.Dither.NONE)
     out = io.BytesIO()

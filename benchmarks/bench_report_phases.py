@@ -1,0 +1,112 @@
+"""Benchmark: where the report of a campaign directory spends its time, phase by phase, in process.
+
+    python benchmarks/bench_report_phases.py DIR [--repeat K]
+
+DIR: a campaign output directory with its analysis results (``brakelab run CAMPAIGN --out DIR``,
+e.g. the Monte Carlo of ``benchmarks/bench_campaign.py: monte_carlo_campaign(1000)``). Builds
+the report as ``brakelab report DIR --jobs 1`` does (nothing written) and prints the CPU time
+(``time.process_time``) and wall time of each phase: the runs' results, the answer section
+(with the import of what it computes with), the campaign figures, and per run view reading +
+analysing its log, building each figure and turning it into the report's PNG; then the HTML.
+``--repeat K`` runs it K times in fresh processes and prints the median of each phase.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+
+class Clock:
+    def __init__(self) -> None:
+        self.cpu: dict[str, float] = {}
+        self.wall: dict[str, float] = {}
+
+    def add(self, name: str, cpu: float, wall: float) -> None:
+        self.cpu[name] = self.cpu.get(name, 0.0) + cpu
+        self.wall[name] = self.wall.get(name, 0.0) + wall
+
+    def timed(self, name: str, fn, *args, **kwargs):
+        c0, w0 = time.process_time(), time.perf_counter()
+        out = fn(*args, **kwargs)
+        self.add(name, time.process_time() - c0, time.perf_counter() - w0)
+        return out
+
+
+def phases(out: Path) -> dict[str, float]:
+    """CPU seconds of each phase of one report of ``out`` (in this process)."""
+    clock = Clock()
+    c_all, w_all = time.process_time(), time.perf_counter()
+    from brakelab.campaign.executors import InProcessExecutor
+    from brakelab.io.manifest import read_manifest
+    from brakelab.report import build, views
+    from brakelab.report.results import CampaignResults
+
+    clock.add("imports", time.process_time() - c_all, time.perf_counter() - w_all)
+    manifest = read_manifest(out)
+    loaded = clock.timed("results (cached analyses)", build.load_runs, out, manifest["runs"], InProcessExecutor())
+    results = CampaignResults(campaign=manifest.get("campaign", {}), brakelab_version="bench",
+                              runs=[d.result for d in loaded])
+    selected, _ = build._select_views(results, None)
+    by_id = {d.result.id: d for d in loaded}
+    drawn = [by_id[rid] for rid, _ in selected]
+    for d in drawn:  # read and analyse the logs of the drawn runs (else the first figure that needs one does)
+        clock.timed("run views: read + analyse logs", lambda d=d: (d.log, d.analysis, d.vehicle))
+    questions = clock.timed("answer: import (scipy.stats or not)", __import__, "brakelab.report.questions",
+                            fromlist=["answer"])
+    answer = clock.timed("answer: compute + figures built", questions.answer, results, loaded)
+    figs = clock.timed("campaign figures: build", lambda: list(views.campaign_figures(results, loaded, answer, drawn)))
+    for _caption, _anchor, fig in figs:
+        clock.timed("campaign figures: PNG", views.report_png, fig)
+    for d in drawn:
+        for kind, (caption, anchor, fig) in zip(("series", "slip", "energy"), _timed_iter(clock, views.run_figures(d))):
+            width, height, rgba = clock.timed(f"run views: render {kind}", views.render_rgba, fig)
+            clock.timed(f"run views: PNG encode {kind}", views.png_of_rgba, width, height, rgba)
+    clock.add("total", time.process_time() - c_all, time.perf_counter() - w_all)
+    return clock.cpu | {"wall: " + k: v for k, v in clock.wall.items() if k == "total"} | {"views": len(drawn)}
+
+
+def _timed_iter(clock: Clock, it):
+    names = iter(("series", "slip", "energy"))
+    while True:
+        name = next(names, "other")
+        c0, w0 = time.process_time(), time.perf_counter()
+        try:
+            item = next(it)
+        except StopIteration:
+            return
+        clock.add(f"run views: build {name}", time.process_time() - c0, time.perf_counter() - w0)
+        yield item
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("dir", type=Path)
+    ap.add_argument("--repeat", type=int, default=0, help="fresh processes; medians")
+    ap.add_argument("--json", action="store_true", help="(internal) one run, JSON out")
+    args = ap.parse_args()
+    if args.json or not args.repeat:
+        got = phases(args.dir)
+        if args.json:
+            print(json.dumps(got))
+            return
+        rows = [got]
+    else:
+        rows = []
+        for _ in range(args.repeat):
+            proc = subprocess.run([sys.executable, __file__, str(args.dir), "--json"], capture_output=True, text=True,
+                                  check=True)
+            rows.append(json.loads(proc.stdout.splitlines()[-1]))
+    print(f"report phases of {args.dir} (CPU s, median of {len(rows)}; {rows[0]['views']:.0f} run views)")
+    for key in rows[0]:
+        if key != "views":
+            print(f"  {key:<42} {statistics.median(r[key] for r in rows):7.2f}")
+
+
+if __name__ == "__main__":
+    main()
