@@ -26,6 +26,7 @@ class Clock:
     def __init__(self) -> None:
         self.cpu: dict[str, float] = {}
         self.wall: dict[str, float] = {}
+        self.rss: dict[str, float] = {}  # RSS at the end of the phase [MB], the largest
 
     def add(self, name: str, cpu: float, wall: float) -> None:
         self.cpu[name] = self.cpu.get(name, 0.0) + cpu
@@ -35,7 +36,14 @@ class Clock:
         c0, w0 = time.process_time(), time.perf_counter()
         out = fn(*args, **kwargs)
         self.add(name, time.process_time() - c0, time.perf_counter() - w0)
+        self.rss[name] = max(self.rss.get(name, 0.0), rss_mb())
         return out
+
+
+def rss_mb() -> float:
+    """This process' resident set size now [MB] (Linux)."""
+    with open("/proc/self/status") as f:
+        return next(int(line.split()[1]) / 1024 for line in f if line.startswith("VmRSS:"))
 
 
 def phases(out: Path) -> dict[str, float]:
@@ -68,7 +76,8 @@ def phases(out: Path) -> dict[str, float]:
             width, height, rgba = clock.timed(f"run views: render {kind}", views.render_rgba, fig)
             clock.timed(f"run views: PNG encode {kind}", views.png_of_rgba, width, height, rgba)
     clock.add("total", time.process_time() - c_all, time.perf_counter() - w_all)
-    return clock.cpu | {"wall: " + k: v for k, v in clock.wall.items() if k == "total"} | {"views": len(drawn)}
+    return (clock.cpu | {"wall: " + k: v for k, v in clock.wall.items() if k == "total"}
+            | {"RSS MB after " + k: v for k, v in clock.rss.items()} | {"views": len(drawn)})
 
 
 def _timed_iter(clock: Clock, it):
@@ -102,7 +111,7 @@ def main() -> None:
             proc = subprocess.run([sys.executable, __file__, str(args.dir), "--json"], capture_output=True, text=True,
                                   check=True)
             rows.append(json.loads(proc.stdout.splitlines()[-1]))
-    print(f"report phases of {args.dir} (CPU s, median of {len(rows)}; {rows[0]['views']:.0f} run views)")
+    print(f"report phases of {args.dir} (CPU s unless said, median of {len(rows)}; {rows[0]['views']:.0f} run views)")
     for key in rows[0]:
         if key != "views":
             print(f"  {key:<42} {statistics.median(r[key] for r in rows):7.2f}")

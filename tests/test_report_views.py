@@ -416,7 +416,7 @@ def test_report_png_is_the_quantised_png_of_the_figure():
     from PIL import Image
 
     from brakelab.plotting import new_figure, render, style
-    from brakelab.report.views import PNG_COLOURS, report_png
+    from brakelab.report.views import PNG_COLOURS, PNG_ZLIB_LEVEL, report_png
 
     # 1.4 + 2.3 in (a one-metric ECDF): 3.6999999999999997 in, 480.99999999999994 px, drawn as 481 px
     for width_in, height_in in [(7.0, 4.2), (7.2, 1.4 + 2.3), (8.4, 14.0), (6.3, 2.9)]:
@@ -429,8 +429,14 @@ def test_report_png_is_the_quantised_png_of_the_figure():
         image = Image.open(io.BytesIO(render(fig, "png"))).convert("RGB")
         quantised = image.quantize(colors=PNG_COLOURS, method=Image.Quantize.FASTOCTREE, dither=Image.Dither.NONE)
         want = io.BytesIO()
-        quantised.save(want, "PNG", compress_level=9)
+        quantised.save(want, "PNG", compress_level=PNG_ZLIB_LEVEL)
         assert report_png(fig) == want.getvalue(), (width_in, height_in)
+        # the zlib level changes the bytes, never the pixels (level 9 was used before)
+        best = io.BytesIO()
+        quantised.save(best, "PNG", compress_level=9)
+        ours = Image.open(io.BytesIO(report_png(fig)))
+        ref = Image.open(io.BytesIO(best.getvalue()))
+        assert ours.tobytes() == ref.tobytes() and ours.getpalette() == ref.getpalette()
 
 
 def test_a_case_of_one_run_is_its_own_extreme():

@@ -466,11 +466,14 @@ def run_figures(d: RunData) -> Iterator[tuple[str, str, Figure]]:
 
 
 PNG_COLOURS = 64  # palette of the report's PNGs: line plots need few; a quarter of the bytes of RGBA
+# zlib level of the report's PNGs: 8 encodes in half the time of 9 for 2.5 % more bytes (the same
+# pixels); 7 would be 4x faster but 12 % larger (a run view's figures, measured in 2026-12)
+PNG_ZLIB_LEVEL = 8
 
 
 def report_png(fig: Figure) -> bytes:
     """The figure as a palette PNG (quantised to :data:`PNG_COLOURS` colours, no dithering,
-    deterministic): about a quarter of the size of the RGBA PNG, so that 20 run views and the
+    deterministic, zlib level :data:`PNG_ZLIB_LEVEL`): about a quarter of the size of the RGBA PNG, so that 20 run views and the
     campaign figures keep report.html under 5 MB."""
     return png_of_rgba(*render_rgba(fig))  # the PNG's pixels, without encoding and decoding a PNG
 
@@ -484,7 +487,7 @@ def png_of_rgba(width: int, height: int, rgba: bytes) -> bytes:
     image = Image.frombuffer("RGBA", (width, height), rgba, "raw", "RGBA", 0, 1).convert("RGB")
     quantised = image.quantize(colors=PNG_COLOURS, method=Image.Quantize.FASTOCTREE, dither=Image.Dither.NONE)
     out = io.BytesIO()
-    quantised.save(out, "PNG", compress_level=9)
+    quantised.save(out, "PNG", compress_level=PNG_ZLIB_LEVEL)
     return out.getvalue()
 
 
