@@ -22,7 +22,7 @@ from brakelab.plotting import render_rgba
 from brakelab.report import plots
 
 # imported on first use: a worker that draws run views needs neither the campaign questions nor
-# the design tool (nor the scipy.stats and pandas they bring: about 90 MB a process)
+# the design tool (nor the scipy modules they bring: scipy.optimize, scipy.special)
 diagrams = lazy_module("brakelab.design.diagrams")
 design_plots = lazy_module("brakelab.design.plots")
 questions = lazy_module("brakelab.report.questions")
