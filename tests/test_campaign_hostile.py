@@ -191,9 +191,10 @@ def test_the_corpus_is_large_enough():
 @pytest.mark.parametrize(("content", "line", "piece"), [c[1:] for c in CASES], ids=[c[0] for c in CASES])
 def test_hostile_campaign_exits_2_with_file_line_column(tmp_path, content, line, piece):
     path = _materialise(tmp_path, content)
-    start = time.perf_counter()
+    # CPU time, not wall time: a guard against a blow-up (minutes), blind to other load on the machine
+    start = time.process_time()
     result = runner.invoke(app, ["campaign", "validate", str(path)])
-    elapsed = time.perf_counter() - start
+    elapsed = time.process_time() - start
     assert result.exit_code == 2, result.output
     assert isinstance(result.exception, SystemExit), result.exception  # no traceback: a clean exit
     assert "Traceback" not in result.output
@@ -285,10 +286,10 @@ def test_max_runs_is_counted_before_expanding_and_can_be_raised(tmp_path):
 
 def test_a_ten_million_run_product_is_refused_at_once(tmp_path):
     path = _materialise(tmp_path, product(4, 60))  # 12,960,000 runs
-    start = time.perf_counter()
+    start = time.process_time()  # CPU time: refused before any run is built, whatever the load
     with pytest.raises(BrakelabInputError, match="12,960,000 runs"):
         plan_campaign(path)
-    assert time.perf_counter() - start < 2.0
+    assert time.process_time() - start < 2.0
 
 
 def test_an_infinite_mass_is_said_as_such_on_the_command_line(tmp_path):
