@@ -96,6 +96,51 @@ JITTER_MADS = 5.0
 _MAX_LISTED_GAPS = 20  # per topic; further gaps are merged into one span
 
 
+_MESSAGE_RECORD_BYTES = 9 + _MESSAGE_FIXED_BYTES  # opcode, length, channel, sequence, log and publish time
+_FAST_CHUNKS = True  # chunks of message records only: located all at once (tests compare with the loop)
+_CHAIN_ROUNDS = 8  # candidate record starts dropped in at most this many rounds, else the loop reads the chunk
+
+
+def _message_chain(data: bytes) -> tuple[np.ndarray, np.ndarray] | None:
+    """Where the records of a chunk start and end (byte offsets), when they are all well-formed
+    message records (what brakelab's writer puts in a chunk); None otherwise (another record
+    type, a message record too short, framing that does not end at the chunk's end: the
+    record-by-record loop then reads the chunk, damage and all).
+
+    Every record starts with its opcode, 0x05 for a message, so the record starts are among the
+    bytes equal to 5 (the others lie in the records' binary fields). Each candidate's length
+    field gives the next start; candidates that no kept candidate points to are dropped (the
+    first record, at offset 0, is always kept) until only the records reached from offset 0
+    are left, which must then run record after record to the chunk's end: exactly the records
+    the loop walks, in the same order.
+    """
+    end = len(data)
+    if end < _MESSAGE_RECORD_BYTES or data[0] != 5:
+        return None
+    candidates = np.flatnonzero(np.frombuffer(data, np.uint8, end - _MESSAGE_RECORD_BYTES + 1) == 5)
+    lengths = np.ndarray((end - 8,), "<u8", data, 1, (1,))[candidates]  # the u64 after each opcode
+    nxt = candidates + 9 + np.minimum(lengths, end).astype(np.int64)
+    n = candidates.size
+    successor = np.searchsorted(candidates, nxt)  # n: at or past the end
+    linked = (lengths >= _MESSAGE_FIXED_BYTES) & (nxt <= end)
+    linked &= (nxt == end) | (candidates[np.minimum(successor, n - 1)] == nxt)
+    keep = np.ones(n, dtype=bool)
+    for _ in range(_CHAIN_ROUNDS):
+        reached = np.zeros(n + 1, dtype=bool)
+        reached[successor[keep & linked]] = True
+        reached[0] = True
+        kept = keep & reached[:n]
+        if np.array_equal(kept, keep):
+            break
+        keep = kept
+    else:
+        return None
+    starts, ends = candidates[keep], nxt[keep]
+    if not linked[keep].all() or ends[-1] != end or not np.array_equal(starts[1:], ends[:-1]):
+        return None
+    return starts, ends
+
+
 class _Damage(Exception):
     """Framing broken inside a chunk: the rest of the chunk cannot be read."""
 
@@ -689,7 +734,33 @@ class _FileReader:
         self.col.metadata = (self.col.metadata or {}) | values
 
     def _records(self, data: bytes) -> None:
-        """The records inside a chunk (hot loop: messages are parsed here, not as objects)."""
+        """The records inside a chunk: all at once when they are all message records
+        (:func:`_message_chain`, brakelab's chunks), else one by one (:meth:`_record_loop`)."""
+        chain = _message_chain(data) if _FAST_CHUNKS else None
+        if chain is None:
+            self._record_loop(data)
+            return
+        starts, ends = chain
+        end = len(data)
+        channels = np.ndarray((end - 1,), "<u2", data, 0, (1,))[starts + 9]
+        seqs = np.ndarray((end - 3,), "<u4", data, 0, (1,))[starts + 11]
+        log_times = np.ndarray((end - 7,), "<u8", data, 0, (1,))[starts + 15]
+        pending = self.pending
+        single = channels.size and channels.min() == channels.max()
+        for cid in ([int(channels[0])] if single else np.unique(channels).tolist()):
+            which = slice(None) if single else np.flatnonzero(channels == cid)
+            p = pending.get(cid)
+            if p is None:
+                self.unknown_channel += int(channels[which].size)
+                continue
+            p[0].extend(log_times[which].tolist())
+            if p[1] is not None:
+                p[1].extend([data[a:b] for a, b in zip((starts[which] + _MESSAGE_RECORD_BYTES).tolist(),
+                                                        ends[which].tolist())])
+                p[2].extend(seqs[which].tolist())
+
+    def _record_loop(self, data: bytes) -> None:
+        """The records inside a chunk, one by one (any record type; damage raises :class:`_Damage`)."""
         pos, end = 0, len(data)
         pending = self.pending
         unpack_head, unpack_message = _HEAD.unpack_from, _MESSAGE.unpack_from
