@@ -37,6 +37,7 @@ import re
 import struct
 import zlib
 from collections.abc import Callable
+from itertools import chain
 from dataclasses import dataclass, field
 from operator import attrgetter, itemgetter
 from pathlib import Path
@@ -87,6 +88,8 @@ _RECORD_ERRORS = (McapError, struct.error, UnicodeDecodeError, ValueError, Overf
 _LOOKUP_ERRORS = (KeyError, IndexError, TypeError, AttributeError)
 _MAX_LISTED_DAMAGE = 10
 _KNOWN_OPCODES = {int(op) for op in Opcode}
+_FAST_ROWS = True  # flat JSON messages converted all fields at once (tests compare with field by field)
+_ROW_ERRORS = (KeyError, IndexError, TypeError, ValueError, OverflowError)
 # gap detection (docs/log-format.md, "Damaged input"): an interval between two messages of a
 # channel longer than GAP_PERIODS sample periods plus JITTER_MADS median absolute deviations of
 # its intervals (the jitter allowance) is a gap; where the channel's sequence numbers count up
@@ -219,9 +222,9 @@ class _TopicStats:
             self.quantities = quantities
             self.times, self.seqs, self.crcs = (_Growable(np.int64) for _ in range(3))
 
-    def record(self, log_times: list[int], seqs: list[int], payloads: list[bytes]) -> None:
-        self.times.extend(np.array(log_times, dtype=np.int64))
-        self.seqs.extend(np.array(seqs, dtype=np.int64))
+    def record(self, log_times: np.ndarray, seqs: np.ndarray, payloads: list[bytes]) -> None:
+        self.times.extend(log_times)
+        self.seqs.extend(seqs.astype(np.int64))
         self.crcs.extend(np.fromiter(map(zlib.crc32, payloads), dtype=np.int64, count=len(payloads)))
 
 
@@ -245,6 +248,10 @@ class _Channel:
     getters: list[tuple[_Target, Callable]] = field(default_factory=list)
     t_getter: Callable | None = None
     stamp_getter: Callable | None = None
+    # the fast path of flat JSON messages (all targets plain top-level numbers timed by t_s, as in
+    # brakelab's sensor topics): ("t_s", field...) of a message, and how many
+    row: Callable | None = None
+    row_width: int = 0
 
 
 def _path_getter(path: tuple[str | int, ...], attributes: bool) -> Callable:
@@ -432,6 +439,10 @@ class _Collector:
         stats.track(tuple(t.key for t in targets if not t.truth))
         plan.t_getter = attrgetter("t_s") if attributes else itemgetter("t_s")
         plan.stamp_getter = _stamp_getter(attributes)
+        if not attributes and all(t.time == "t_s" and t.width is None and t.scale == 1.0 and t.offset == 0.0
+                                  and len(t.path) == 1 and isinstance(t.path[0], str) for t in targets):
+            plan.row = itemgetter("t_s", *(t.path[0] for t in targets))
+            plan.row_width = 1 + len(targets)
         return plan
 
     def _cdr_decoder(self, channel: Channel, schema: Schema, factory: _Ros2Decoders, names: str):
@@ -449,12 +460,12 @@ class _Collector:
             )
             return None
 
-    def flush(self, plan: _Channel, log_times: list[int], payloads: list[bytes] | None,
-              seqs: list[int] | None) -> None:
-        """Decode one batch of a channel's messages and append the mapped fields."""
+    def flush(self, plan: _Channel, log_times: np.ndarray, payloads: list[bytes] | None,
+              seqs: np.ndarray | None) -> None:
+        """Decode one batch of a channel's messages (log times [ns], int64) and append the mapped fields."""
         stats = plan.stats
         stats.count += len(log_times)
-        lo, hi = min(log_times), max(log_times)
+        lo, hi = int(log_times.min()), int(log_times.max())
         stats.first_ns = lo if stats.first_ns is None else min(stats.first_ns, lo)
         stats.last_ns = hi if stats.last_ns is None else max(stats.last_ns, hi)
         if plan.decode is None or payloads is None:
@@ -462,11 +473,20 @@ class _Collector:
         if stats.times is not None and seqs is not None:
             stats.record(log_times, seqs, payloads)
         messages = plan.decode(payloads)
+        if plan.row is not None and _FAST_ROWS:
+            try:
+                flat = np.fromiter(chain.from_iterable(map(plan.row, messages)), np.float64,
+                                   len(messages) * plan.row_width)
+            except _ROW_ERRORS:  # a field missing, a message not decoded, a value not a number: field by field
+                pass
+            else:
+                self._rows(plan, flat.reshape(len(messages), plan.row_width))
+                return
         clocks: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         for target, getter in plan.getters:
             if target.time not in clocks:
                 if target.time == "log":
-                    clocks["log"] = (np.array(log_times, dtype=np.int64), np.ones(len(log_times), dtype=bool))
+                    clocks["log"] = (log_times, np.ones(len(log_times), dtype=bool))
                 elif target.time == "t_s":
                     clocks["t_s"] = _numbers(_take(messages, plan.t_getter)[0], np.float64)
                 else:
@@ -482,6 +502,27 @@ class _Collector:
             target.missing += missing
             target.dropped += len(raw) - kept
             if kept == len(raw):
+                target.t.extend(times)
+                target.v.extend(target.to_si(values))
+            elif kept:
+                target.t.extend(times[ok])
+                target.v.extend(target.to_si(values[ok]))
+
+    @staticmethod
+    def _rows(plan: _Channel, table: np.ndarray) -> None:
+        """The fast path of :meth:`flush`: every message has every field, each converted to a float
+        as the field-by-field path converts it (numpy's float conversion of each value); column 0
+        is ``t_s``."""
+        n = len(table)
+        times = table[:, 0]
+        time_ok = np.isfinite(times)
+        for j, (target, _getter) in enumerate(plan.getters, start=1):
+            values = table[:, j]
+            ok = np.isfinite(values) & time_ok
+            kept = int(ok.sum())
+            target.samples += n
+            target.dropped += n - kept
+            if kept == n:
                 target.t.extend(times)
                 target.v.extend(target.to_si(values))
             elif kept:
@@ -676,6 +717,43 @@ class _Ros2Decoders:
         return self._factory.decoder_for(message_encoding, schema)
 
 
+class _Pending:
+    """The messages of one channel read since the last flush: log times and sequence numbers
+    (appended one by one, or as arrays by the fast path, in file order) and the payloads (None:
+    a channel counted, not decoded)."""
+
+    __slots__ = ("times", "seqs", "payloads", "blocks")
+
+    def __init__(self, decoded: bool) -> None:
+        self.times: list[int] = []
+        self.seqs: list[int] = []
+        self.payloads: list[bytes] | None = [] if decoded else None
+        self.blocks: list[tuple[np.ndarray, np.ndarray | None]] = []
+
+    def __bool__(self) -> bool:
+        return bool(self.times or self.blocks)
+
+    def _close(self) -> None:
+        """The messages appended one by one, as a block."""
+        if self.times:
+            seqs = np.array(self.seqs, dtype=np.uint64) if self.payloads is not None else None
+            self.blocks.append((np.array(self.times, dtype=np.uint64), seqs))
+            self.times, self.seqs = [], []
+
+    def add(self, log_times: np.ndarray, seqs: np.ndarray | None = None) -> None:
+        self._close()
+        self.blocks.append((log_times.astype(np.uint64, copy=False), seqs))
+
+    def take(self) -> tuple[np.ndarray, np.ndarray | None]:
+        """(log times [ns] as uint64, sequence numbers or None) of the pending messages; cleared."""
+        self._close()
+        blocks, self.blocks = self.blocks, []
+        if len(blocks) == 1:
+            return blocks[0]
+        seqs = np.concatenate([b[1] for b in blocks]) if self.payloads is not None else None
+        return np.concatenate([b[0] for b in blocks]), seqs
+
+
 class _FileReader:
     """One MCAP file, record by record (file order), into a :class:`_Collector`."""
 
@@ -687,7 +765,7 @@ class _FileReader:
         self.factory = _Ros2Decoders()  # caches decoders by schema id: one per file
         self.schemas: dict[int, Schema] = {}
         self.plans: dict[int, _Channel] = {}
-        self.pending: dict[int, tuple[list[int], list[bytes] | None, list[int]]] = {}  # times, payloads, seqs
+        self.pending: dict[int, _Pending] = {}
         self.n_pending = 0
         self.messages = 0
         self.first_ns: int | None = None
@@ -714,7 +792,7 @@ class _FileReader:
         schema = self.schemas.get(channel.schema_id) if channel.schema_id else None
         plan = self.col.channel(channel, schema, self.factory)
         self.plans[channel.id] = plan
-        self.pending[channel.id] = ([], [] if plan.decode is not None else None, [])
+        self.pending[channel.id] = _Pending(plan.decode is not None)
 
     def _metadata(self, body: bytes, pos: int) -> None:
         try:
@@ -753,11 +831,12 @@ class _FileReader:
             if p is None:
                 self.unknown_channel += int(channels[which].size)
                 continue
-            p[0].extend(log_times[which].tolist())
-            if p[1] is not None:
-                p[1].extend([data[a:b] for a, b in zip((starts[which] + _MESSAGE_RECORD_BYTES).tolist(),
-                                                        ends[which].tolist())])
-                p[2].extend(seqs[which].tolist())
+            if p.payloads is None:
+                p.add(log_times[which])
+            else:
+                p.add(log_times[which], seqs[which])
+                p.payloads.extend([data[a:b] for a, b in zip((starts[which] + _MESSAGE_RECORD_BYTES).tolist(),
+                                                             ends[which].tolist())])
 
     def _record_loop(self, data: bytes) -> None:
         """The records inside a chunk, one by one (any record type; damage raises :class:`_Damage`)."""
@@ -781,10 +860,10 @@ class _FileReader:
                     if p is None:
                         self.unknown_channel += 1
                     else:
-                        p[0].append(log_time)
-                        if p[1] is not None:
-                            p[1].append(data[body + _MESSAGE_FIXED_BYTES : nxt])
-                            p[2].append(seq)
+                        p.times.append(log_time)
+                        if p.payloads is not None:
+                            p.payloads.append(data[body + _MESSAGE_FIXED_BYTES : nxt])
+                            p.seqs.append(seq)
                 elif op == Opcode.CHANNEL:
                     self._channel(data[body:nxt])
                 elif op == Opcode.SCHEMA:
@@ -801,10 +880,10 @@ class _FileReader:
         if p is None:
             self.unknown_channel += 1
             return
-        p[0].append(log_time)
-        if p[1] is not None:
-            p[1].append(body[_MESSAGE_FIXED_BYTES:])
-            p[2].append(seq)
+        p.times.append(log_time)
+        if p.payloads is not None:
+            p.payloads.append(body[_MESSAGE_FIXED_BYTES:])
+            p.seqs.append(seq)
         self.n_pending += 1
         if self.n_pending >= _FLUSH_MESSAGES:
             self.flush()
@@ -848,15 +927,6 @@ class _FileReader:
             self._damaged(f"damaged chunk at byte {start}: {exc}; the rest of the chunk skipped")
         self.flush()
 
-    def _drop_impossible_times(self, log_times: list[int], payloads: list[bytes] | None, seqs: list[int]) -> None:
-        """Remove (in place) messages whose log time does not fit int64 ns: damaged records."""
-        keep = [i for i, t in enumerate(log_times) if t <= _MAX_LOG_TIME_NS]
-        self._damaged(f"{len(log_times) - len(keep)} messages with an impossible log time skipped")
-        if payloads is not None:
-            payloads[:] = [payloads[i] for i in keep]
-            seqs[:] = [seqs[i] for i in keep]
-        log_times[:] = [log_times[i] for i in keep]
-
     def _chunk_lost(self, start: int, why: str, span: tuple[int, int]) -> None:
         self._damaged(f"corrupt chunk at byte {start} ({why}): skipped", span, CHUNK_LOST)
 
@@ -868,19 +938,27 @@ class _FileReader:
             self.more_damage += 1
 
     def flush(self) -> None:
-        for cid, (log_times, payloads, seqs) in self.pending.items():
-            if log_times and max(log_times) > _MAX_LOG_TIME_NS:
-                self._drop_impossible_times(log_times, payloads, seqs)
-            if log_times:
+        for cid, p in self.pending.items():
+            if not p:
+                continue
+            log_times, seqs = p.take()
+            payloads = p.payloads
+            if log_times.max() > _MAX_LOG_TIME_NS:  # log times that do not fit int64 ns: damaged records
+                keep = log_times <= _MAX_LOG_TIME_NS
+                self._damaged(f"{len(log_times) - int(keep.sum())} messages with an impossible log time skipped")
+                log_times = log_times[keep]
+                if payloads is not None:
+                    payloads[:] = [payloads[i] for i in np.flatnonzero(keep).tolist()]
+                    seqs = seqs[keep]
+            if len(log_times):
+                log_times = log_times.astype(np.int64)
                 self.col.flush(self.plans[cid], log_times, payloads, seqs if payloads is not None else None)
                 self.messages += len(log_times)
-                lo, hi = min(log_times), max(log_times)
+                lo, hi = int(log_times.min()), int(log_times.max())
                 self.first_ns = lo if self.first_ns is None else min(self.first_ns, lo)
                 self.last_ns = hi if self.last_ns is None else max(self.last_ns, hi)
-                log_times.clear()
-                if payloads is not None:
-                    payloads.clear()
-                    seqs.clear()
+            if payloads is not None:
+                payloads.clear()
         self.n_pending = 0
 
     # -- the file -----------------------------------------------------------------------------
