@@ -508,8 +508,7 @@ class _Collector:
                 target.t.extend(times[ok])
                 target.v.extend(target.to_si(values[ok]))
 
-    @staticmethod
-    def _rows(plan: _Channel, table: np.ndarray) -> None:
+    def _rows(self, plan: _Channel, table: np.ndarray) -> None:
         """The fast path of :meth:`flush`: every message has every field, each converted to a float
         as the field-by-field path converts it (numpy's float conversion of each value); column 0
         is ``t_s``."""

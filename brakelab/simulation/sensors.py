@@ -134,6 +134,25 @@ def _at(result: SimResult, channel: str, column: int | None, where: tuple[np.nda
     return np.where(w == 1.0, hi, np.where((w == 0.0) | (lo == hi), lo, mid))
 
 
+class _Truth:
+    """Truth channels at the sample times of one topic, shifted by a latency: each interpolant and
+    each channel (all its columns, as :func:`_at` gives them column by column) computed once."""
+
+    def __init__(self, result: SimResult, t_s: np.ndarray) -> None:
+        self.result, self.t_s = result, t_s
+        self.wheres: dict[float, tuple[np.ndarray, np.ndarray]] = {}
+        self.values: dict[tuple[str, float], np.ndarray] = {}
+
+    def at(self, channel: str, column: int | None, latency_s: float) -> np.ndarray:
+        values = self.values.get((channel, latency_s))
+        if values is None:
+            where = self.wheres.get(latency_s)
+            if where is None:
+                where = self.wheres[latency_s] = _interpolant(self.result.t_s, self.t_s - latency_s)
+            values = self.values[channel, latency_s] = _at(self.result, channel, None, where)
+        return values if column is None else values[:, column]
+
+
 def quantise(values: np.ndarray, quantum: float) -> np.ndarray:
     """Round to the nearest multiple of ``quantum`` (0 = unchanged).
 
@@ -175,16 +194,17 @@ def sample_sensors(result: SimResult, seed: int) -> Samples:
         timing: SensorSpec = getattr(sensors, timing_name)
         t = sample_times(t_end, timing.rate_hz)
         data: dict[str, np.ndarray] = {"t_s": t}
+        truth_at = _Truth(result, t).at
         for name, src in sources.items():
             spec = getattr(sensors, src.spec) if src.spec else timing
-            truth = _at(result, src.channel, src.column, _interpolant(result.t_s, t - spec.latency_s)) * src.factor
+            truth = truth_at(src.channel, src.column, spec.latency_s) * src.factor
             if src.spec:
                 truth = _measure(truth, spec, scenario.noise_scale, noise_stream(seed, topic.name, name), t)
             data[name] = truth
         if topic.name == "/control/demand":
             data["strategy"] = np.full(t.shape, scenario.strategy)
         elif topic.name == "/control/ebs":
-            data["triggered"] = _at(result, "ebs_triggered", None, _interpolant(result.t_s, t - timing.latency_s)) > 0.5
+            data["triggered"] = truth_at("ebs_triggered", None, timing.latency_s) > 0.5
             t_trigger = result.events.get("ebs_trigger_s")
             if t_trigger is not None and t_trigger + timing.latency_s <= t_end:
                 # an event topic: the state is also published when it changes, at the trigger
