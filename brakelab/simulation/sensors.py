@@ -125,6 +125,11 @@ def _at(result: SimResult, channel: str, column: int | None, where: tuple[np.nda
     y = np.asarray(result.channels[channel], dtype=float)
     if column is not None:
         y = y[:, column]
+    return _interpolate(y, where)
+
+
+def _interpolate(y: np.ndarray, where: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+    """Record values ``y`` (one row per record point) at the interpolant ``where`` (:func:`_at`)."""
     i, w = where
     if y.ndim == 2:
         w = w[:, None]
@@ -224,13 +229,19 @@ def sample_truth(result: SimResult) -> Samples:
     ``/truth/energy`` field ``<name>_j`` from channel ``e_<name>_j``.
     """
     t = sample_times(float(result.t_s[-1]), result.vehicle.sensors.truth_rate_hz)
-    where = _interpolant(result.t_s, t)
-    out: Samples = {}
+    fields, columns, start = [], [], 0
     for topic in TRUTH_TOPICS:
-        data: dict[str, np.ndarray] = {"t_s": t}
         for f in topic.fields:
             default = ("e_" + f.name if topic.name == "/truth/energy" else f.name, 1.0, 0.0)
             channel, factor, offset = _TRUTH_CONVERSIONS.get(f.name, default)
-            data[f.name] = _at(result, channel, None, where) * factor + offset
-        out[topic.name] = data
+            y = np.asarray(result.channels[channel], dtype=float)
+            width = y.shape[1] if y.ndim == 2 else None
+            columns.append(y.reshape(len(y), width or 1))
+            fields.append((topic.name, f.name, start, width, factor, offset))
+            start += width or 1
+    # every channel interpolated at once, element by element as _at interpolates each one
+    values = _interpolate(np.concatenate(columns, axis=1), _interpolant(result.t_s, t))
+    out: Samples = {topic.name: {"t_s": t} for topic in TRUTH_TOPICS}
+    for topic, name, start, width, factor, offset in fields:
+        out[topic][name] = (values[:, start] if width is None else values[:, start:start + width]) * factor + offset
     return out
