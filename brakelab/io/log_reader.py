@@ -644,16 +644,22 @@ def _channel_damage(stats: _TopicStats, origin: int) -> list[Damage]:
     count up by one, else by the sample period (GAP_PERIODS, JITTER_MADS)."""
     if stats.times is None or stats.times._n < 2:
         return []
-    times, seqs, crcs = stats.times.array(), stats.seqs.array(), stats.crcs.array()
-    n = len(times)
-    order = np.lexsort((np.arange(n), crcs, seqs, times))
-    t, q, c = times[order], seqs[order], crcs[order]
-    dup_sorted = np.concatenate(([False], (t[1:] == t[:-1]) & (q[1:] == q[:-1]) & (c[1:] == c[:-1])))
-    duplicate = np.zeros(n, dtype=bool)
-    duplicate[order[dup_sorted]] = True
-    stats.duplicates = int(duplicate.sum())
-    in_file = times[~duplicate]
-    stats.out_of_order = int(np.count_nonzero(np.diff(in_file) < 0))
+    times, seqs = stats.times.array(), stats.seqs.array()
+    if np.all(times[1:] > times[:-1]):  # in strict log-time order (as written): no duplicate, none out of order
+        t, q = times, seqs
+        dup_sorted = np.zeros(len(t), dtype=bool)
+        stats.duplicates = stats.out_of_order = 0
+    else:
+        crcs = stats.crcs.array()
+        n = len(times)
+        order = np.lexsort((np.arange(n), crcs, seqs, times))
+        t, q, c = times[order], seqs[order], crcs[order]
+        dup_sorted = np.concatenate(([False], (t[1:] == t[:-1]) & (q[1:] == q[:-1]) & (c[1:] == c[:-1])))
+        duplicate = np.zeros(n, dtype=bool)
+        duplicate[order[dup_sorted]] = True
+        stats.duplicates = int(duplicate.sum())
+        in_file = times[~duplicate]
+        stats.out_of_order = int(np.count_nonzero(np.diff(in_file) < 0))
     out: list[Damage] = []
     topic, quantities = stats.name, stats.quantities
     if not quantities:  # truth (validation only): counted once, not reported
