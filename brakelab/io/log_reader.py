@@ -31,6 +31,7 @@ values in the unit of the field, shape (n,) or (n, 4) / (n, 2) for arrays), neve
 from __future__ import annotations
 
 import contextlib
+import functools
 import hashlib
 import io
 import re
@@ -88,6 +89,7 @@ _RECORD_ERRORS = (McapError, struct.error, UnicodeDecodeError, ValueError, Overf
 _LOOKUP_ERRORS = (KeyError, IndexError, TypeError, AttributeError)
 _MAX_LISTED_DAMAGE = 10
 _KNOWN_OPCODES = {int(op) for op in Opcode}
+_DEFER_CHUNKS = True  # clean chunks decoded together (tests compare with chunk by chunk)
 _FAST_ROWS = True  # flat JSON messages converted all fields at once (tests compare with field by field)
 _ROW_ERRORS = (KeyError, IndexError, TypeError, ValueError, OverflowError)
 # gap detection (docs/log-format.md, "Damaged input"): an interval between two messages of a
@@ -142,6 +144,12 @@ def _message_chain(data: bytes) -> tuple[np.ndarray, np.ndarray] | None:
     if not linked[keep].all() or ends[-1] != end or not np.array_equal(starts[1:], ends[:-1]):
         return None
     return starts, ends
+
+
+@functools.cache
+def _builtin_mapping() -> Mapping:
+    """:func:`~brakelab.io.mapping.builtin_mapping`, made once (a frozen model, validated on each call)."""
+    return builtin_mapping()
 
 
 class _Damage(Exception):
@@ -244,7 +252,8 @@ class _TopicIssues:
 @dataclass
 class _Channel:
     stats: _TopicStats
-    decode: Callable[[list[bytes]], list] | None = None  # None: counted, not decoded
+    decode: Callable[[list[bytes], list[int] | None], list] | None = None  # None: counted, not decoded
+    json: bool = False  # decoded as JSON
     getters: list[tuple[_Target, Callable]] = field(default_factory=list)
     t_getter: Callable | None = None
     stamp_getter: Callable | None = None
@@ -326,8 +335,36 @@ def _numbers(values: list, dtype, width: int | None = None) -> tuple[np.ndarray,
     return arr, (np.isfinite(arr) if width is None else np.isfinite(arr).all(axis=1))
 
 
-def _decode_json(issues: _TopicIssues) -> Callable[[list[bytes]], list]:
-    def decode(payloads: list[bytes]) -> list:
+def _decode_json(issues: _TopicIssues) -> Callable[[list[bytes], list[int] | None], list]:
+    """The decoder of a JSON channel: a batch of payloads in one ``orjson`` call (one by one if
+    that fails), None for a payload that is not a JSON object (counted in ``issues``).
+
+    ``batches`` (sizes): the payloads are several batches, each of which was decoded on its own
+    before; they are decoded at once when that is provably the same, else batch by batch. The
+    same: every payload starts with ``{`` and ends with ``}`` (the caller's guarantee) and the
+    joined text holds no other brace; then if it decodes to as many objects as payloads, the
+    braces pair up payload by payload (strings hold no brace), so each object is exactly one
+    payload's text, decoded alone as in its own batch."""
+
+    def decode(payloads: list[bytes], batches: list[int] | None = None) -> list:
+        if batches is None:
+            return one_batch(payloads)
+        joined = b"[" + b",".join(payloads) + b"]"
+        n = len(payloads)
+        if joined.count(b"{") == n and joined.count(b"}") == n:
+            try:
+                messages = orjson.loads(joined)
+            except orjson.JSONDecodeError:
+                messages = None
+            if messages is not None and len(messages) == n and set(map(type, messages)) == {dict}:
+                return messages
+        out, start = [], 0
+        for size in batches:
+            out += one_batch(payloads[start:start + size])
+            start += size
+        return out
+
+    def one_batch(payloads: list[bytes]) -> list:
         try:
             messages = orjson.loads(b"[" + b",".join(payloads) + b"]")
             if len(messages) == len(payloads) and set(map(type, messages)) == {dict}:
@@ -349,8 +386,8 @@ def _decode_json(issues: _TopicIssues) -> Callable[[list[bytes]], list]:
     return decode
 
 
-def _decode_cdr(decoder: Callable, issues: _TopicIssues) -> Callable[[list[bytes]], list]:
-    def decode(payloads: list[bytes]) -> list:
+def _decode_cdr(decoder: Callable, issues: _TopicIssues) -> Callable[[list[bytes], list[int] | None], list]:
+    def decode(payloads: list[bytes], batches: list[int] | None = None) -> list:  # one by one: batches do not matter
         out = []
         for payload in payloads:
             try:
@@ -389,7 +426,7 @@ class _Collector:
 
     def __init__(self, mapping: Mapping | None, truth: bool = True) -> None:
         self.builtin = mapping is None
-        self.mapping = builtin_mapping() if mapping is None else mapping
+        self.mapping = _builtin_mapping() if mapping is None else mapping
         self.targets = _mapping_targets(self.mapping) + (_truth_targets() if truth else [])
         self.by_topic: dict[str, list[_Target]] = {}
         for target in self.targets:
@@ -423,6 +460,7 @@ class _Collector:
         encoding = channel.message_encoding
         if encoding == "json":
             plan.decode, attributes = _decode_json(issues), False
+            plan.json = True
         elif encoding == "cdr" and schema is not None and schema.encoding == "ros2msg":
             decoder = self._cdr_decoder(channel, schema, factory, names)
             if decoder is None:
@@ -461,8 +499,10 @@ class _Collector:
             return None
 
     def flush(self, plan: _Channel, log_times: np.ndarray, payloads: list[bytes] | None,
-              seqs: np.ndarray | None) -> None:
-        """Decode one batch of a channel's messages (log times [ns], int64) and append the mapped fields."""
+              seqs: np.ndarray | None, batches: list[int] | None = None) -> None:
+        """Decode one batch of a channel's messages (log times [ns], int64) and append the mapped fields.
+
+        ``batches``: the batch is several, of these sizes, each a chunk's (see ``_decode_json``)."""
         stats = plan.stats
         stats.count += len(log_times)
         lo, hi = int(log_times.min()), int(log_times.max())
@@ -472,7 +512,7 @@ class _Collector:
             return
         if stats.times is not None and seqs is not None:
             stats.record(log_times, seqs, payloads)
-        messages = plan.decode(payloads)
+        messages = plan.decode(payloads, batches)
         if plan.row is not None and _FAST_ROWS:
             try:
                 flat = np.fromiter(chain.from_iterable(map(plan.row, messages)), np.float64,
@@ -727,13 +767,14 @@ class _Pending:
     (appended one by one, or as arrays by the fast path, in file order) and the payloads (None:
     a channel counted, not decoded)."""
 
-    __slots__ = ("times", "seqs", "payloads", "blocks")
+    __slots__ = ("times", "seqs", "payloads", "blocks", "batches")
 
     def __init__(self, decoded: bool) -> None:
         self.times: list[int] = []
         self.seqs: list[int] = []
         self.payloads: list[bytes] | None = [] if decoded else None
         self.blocks: list[tuple[np.ndarray, np.ndarray | None]] = []
+        self.batches: list[int] = []  # messages per block (the chunks whose decoding waited)
 
     def __bool__(self) -> bool:
         return bool(self.times or self.blocks)
@@ -748,11 +789,12 @@ class _Pending:
     def add(self, log_times: np.ndarray, seqs: np.ndarray | None = None) -> None:
         self._close()
         self.blocks.append((log_times.astype(np.uint64, copy=False), seqs))
+        self.batches.append(len(log_times))
 
     def take(self) -> tuple[np.ndarray, np.ndarray | None]:
         """(log times [ns] as uint64, sequence numbers or None) of the pending messages; cleared."""
         self._close()
-        blocks, self.blocks = self.blocks, []
+        blocks, self.blocks, self.batches = self.blocks, [], []
         if len(blocks) == 1:
             return blocks[0]
         seqs = np.concatenate([b[1] for b in blocks]) if self.payloads is not None else None
@@ -772,6 +814,7 @@ class _FileReader:
         self.plans: dict[int, _Channel] = {}
         self.pending: dict[int, _Pending] = {}
         self.n_pending = 0
+        self.clean = True  # every pending message is from a clean chunk (see _records): their decoding may wait
         self.messages = 0
         self.first_ns: int | None = None
         self.last_ns: int | None = None
@@ -818,9 +861,17 @@ class _FileReader:
 
     def _records(self, data: bytes) -> None:
         """The records inside a chunk: all at once when they are all message records
-        (:func:`_message_chain`, brakelab's chunks), else one by one (:meth:`_record_loop`)."""
+        (:func:`_message_chain`, brakelab's chunks), else one by one (:meth:`_record_loop`).
+
+        The messages of a *clean* chunk (message records only, log times within int64, every
+        payload of a decoded channel a JSON text of the form ``{...}``) may wait for the next
+        chunk's (:meth:`flush`: decoded together); anything else is decoded with the messages
+        of its own chunk only, as each chunk's always were."""
         chain = _message_chain(data) if _FAST_CHUNKS else None
         if chain is None:
+            if self.clean:
+                self.flush()
+            self.clean = False
             self._record_loop(data)
             return
         starts, ends = chain
@@ -830,9 +881,24 @@ class _FileReader:
         log_times = np.ndarray((end - 7,), "<u8", data, 0, (1,))[starts + 15]
         pending = self.pending
         single = channels.size and channels.min() == channels.max()
+        groups = []
+        clean = _DEFER_CHUNKS and int(log_times.max()) <= _MAX_LOG_TIME_NS
+        braced = None
         for cid in ([int(channels[0])] if single else np.unique(channels).tolist()):
             which = slice(None) if single else np.flatnonzero(channels == cid)
             p = pending.get(cid)
+            groups.append((cid, which, p))
+            if clean and p is not None and p.payloads is not None:
+                if braced is None:
+                    buf = np.frombuffer(data, np.uint8)
+                    braced = ((ends - starts > _MESSAGE_RECORD_BYTES) & (buf[starts + _MESSAGE_RECORD_BYTES] == 123)
+                              & (buf[ends - 1] == 125))  # "{" ... "}"
+                clean = self.plans[cid].json and bool(braced[which].all())
+        if not clean:
+            if self.clean:
+                self.flush()  # the messages waiting: decoded without this chunk's
+            self.clean = False
+        for cid, which, p in groups:
             if p is None:
                 self.unknown_channel += int(channels[which].size)
                 continue
@@ -842,6 +908,7 @@ class _FileReader:
                 p.add(log_times[which], seqs[which])
                 p.payloads.extend([data[a:b] for a, b in zip((starts[which] + _MESSAGE_RECORD_BYTES).tolist(),
                                                              ends[which].tolist())])
+        self.n_pending += len(starts)
 
     def _record_loop(self, data: bytes) -> None:
         """The records inside a chunk, one by one (any record type; damage raises :class:`_Damage`)."""
@@ -885,6 +952,9 @@ class _FileReader:
         if p is None:
             self.unknown_channel += 1
             return
+        if self.clean:
+            self.flush()  # the messages of clean chunks waiting: decoded without this one
+            self.clean = False
         p.times.append(log_time)
         if p.payloads is not None:
             p.payloads.append(body[_MESSAGE_FIXED_BYTES:])
@@ -930,7 +1000,8 @@ class _FileReader:
             self._records(data)
         except _Damage as exc:
             self._damaged(f"damaged chunk at byte {start}: {exc}; the rest of the chunk skipped")
-        self.flush()
+        if not self.clean or self.n_pending >= _FLUSH_MESSAGES:
+            self.flush()
 
     def _chunk_lost(self, start: int, why: str, span: tuple[int, int]) -> None:
         self._damaged(f"corrupt chunk at byte {start} ({why}): skipped", span, CHUNK_LOST)
@@ -946,6 +1017,7 @@ class _FileReader:
         for cid, p in self.pending.items():
             if not p:
                 continue
+            batches = p.batches if self.clean and len(p.batches) > 1 else None
             log_times, seqs = p.take()
             payloads = p.payloads
             if log_times.max() > _MAX_LOG_TIME_NS:  # log times that do not fit int64 ns: damaged records
@@ -957,7 +1029,7 @@ class _FileReader:
                     seqs = seqs[keep]
             if len(log_times):
                 log_times = log_times.astype(np.int64)
-                self.col.flush(self.plans[cid], log_times, payloads, seqs if payloads is not None else None)
+                self.col.flush(self.plans[cid], log_times, payloads, seqs if payloads is not None else None, batches)
                 self.messages += len(log_times)
                 lo, hi = int(log_times.min()), int(log_times.max())
                 self.first_ns = lo if self.first_ns is None else min(self.first_ns, lo)
@@ -965,6 +1037,7 @@ class _FileReader:
             if payloads is not None:
                 payloads.clear()
         self.n_pending = 0
+        self.clean = True
 
     # -- the file -----------------------------------------------------------------------------
 
