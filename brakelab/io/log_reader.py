@@ -90,6 +90,7 @@ _LOOKUP_ERRORS = (KeyError, IndexError, TypeError, AttributeError)
 _MAX_LISTED_DAMAGE = 10
 _KNOWN_OPCODES = {int(op) for op in Opcode}
 _DEFER_CHUNKS = True  # clean chunks decoded together (tests compare with chunk by chunk)
+_UNHASHED_BYTES = 1 << 18  # per channel: payloads kept for their CRCs until these many bytes (then hashed)
 _FAST_ROWS = True  # flat JSON messages converted all fields at once (tests compare with field by field)
 _ROW_ERRORS = (KeyError, IndexError, TypeError, ValueError, OverflowError)
 # gap detection (docs/log-format.md, "Damaged input"): an interval between two messages of a
@@ -220,7 +221,11 @@ class _TopicStats:
     quantities: tuple[str, ...] = ()
     times: _Growable | None = None  # log time [ns]
     seqs: _Growable | None = None  # sequence number
-    crcs: _Growable | None = None  # CRC-32 of the payload
+    crcs: _Growable | None = None  # CRC-32 of the payload (of the messages before those in unhashed)
+    # payloads whose CRC is not computed yet: the CRCs only serve to find duplicates, which a channel in
+    # strict log-time order cannot have; computed once needed, or once these hold _UNHASHED_BYTES
+    unhashed: list[list[bytes]] = field(default_factory=list)
+    unhashed_bytes: int = 0
     duplicates: int = 0
     out_of_order: int = 0
     gaps: int = 0
@@ -233,7 +238,16 @@ class _TopicStats:
     def record(self, log_times: np.ndarray, seqs: np.ndarray, payloads: list[bytes]) -> None:
         self.times.extend(log_times)
         self.seqs.extend(seqs.astype(np.int64))
-        self.crcs.extend(np.fromiter(map(zlib.crc32, payloads), dtype=np.int64, count=len(payloads)))
+        self.unhashed.append(list(payloads))
+        self.unhashed_bytes += sum(map(len, payloads))
+        if self.unhashed_bytes > _UNHASHED_BYTES:
+            self.hash()
+
+    def hash(self) -> None:
+        """The CRCs of the payloads not hashed yet."""
+        for payloads in self.unhashed:
+            self.crcs.extend(np.fromiter(map(zlib.crc32, payloads), dtype=np.int64, count=len(payloads)))
+        self.unhashed, self.unhashed_bytes = [], 0
 
 
 @dataclass
@@ -690,6 +704,7 @@ def _channel_damage(stats: _TopicStats, origin: int) -> list[Damage]:
         dup_sorted = np.zeros(len(t), dtype=bool)
         stats.duplicates = stats.out_of_order = 0
     else:
+        stats.hash()
         crcs = stats.crcs.array()
         n = len(times)
         order = np.lexsort((np.arange(n), crcs, seqs, times))
