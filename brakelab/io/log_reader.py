@@ -8,8 +8,11 @@ needs a :class:`~brakelab.io.mapping.Mapping`. Message encodings: ``json`` and `
 and reported, not decoded.
 
 The file is read once, record by record, in file order: only the mapped fields of the mapped
-topics are decoded (JSON in one ``orjson`` call per channel and chunk) and kept in growing
-numpy buffers, so memory grows with the data kept, not with the log. Chunks are decompressed
+topics are decoded (JSON in one ``orjson`` call per channel and chunk, or per channel and run of
+clean chunks) and kept in growing numpy buffers, so memory grows with the data kept, not with
+the log. Fast paths for brakelab's own chunks (message records only) and flat JSON messages give
+the same LogData as the general path, bit for bit, and leave anything else to it
+(``_message_chain``, ``_decode_json``, ``_Collector._rows``; tests/test_log_reader_fast.py). Chunks are decompressed
 one at a time and their CRC is checked. A damaged file is salvaged and the damage reported in
 ``LogData.warnings`` (text) and ``LogData.damage`` (:class:`~brakelab.io.log_data.Damage`
 records; docs/log-format.md, "Damaged input"): a truncated file (a logger that lost power: no
