@@ -78,7 +78,7 @@ _UNITS = np.arange(100, dtype=np.int64) % 10
 _KIND_NUMBER, _KIND_ARRAY, _KIND_TOKEN = 0, 1, 2
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True)
 def _decimal(values, p10, digits):  # pragma: no cover - compiled
     """``digits`` significant decimal digits of each value: mantissa m in [10^(digits-1), 10^digits)
     and exponent.
@@ -133,7 +133,7 @@ def _decimal(values, p10, digits):  # pragma: no cover - compiled
     return m, e, exact
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True)
 def _put_digits(out, pos, value, scratch):  # pragma: no cover - compiled
     """Decimal digits of a non-negative integer (divisions by the constant 10 only)."""
     nd = 0
@@ -149,7 +149,7 @@ def _put_digits(out, pos, value, scratch):  # pragma: no cover - compiled
     return pos
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True)
 def _put_number(out, pos, neg, m, e, scratch, prec):  # pragma: no cover - compiled
     """``"%.<prec>g"`` of the value with decimal exponent ``e`` and mantissa ``m``: ``prec``
     significant digits scaled to 12 (``m`` in [1e11, 1e12), its last ``12 - prec`` digits 0)."""
@@ -207,7 +207,7 @@ def _put_number(out, pos, neg, m, e, scratch, prec):  # pragma: no cover - compi
     return pos
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True)
 def _encode(msg_topic, msg_row, header, epoch, t_ns, t_base, neg, mant, expo, num_base, num_cols, precision, tokens,
             tok_base, tok_cols, kinds, cols, widths, f_start, keys, key_off, toks, tok_off, bound):  # pragma: no cover
     """Messages ``(msg_topic[k], msg_row[k])`` back to back: their JSON, each behind an MCAP
