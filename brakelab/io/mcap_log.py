@@ -159,9 +159,11 @@ def _put_number(out, pos, neg, m, e, scratch, prec):  # pragma: no cover - compi
     if neg:
         out[pos] = 45  # "-"
         pos += 1
+    u = np.uint64(m)  # unsigned: division without the sign corrections of Python's floor division
+    hundred = np.uint64(100)
     for k in range(10, -1, -2):  # 12 digits, two at a time; scratch[0] the leading digit
-        q = m % 100
-        m //= 100
+        q = u % hundred
+        u //= hundred
         scratch[k] = _TENS[q]
         scratch[k + 1] = _UNITS[q]
     nd = 12
@@ -273,9 +275,9 @@ def _encode(msg_topic, msg_row, header, epoch, t_ns, t_base, neg, mant, expo, nu
                         skip = True
                 if skip:
                     continue
-            for b in range(key_off[f], key_off[f + 1]):
-                out[pos] = keys[b]
-                pos += 1
+            a, b = key_off[f], key_off[f + 1]
+            out[pos:pos + b - a] = keys[a:b]
+            pos += b - a
             if kind == 2:
                 tk = tokens[trow + c]
                 for b in range(tok_off[tk], tok_off[tk + 1]):
