@@ -704,7 +704,7 @@ def _channel_damage(stats: _TopicStats, origin: int) -> list[Damage]:
     times, seqs = stats.times.array(), stats.seqs.array()
     if np.all(times[1:] > times[:-1]):  # in strict log-time order (as written): no duplicate, none out of order
         t, q = times, seqs
-        dup_sorted = np.zeros(len(t), dtype=bool)
+        dup_sorted = None
         stats.duplicates = stats.out_of_order = 0
     else:
         stats.hash()
@@ -728,7 +728,8 @@ def _channel_damage(stats: _TopicStats, origin: int) -> list[Damage]:
     if stats.out_of_order:
         out.append(Damage(OUT_OF_ORDER, f"{topic}: {stats.out_of_order} messages out of log-time order in the file "
                                         "(sorted by log time)", topic, quantities=quantities))
-    t, q = t[~dup_sorted], q[~dup_sorted]
+    if dup_sorted is not None:
+        t, q = t[~dup_sorted], q[~dup_sorted]
     if len(t) < 3:
         return out
     dt = np.diff(t)
