@@ -903,7 +903,7 @@ class _FileReader:
         groups = []
         clean = _DEFER_CHUNKS and int(log_times.max()) <= _MAX_LOG_TIME_NS
         braced = None
-        for cid in ([int(channels[0])] if single else np.unique(channels).tolist()):
+        for cid in ([int(channels[0])] if single else np.flatnonzero(np.bincount(channels)).tolist()):
             which = slice(None) if single else np.flatnonzero(channels == cid)
             p = pending.get(cid)
             groups.append((cid, which, p))
