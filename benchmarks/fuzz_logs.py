@@ -103,12 +103,15 @@ def with_data_crc(raw: bytes) -> bytes:
     return raw[: end + 9] + struct.pack("<I", crc) + raw[end + 13:]
 
 
-def rewrite(raw: bytes, **writer_options) -> bytes:
-    """The same log re-written with other writer options (schemas, channels, metadata kept)."""
+def rewrite(raw: bytes, messages=None, **writer_options) -> bytes:
+    """The same log re-written with other writer options (schemas, channels, metadata kept).
+    ``messages``: a function of the log's ``(schema, channel, message)`` list, in file order,
+    giving the list to write (e.g. shuffled, or with duplicates)."""
     reader = make_reader(io.BytesIO(raw))
     summary = reader.get_summary()
     metadata = list(reader.iter_metadata())
-    messages = list(reader.iter_messages(log_time_order=False))
+    found = list(reader.iter_messages(log_time_order=False))
+    messages = found if messages is None else messages(found)
     out = io.BytesIO()
     writer = Writer(out, **writer_options)
     header = reader.get_header()

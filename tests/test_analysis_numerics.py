@@ -69,33 +69,17 @@ def test_filtfilt_first_order_matches_scipy(alpha):
     np.testing.assert_allclose(ours, theirs, rtol=1e-11, atol=1e-13)
 
 
-def _lfilter_reference(b, a, x, zi):
-    """Direct form II transposed, any order, in Python floats (the general loop of _lfilter)."""
-    order = len(a) - 1
-    z = [float(v) for v in zi]
-    bb, aa = [float(v) for v in b], [float(v) for v in a]
-    out = np.empty(len(x))
-    for k, xk in enumerate(x.tolist()):
-        yk = z[0] + bb[0] * xk
-        for j in range(order - 1):
-            z[j] = z[j + 1] + bb[j + 1] * xk - aa[j + 1] * yk
-        z[order - 1] = bb[order] * xk - aa[order] * yk
-        out[k] = yk
-    return out
-
-
 @pytest.mark.parametrize("alpha", [0.002, 0.05, 0.5])
-def test_first_order_lfilter_is_the_general_recursion_bit_for_bit(alpha):
-    """The first-order path of _lfilter (the pitch blend's) against the general recursion."""
+def test_lfilter_paths_equal_scipy_exactly(alpha):
+    """The first-order path of _lfilter (the pitch blend's) and its general loop give scipy's
+    lfilter exactly: the same values (not within a tolerance), NaN where scipy has NaN."""
     rng = np.random.default_rng(int(alpha * 1000) + 1)
     x = np.concatenate([np.cumsum(rng.normal(size=700)) * 1e-3, [0.0, -0.0, np.inf, 1.0, np.nan, 2.0]])
     b, a, zi = np.array([alpha, 0.0]), np.array([1.0, alpha - 1.0]), np.array([0.123])
     with np.errstate(invalid="ignore"):
-        got, want = numerics._lfilter(b, a, x, zi), _lfilter_reference(b, a, x, zi)
-    assert got.tobytes() == want.tobytes()
-    b3, a3 = np.array([0.2, 0.1, 0.05]), np.array([1.0, -0.5, 0.1])
-    assert numerics._lfilter(b3, a3, x[:700], np.array([0.1, 0.2])).tobytes() == \
-        _lfilter_reference(b3, a3, x[:700], np.array([0.1, 0.2])).tobytes()
+        np.testing.assert_array_equal(numerics._lfilter(b, a, x, zi), scipy.signal.lfilter(b, a, x, zi=zi)[0])
+    b3, a3, zi3 = np.array([0.2, 0.1, 0.05]), np.array([1.0, -0.5, 0.1]), np.array([0.1, 0.2])
+    np.testing.assert_array_equal(numerics._lfilter(b3, a3, x[:700], zi3), scipy.signal.lfilter(b3, a3, x[:700], zi=zi3)[0])
 
 
 def test_filtfilt_second_order_matches_scipy():

@@ -18,6 +18,7 @@ import dataclasses
 import importlib.util
 import io
 import random
+import re
 import struct
 import sys
 from pathlib import Path
@@ -163,25 +164,9 @@ def test_rewritten_and_damaged(monkeypatch, bases, tmp_path, compression):
 def _framing_flips(raw: bytes, rng: random.Random) -> bytes:
     """brakelab's own log with uncompressed chunks of message records only (fast chain), and
     bits flipped in the message records' framing: lengths, channel ids, sequence numbers, log times."""
-    from mcap.reader import make_reader
-    reader = make_reader(io.BytesIO(raw))
-    summary = reader.get_summary()
-    out = io.BytesIO()
-    writer = Writer(out, chunk_size=100_000, compression=CompressionType.NONE, use_statistics=False,
-                    repeat_channels=False, repeat_schemas=False)
-    writer.start(profile="brakelab", library="test")
-    ids = {}
-    for channel in summary.channels.values():
-        schema = summary.schemas[channel.schema_id]
-        sid = writer.register_schema(schema.name, schema.encoding, schema.data)
-        ids[channel.id] = writer.register_channel(channel.topic, channel.message_encoding, sid)
-    for record in reader.iter_metadata():
-        writer.add_metadata(record.name, record.metadata)
-    for _s, channel, message in make_reader(io.BytesIO(raw)).iter_messages(log_time_order=False):
-        writer.add_message(ids[channel.id], message.log_time, message.data, message.publish_time, message.sequence)
-    writer.finish()
-    data = bytearray(out.getvalue())
-    starts = [m.start() for m in __import__("re").finditer(rb"\x05", bytes(data))]
+    data = bytearray(fuzz.rewrite(raw, chunk_size=100_000, compression=CompressionType.NONE, use_statistics=False,
+                                  repeat_channels=False, repeat_schemas=False))
+    starts = [m.start() for m in re.finditer(rb"\x05", bytes(data))]
     for _ in range(rng.randint(1, 5)):
         at = rng.choice(starts) + rng.randrange(1, 31)  # inside a (probable) message record header
         if at < len(data):
@@ -204,32 +189,16 @@ def test_message_framing_damage(monkeypatch, bases, tmp_path):
 
 
 def test_duplicated_shuffled_and_unchunked(monkeypatch, bases, tmp_path):
-    from mcap.reader import make_reader
     for base in bases:
-        reader = make_reader(io.BytesIO(base.raw))
-        summary = reader.get_summary()
-        messages = list(reader.iter_messages(log_time_order=False))
-        rng = random.Random(base.name)
-        extra = rng.sample(messages, 40)
-        messages = messages + extra
-        rng.shuffle(messages)
+        def duplicated_and_shuffled(messages, rng=random.Random(base.name)):
+            messages = messages + rng.sample(messages, 40)
+            rng.shuffle(messages)
+            return messages
+
         for chunked in (True, False):
-            out = io.BytesIO()
-            writer = Writer(out, chunk_size=30_000, use_chunking=chunked)
-            writer.start(profile="brakelab", library="test")
-            ids = {}
-            for channel in summary.channels.values():
-                schema = summary.schemas[channel.schema_id]
-                sid = writer.register_schema(schema.name, schema.encoding, schema.data)
-                ids[channel.id] = writer.register_channel(channel.topic, channel.message_encoding, sid)
-            for record in make_reader(io.BytesIO(base.raw)).iter_metadata():
-                writer.add_metadata(record.name, record.metadata)
-            for _s, channel, message in messages:
-                writer.add_message(ids[channel.id], message.log_time, message.data, message.publish_time,
-                                   message.sequence)
-            writer.finish()
+            raw = fuzz.rewrite(base.raw, duplicated_and_shuffled, chunk_size=30_000, use_chunking=chunked)
             path = tmp_path / "dup.mcap"
-            path.write_bytes(out.getvalue())
+            path.write_bytes(raw)
             got = assert_same(monkeypatch, lambda: lr.read_log(path), f"{base.name} chunked={chunked}")
             assert any(t["duplicates"] for t in got["topics"]) and any(t["out_of_order"] for t in got["topics"])
 
