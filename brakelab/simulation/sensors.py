@@ -125,11 +125,6 @@ def _at(result: SimResult, channel: str, column: int | None, where: tuple[np.nda
     y = np.asarray(result.channels[channel], dtype=float)
     if column is not None:
         y = y[:, column]
-    return _interpolate(y, where)
-
-
-def _interpolate(y: np.ndarray, where: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
-    """Record values ``y`` (one row per record point) at the interpolant ``where`` (:func:`_at`)."""
     i, w = where
     if y.ndim == 2:
         w = w[:, None]
@@ -137,25 +132,6 @@ def _interpolate(y: np.ndarray, where: tuple[np.ndarray, np.ndarray]) -> np.ndar
     with np.errstate(invalid="ignore"):  # inf - inf: those samples are taken from the ends below
         mid = lo + w * (hi - lo)
     return np.where(w == 1.0, hi, np.where((w == 0.0) | (lo == hi), lo, mid))
-
-
-class _Truth:
-    """Truth channels at the sample times of one topic, shifted by a latency: each interpolant and
-    each channel (all its columns, as :func:`_at` gives them column by column) computed once."""
-
-    def __init__(self, result: SimResult, t_s: np.ndarray) -> None:
-        self.result, self.t_s = result, t_s
-        self.wheres: dict[float, tuple[np.ndarray, np.ndarray]] = {}
-        self.values: dict[tuple[str, float], np.ndarray] = {}
-
-    def at(self, channel: str, column: int | None, latency_s: float) -> np.ndarray:
-        values = self.values.get((channel, latency_s))
-        if values is None:
-            where = self.wheres.get(latency_s)
-            if where is None:
-                where = self.wheres[latency_s] = _interpolant(self.result.t_s, self.t_s - latency_s)
-            values = self.values[channel, latency_s] = _at(self.result, channel, None, where)
-        return values if column is None else values[:, column]
 
 
 def quantise(values: np.ndarray, quantum: float) -> np.ndarray:
@@ -199,17 +175,16 @@ def sample_sensors(result: SimResult, seed: int) -> Samples:
         timing: SensorSpec = getattr(sensors, timing_name)
         t = sample_times(t_end, timing.rate_hz)
         data: dict[str, np.ndarray] = {"t_s": t}
-        truth_at = _Truth(result, t).at
         for name, src in sources.items():
             spec = getattr(sensors, src.spec) if src.spec else timing
-            truth = truth_at(src.channel, src.column, spec.latency_s) * src.factor
+            truth = _at(result, src.channel, src.column, _interpolant(result.t_s, t - spec.latency_s)) * src.factor
             if src.spec:
                 truth = _measure(truth, spec, scenario.noise_scale, noise_stream(seed, topic.name, name), t)
             data[name] = truth
         if topic.name == "/control/demand":
             data["strategy"] = np.full(t.shape, scenario.strategy)
         elif topic.name == "/control/ebs":
-            data["triggered"] = truth_at("ebs_triggered", None, timing.latency_s) > 0.5
+            data["triggered"] = _at(result, "ebs_triggered", None, _interpolant(result.t_s, t - timing.latency_s)) > 0.5
             t_trigger = result.events.get("ebs_trigger_s")
             if t_trigger is not None and t_trigger + timing.latency_s <= t_end:
                 # an event topic: the state is also published when it changes, at the trigger
@@ -229,19 +204,13 @@ def sample_truth(result: SimResult) -> Samples:
     ``/truth/energy`` field ``<name>_j`` from channel ``e_<name>_j``.
     """
     t = sample_times(float(result.t_s[-1]), result.vehicle.sensors.truth_rate_hz)
-    fields, columns, start = [], [], 0
+    where = _interpolant(result.t_s, t)
+    out: Samples = {}
     for topic in TRUTH_TOPICS:
+        data: dict[str, np.ndarray] = {"t_s": t}
         for f in topic.fields:
             default = ("e_" + f.name if topic.name == "/truth/energy" else f.name, 1.0, 0.0)
             channel, factor, offset = _TRUTH_CONVERSIONS.get(f.name, default)
-            y = np.asarray(result.channels[channel], dtype=float)
-            width = y.shape[1] if y.ndim == 2 else None
-            columns.append(y.reshape(len(y), width or 1))
-            fields.append((topic.name, f.name, start, width, factor, offset))
-            start += width or 1
-    # every channel interpolated at once, element by element as _at interpolates each one
-    values = _interpolate(np.concatenate(columns, axis=1), _interpolant(result.t_s, t))
-    out: Samples = {topic.name: {"t_s": t} for topic in TRUTH_TOPICS}
-    for topic, name, start, width, factor, offset in fields:
-        out[topic][name] = (values[:, start] if width is None else values[:, start:start + width]) * factor + offset
+            data[f.name] = _at(result, channel, None, where) * factor + offset
+        out[topic.name] = data
     return out
