@@ -62,17 +62,10 @@ SLOW = """\
         sweep: {mode: product, parameters: {initial_speed_kmh: [60, 65, 70, 75, 80, 85, 90, 95], surface: [dry, wet]}}
     """
 SLOW_RUNS = 16
-
-
-def repeated(repeats: int) -> str:
-    """SLOW's stops ``repeats`` times over: for the interrupt tests, a campaign that cannot finish
-    between the first recorded run and the signal (16 short runs sometimes did, on a fast moment
-    of the machine)."""
-    return SLOW.replace("surface: [dry, wet]}}", f"surface: [dry, wet]}}}}\n        repeats: {repeats}")
-
-
+# the same stops 25 times over, for the Ctrl-C test: a campaign that cannot finish between the first
+# recorded run and the interrupt (16 short runs sometimes did, on a fast moment of the machine)
+LONG = SLOW.replace("surface: [dry, wet]}}", "surface: [dry, wet]}}\n        repeats: 25")
 LONG_RUNS = 25 * SLOW_RUNS
-KILLED_RUNS = 4 * SLOW_RUNS
 
 
 def write(tmp_path: Path, text: str, name: str) -> Path:
@@ -235,7 +228,7 @@ def _wait_for_done_runs(proc: subprocess.Popen, out: Path, timeout_s: float = 60
 
 @pytest.mark.slow
 def test_resume_after_a_killed_campaign_completes_it_byte_identical(tmp_path):
-    campaign = write(tmp_path, repeated(4), "slow.yaml")
+    campaign = write(tmp_path, SLOW, "slow.yaml")
     clean = tmp_path / "clean"
     assert run_campaign(campaign, clean, report=False).ok
 
@@ -246,14 +239,14 @@ def test_resume_after_a_killed_campaign_completes_it_byte_identical(tmp_path):
     proc.wait()
     manifest = json.loads(manifest_text(out))
     done = [r for r in manifest["runs"] if r["status"] == "done"]
-    assert 1 <= len(done) < KILLED_RUNS, "the kill must land partway"
+    assert 1 <= len(done) < SLOW_RUNS, "the kill must land partway"
     kept = {r["id"]: (out / r["log"]).stat().st_mtime_ns for r in done}
 
     resumed = subprocess.run([*CLI, "run", str(campaign), "--out", str(out), "--resume", "--quiet", "--no-report",
                               "--jobs", "2"],
                              cwd=REPO, capture_output=True, text=True, timeout=120)
     assert resumed.returncode == 0, resumed.stderr
-    assert f"{KILLED_RUNS - len(done)} simulated, {len(done)} kept from before" in resumed.stdout
+    assert f"{SLOW_RUNS - len(done)} simulated, {len(done)} kept from before" in resumed.stdout
     assert {i: (out / "runs" / f"{i}.mcap").stat().st_mtime_ns for i in kept} == kept, "finished runs were not redone"
     assert logs(out) == logs(clean)
     assert manifest_text(out) == manifest_text(clean)
@@ -261,7 +254,7 @@ def test_resume_after_a_killed_campaign_completes_it_byte_identical(tmp_path):
 
 @pytest.mark.slow
 def test_ctrl_c_keeps_the_finished_runs_and_exits_130(tmp_path):
-    campaign = write(tmp_path, repeated(25), "long.yaml")
+    campaign = write(tmp_path, LONG, "long.yaml")
     out = tmp_path / "out"
     proc = _start(campaign, out, "--jobs", "2")
     _wait_for_done_runs(proc, out)
