@@ -62,10 +62,6 @@ SLOW = """\
         sweep: {mode: product, parameters: {initial_speed_kmh: [60, 65, 70, 75, 80, 85, 90, 95], surface: [dry, wet]}}
     """
 SLOW_RUNS = 16
-# the same stops 25 times over, for the Ctrl-C test: a campaign that cannot finish between the first
-# recorded run and the interrupt (16 short runs sometimes did, on a fast moment of the machine)
-LONG = SLOW.replace("surface: [dry, wet]}}", "surface: [dry, wet]}}\n        repeats: 25")
-LONG_RUNS = 25 * SLOW_RUNS
 
 
 def write(tmp_path: Path, text: str, name: str) -> Path:
@@ -254,7 +250,7 @@ def test_resume_after_a_killed_campaign_completes_it_byte_identical(tmp_path):
 
 @pytest.mark.slow
 def test_ctrl_c_keeps_the_finished_runs_and_exits_130(tmp_path):
-    campaign = write(tmp_path, LONG, "long.yaml")
+    campaign = write(tmp_path, SLOW, "slow.yaml")
     out = tmp_path / "out"
     proc = _start(campaign, out, "--jobs", "2")
     _wait_for_done_runs(proc, out)
@@ -264,7 +260,7 @@ def test_ctrl_c_keeps_the_finished_runs_and_exits_130(tmp_path):
     assert "interrupted" in err and "Traceback" not in err
     manifest = json.loads(manifest_text(out))
     done = [r for r in manifest["runs"] if r["status"] == "done"]
-    assert 1 <= len(done) < LONG_RUNS
+    assert 1 <= len(done) < SLOW_RUNS
     for run in done:
         assert file_sha256(out / run["log"]) == run["log_sha256"] and log_is_complete(out / run["log"])
     assert not [p for p in (out / "runs").iterdir() if p.name.startswith(".")], "no temporary file left"
