@@ -202,9 +202,15 @@ def test_jobs_1_jobs_2_and_dask_give_identical_manifests_and_logs(small, tmp_pat
         assert logs(out) == logs(clean)
 
 
+def _interruptible() -> None:
+    """Ctrl-C's default disposition in the child, as in a terminal: a test session started in the
+    background (``cmd &`` in a script, nohup) ignores SIGINT, and a child inherits that."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _start(campaign: Path, out: Path, *extra: str) -> subprocess.Popen:
     return subprocess.Popen([*CLI, "run", str(campaign), "--out", str(out), "--quiet", "--no-report", *extra], cwd=REPO,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=_interruptible)
 
 
 def _wait_for_done_runs(proc: subprocess.Popen, out: Path, timeout_s: float = 60.0) -> int:
