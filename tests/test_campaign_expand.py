@@ -265,3 +265,36 @@ def test_a_run_built_again_is_the_run_expanded_and_keeps_its_id(tmp_path):
     assert plan.runs[1:3] == forward[1:3] and len(plan.runs[:1]) == 1
     # the runs of a case share their criteria
     assert plan.refs[0].criteria is plan.refs[299].criteria
+
+
+def test_a_vehicle_validated_by_its_changed_sections_is_the_vehicle_validated_whole(tmp_path):
+    """The expander validates only the sections an override touched (the others are the base
+    vehicle's, validated once): the same vehicle, the same JSON, as validating the values whole."""
+    from brakelab.campaign.expand import _Expander, _vehicle_json, load_campaign
+    from brakelab.vehicle.model import Vehicle
+
+    campaign, source = load_campaign(write(tmp_path, """\
+        name: sections
+        seed: 2
+        vehicle_overrides: {chassis.mass_kg: 255}
+        defaults: {manoeuvre: ebs}
+        cases:
+          - name: a
+            sweep: {mode: product, parameters: {brakes.balance_front: [0.6, 0.7]}}
+            repeats: 3
+            spread: {brakes.pad_friction: {normal_std: 0.02}, initial_speed_kmh: {uniform: [38, 42]}}
+        """))
+    expander = _Expander(campaign, source)
+    for k in range(2):
+        for repeat in range(3):
+            run = expander.run(0, k, repeat)
+            _, values = expander.vehicle({"chassis.mass_kg": 255, "brakes.balance_front": run.parameters[
+                "brakes.balance_front"], "brakes.pad_friction": run.parameters["brakes.pad_friction"]}, {}, ())
+            whole = Vehicle.model_validate(values)
+            assert run.vehicle == whole and run.vehicle.model_dump() == whole.model_dump()
+            assert expander.vehicle_json(run.vehicle) == _vehicle_json(whole)
+            assert run.vehicle.accumulator is expander.base_vehicle.accumulator  # not touched: shared
+            assert run.vehicle.brakes is not expander.base_vehicle.brakes
+            assert run.vehicle.brakes.pad_friction == run.parameters["brakes.pad_friction"]
+            again = expander.run(0, k, repeat, check=False, known=run)  # seed and draws taken, not drawn
+            assert again == run

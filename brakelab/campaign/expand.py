@@ -10,6 +10,7 @@ determines its log: vehicle values, scenario, seed and brakelab version.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import itertools
 import json
@@ -114,9 +115,13 @@ class CampaignPlan:
         return self.runs.refs if isinstance(self.runs, RunList) else self.runs
 
 
+_COMPACT = json.JSONEncoder(separators=(",", ":"))  # json.dumps(..., separators=(",", ":")), built once
+_SORTED = json.JSONEncoder(sort_keys=True, separators=(",", ":"))
+
+
 def derive_seed(*parts: Any) -> int:
     """A 32-bit seed from the sha256 of ``parts`` (JSON), e.g. (base seed, case name, repeat)."""
-    digest = hashlib.sha256(json.dumps(parts, separators=(",", ":")).encode()).digest()
+    digest = hashlib.sha256(_COMPACT.encode(parts).encode()).digest()
     return int.from_bytes(digest[:4], "big")
 
 
@@ -126,17 +131,21 @@ def run_id(vehicle: Vehicle, scenario: Scenario, seed: int, *, vehicle_json: str
     ``vehicle_json``: :func:`vehicle_json` of ``vehicle``, when the caller has it (a campaign's
     runs share few vehicles); the digest is the same.
     """
-    def dumps(value: Any) -> str:
-        return json.dumps(value, sort_keys=True, separators=(",", ":"))
-
+    dumps = _SORTED.encode
     # the sorted-keys JSON of {"brakelab_version", "scenario", "seed", "vehicle"}, composed
     text = (f'{{"brakelab_version":{dumps(__version__)},"scenario":{dumps(scenario.model_dump(mode="json"))},'
             f'"seed":{dumps(seed)},"vehicle":{vehicle_json if vehicle_json is not None else _vehicle_json(vehicle)}}}')
     return hashlib.sha256(text.encode()).hexdigest()[:12]
 
 
+@functools.cache
+def _field_keys(model: type[BaseModel]) -> tuple[tuple[str, str], ...]:
+    """The field names of ``model`` in sorted order, each with its JSON text."""
+    return tuple((name, _SORTED.encode(name)) for name in sorted(model.model_fields))
+
+
 def _vehicle_json(vehicle: Vehicle) -> str:
-    return json.dumps(vehicle.model_dump(mode="json"), sort_keys=True, separators=(",", ":"))
+    return _SORTED.encode(vehicle.model_dump(mode="json"))
 
 
 def _input_error(err: ValidationError, model: type[BaseModel]) -> BrakelabInputError:
@@ -315,9 +324,25 @@ class _Expander:
             if exc.file == source.label:
                 raise
             raise _vehicle_error(source, exc) from None
+        self.base_vehicle = base
         self._vehicles: dict[str, tuple[Vehicle, dict]] = {"{}": (base, self.vehicle_values)}
         self._json: dict[int, tuple[Vehicle, str]] = {}
+        self._section_json: dict[int, tuple[BaseModel, str]] = {}  # JSON of the base vehicle's sections
         self._bases: dict[int, tuple] = {}
+
+    def _with_base_sections(self, values: dict) -> dict:
+        """``values`` with each section that no override touched (the base's own dict, shared by
+        :func:`_overridden`) replaced by the base vehicle's validated section: pydantic takes a
+        model instance as it is, so only the sections an override changed are validated again
+        (the same vehicle as validating ``values`` whole: the others were validated once, here)."""
+        base_values, base = self.vehicle_values, self.base_vehicle
+        out = dict(values)
+        for key, section in values.items():
+            if isinstance(section, dict) and section is base_values.get(key):
+                model = getattr(base, key, None)
+                if isinstance(model, BaseModel):
+                    out[key] = model
+        return out
 
     def _check_finite(self, values: dict, origins: dict[str, Loc] | None = None, case_loc: Loc = ()) -> None:
         bad = finite_problem(values)
@@ -346,7 +371,7 @@ class _Expander:
         if check and finite_problem(overrides) is not None:  # the base values are finite (checked once)
             self._check_finite(values, origins, case_loc)
         try:
-            vehicle = Vehicle.model_validate(values)
+            vehicle = Vehicle.model_validate(self._with_base_sections(values))
         except ValidationError as err:
             exc = _input_error(err, Vehicle)
             loc = origins.get(exc.field or "", case_loc + ("vehicle_overrides",))
@@ -405,9 +430,10 @@ class _Expander:
         self._bases[i] = (base, base_overrides, base_origins, criteria, _sweep_points(case, i))
         return self._bases[i]
 
-    def run(self, i: int, k: int, repeat: int, check: bool = True) -> RunSpec:
+    def run(self, i: int, k: int, repeat: int, check: bool = True, known: RunRef | None = None) -> RunSpec:
         """Run ``repeat`` of sweep point ``k`` of case ``i`` (id not set). ``check``: validate
-        what the file gave (off when building a run of a plan already expanded)."""
+        what the file gave (off when building a run of a plan already expanded); ``known``: the
+        run's ref from that expansion, whose seed and drawn values are taken, not drawn again."""
         case = self.campaign.cases[i]
         base, base_overrides, base_origins, criteria, points = self._case_base(i)
         scenario, overrides, origins = dict(base), dict(base_overrides), dict(base_origins)
@@ -416,8 +442,16 @@ class _Expander:
             (scenario if key in SCENARIO_FIELDS else overrides)[key] = value
             origins[key] = loc
             parameters[key] = value
-        seed = derive_seed(self.campaign.seed, case.name, repeat)
-        parameters.update(self.draw(case, i, seed, scenario, overrides, origins))
+        if known is not None:  # the values :meth:`draw` gave this run, in its order
+            seed = known.seed
+            drawn = {key: known.parameters[key] for key in sorted(case.spread)}
+            for key, value in drawn.items():
+                (scenario if key in SCENARIO_FIELDS else overrides)[key] = value
+                origins[key] = ("cases", i, "spread", key)
+            parameters.update(drawn)
+        else:
+            seed = derive_seed(self.campaign.seed, case.name, repeat)
+            parameters.update(self.draw(case, i, seed, scenario, overrides, origins))
         if case.repeats > 1:
             parameters["repeat"] = repeat
         vehicle, _ = self.vehicle(overrides, origins, ("cases", i), check=check)
@@ -441,8 +475,30 @@ class _Expander:
         if cached is None or cached[0] is not vehicle:
             if len(self._json) >= _CACHED_VEHICLES:
                 self._json.pop(next(iter(self._json)))
-            cached = self._json[key] = (vehicle, _vehicle_json(vehicle))
+            cached = self._json[key] = (vehicle, self._composed_json(vehicle))
         return cached[1]
+
+    def _composed_json(self, vehicle: Vehicle) -> str:
+        """:func:`_vehicle_json` of ``vehicle`` (the same text), its sections shared with the base
+        vehicle (see :meth:`_with_base_sections`) encoded once: the sorted-keys JSON of a model is
+        its fields in sorted order, each section's own sorted-keys JSON."""
+        parts = []
+        for name, key in _field_keys(type(vehicle)):
+            value = getattr(vehicle, name)
+            if isinstance(value, BaseModel):
+                if value is getattr(self.base_vehicle, name, None):  # few objects: cached by id
+                    cached = self._section_json.get(id(value))
+                    if cached is None or cached[0] is not value:
+                        cached = self._section_json[id(value)] = (value, _SORTED.encode(value.model_dump(mode="json")))
+                    text = cached[1]
+                else:
+                    text = _SORTED.encode(value.model_dump(mode="json"))
+            elif value is None or type(value) in (str, int, float, bool):
+                text = _SORTED.encode(value)
+            else:  # anything else: the whole dump, as pydantic serialises it
+                return _vehicle_json(vehicle)
+            parts.append(f"{key}:{text}")
+        return "{" + ",".join(parts) + "}"
 
     def check_simulable(self, run: RunSpec, origins: dict[str, Loc], i: int) -> None:
         """What the simulator rejects for this vehicle and scenario together (e.g. mass + payload)."""
@@ -454,7 +510,9 @@ class _Expander:
 
     def scenario(self, values: dict, origins: dict[str, Loc], i: int, parameters: dict) -> Scenario:
         """The run's Scenario; errors point at the key the bad value came from."""
-        note = f" (in the run with {json.dumps(parameters)})" if parameters else ""
+        def note() -> str:  # encoded only for an error, not for every run
+            return f" (in the run with {json.dumps(parameters)})" if parameters else ""
+
         try:
             scenario = Scenario.model_validate(values)
         except ValidationError as err:
@@ -466,7 +524,7 @@ class _Expander:
                 named = sorted((first.get("msg", "").find(f), f) for f in SCENARIO_FIELDS
                                if f in first.get("msg", "") and f in origins)
                 where = origins[named[0][1]] if named else ("cases", i)
-            raise _relocate(self.source, _input_error(err, Scenario), where, note) from None
+            raise _relocate(self.source, _input_error(err, Scenario), where, note()) from None
         surfaces = [(scenario.surface, origins.get("surface", ("cases", i)))]
         surfaces += [
             (change.surface, origins.get("surface_changes", ("cases", i)) + (j, "surface"))
@@ -476,7 +534,7 @@ class _Expander:
             try:
                 resolve_surface(name)
             except BrakelabInputError as exc:
-                raise _relocate(self.source, exc, loc, note) from None
+                raise _relocate(self.source, exc, loc, note()) from None
         return scenario
 
 
@@ -505,7 +563,7 @@ def expand(campaign: Campaign, source: CampaignSource, max_runs: int = MAX_RUNS)
             refs.append(RunRef(rid, run.case, run.parameters, run.seed, run.criteria, where))
 
     def build(ref: RunRef) -> RunSpec:
-        return dataclasses.replace(expander.run(*ref.where, check=False), id=ref.id)
+        return dataclasses.replace(expander.run(*ref.where, check=False, known=ref), id=ref.id)
 
     return CampaignPlan(campaign=campaign, source=source, runs=RunList(refs, build))
 
