@@ -35,7 +35,7 @@ from brakelab.campaign.postprocess import PostProcessResult, post_process
 from brakelab.errors import BrakelabInputError
 from brakelab.io import storage
 from brakelab.io.manifest import (KEEP_LOGS, MANIFEST_FORMAT, MANIFEST_FORMAT_VERSION, file_sha256, is_out_dir_error,
-                                  MANIFEST_NAME, lock_out_dir, log_is_complete, log_relpath, manifest_dumps, manifest_text,
+                                  MANIFEST_NAME, RUN_INDENT, lock_out_dir, log_is_complete, log_relpath, manifest_dumps, manifest_text,
                                   open_out_dir, out_dir_error, read_analysis, remove_run_logs, remove_temporaries,
                                   write_analysis, write_manifest_text)
 
@@ -146,7 +146,9 @@ class _Entries:
                 shared[key] = (run.criteria, _criteria_json(run.criteria))
             self.by_id[run.id] = _entry(run, shared[key][1])
         self.order = [run.id for run in plan.refs]
-        self.lines = {rid: manifest_dumps(e) for rid, e in self.by_id.items()}
+        self.position = {rid: k for k, rid in enumerate(self.order)}
+        # each run's line of the manifest, indented, in plan order (a rewrite joins them)
+        self.lines = [RUN_INDENT + manifest_dumps(self.by_id[rid]) for rid in self.order]
         self.counts = {"done": 0, "failed": 0, "pending": len(self.order)}
 
     def update(self, run_id: str, values: dict[str, Any]) -> None:
@@ -154,13 +156,14 @@ class _Entries:
         self.counts[entry["status"]] -= 1
         entry.update(values)
         self.counts[entry["status"]] += 1
-        self.lines[run_id] = manifest_dumps(entry)
+        self.lines[self.position[run_id]] = RUN_INDENT + manifest_dumps(entry)
 
     def manifest(self, keep_logs: str, outputs: tuple[str, ...], report_key: str | None = None
                  ) -> tuple[dict[str, Any], list[str]]:
+        """The manifest and its runs' lines (indented, see :func:`manifest_text`)."""
         head = _manifest_head(self.plan, dict(self.counts), keep_logs, outputs, report_key)
         head["runs"] = [self.by_id[rid] for rid in self.order]
-        return head, [self.lines[rid] for rid in self.order]
+        return head, self.lines
 
 
 def _record(run_id: str, outcome: RunOutcome) -> dict[str, Any]:
@@ -282,7 +285,7 @@ def _run_locked(plan: CampaignPlan, out: Path, executor: cf.Executor, window: in
     def save() -> dict[str, Any]:
         t0 = time.perf_counter()
         manifest, lines = entries.manifest(keep_logs, outputs, report_key[0])
-        text = manifest_text(manifest, lines)
+        text = manifest_text(manifest, lines, indented=True)
         try:
             if text != last_text[0]:  # an unchanged manifest is not rewritten (a resume with nothing new)
                 write_manifest_text(out, text)

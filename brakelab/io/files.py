@@ -62,6 +62,16 @@ def plain(obj: Any, digits: int = 10) -> Any:
         return obj
     if kind is float:
         return float(f"{obj:.{digits}g}") if math.isfinite(obj) else None
+    if kind is dict:  # the values of a metrics dict are mostly plain floats: converted here, not by a call each
+        out = {}
+        for k, v in obj.items():
+            t = type(v)
+            if t is float:
+                v = float(f"{v:.{digits}g}") if math.isfinite(v) else None
+            elif not (t is str or t is bool or t is int or v is None):
+                v = plain(v, digits)
+            out[k if type(k) is str else str(k)] = v
+        return out
     if isinstance(obj, dict):
         return {str(k): plain(v, digits) for k, v in obj.items()}
     if isinstance(obj, (list, tuple, np.ndarray)):

@@ -111,9 +111,10 @@ def read_analysis(out_dir: str | Path, run_id: str, *, log_sha256: str | None, c
     """The cached RunResult JSON of a run, or None when there is none or it is stale: made by
     another brakelab version, from another log (sha256) or for other criteria, or unreadable.
     Without the keys of :data:`MANIFEST_RESULT_KEYS`: the caller takes them from the manifest."""
-    path = Path(out_dir) / analysis_relpath(run_id)
+    path = os.path.join(out_dir, ANALYSIS_DIR, f"{run_id}.json")  # analysis_relpath; a report reads thousands
     try:
-        record = json.loads(path.read_bytes())
+        with open(path, "rb") as stream:
+            record = json.loads(stream.read())
     except (OSError, ValueError):
         return None
     if not isinstance(record, dict) or record.get("format") != ANALYSIS_FORMAT:
@@ -155,18 +156,21 @@ def manifest_dumps(value: Any) -> str:
     return json.dumps(value, allow_nan=False, ensure_ascii=False)
 
 
-def manifest_text(manifest: dict[str, Any], run_lines: list[str] | None = None) -> str:
+RUN_INDENT = "    "  # before each run's line in the manifest
+
+
+def manifest_text(manifest: dict[str, Any], run_lines: list[str] | None = None, *, indented: bool = False) -> str:
     """The manifest as JSON, one top-level key and one run per line (readable and diffable).
 
     ``run_lines``: the runs already encoded by :func:`manifest_dumps` (the runner keeps them,
     as a run's entry changes once, so that a rewrite of 10,000 runs is a join, not 10,000
-    encodings).
+    encodings); ``indented``: each of them starts with :data:`RUN_INDENT` already.
     """
     lines = []
     for key, value in manifest.items():
         if key == "runs" and value:
             encoded = run_lines if run_lines is not None else [manifest_dumps(run) for run in value]
-            runs = ",\n".join(f"    {line}" for line in encoded)
+            runs = ",\n".join(encoded if indented and run_lines is not None else (RUN_INDENT + line for line in encoded))
             lines.append(f'  "runs": [\n{runs}\n  ]')
         else:
             lines.append(f"  {manifest_dumps(key)}: {manifest_dumps(value)}")

@@ -11,6 +11,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+import math
 import sys
 from collections.abc import Iterator
 from dataclasses import dataclass, field
@@ -85,7 +86,11 @@ class CriterionResult:
         return f"{word}: {self.reason}" if self.reason else word
 
     def to_json(self) -> dict[str, Any]:
-        return plain(
+        return plain(self._fields())
+
+    def _fields(self) -> dict[str, Any]:
+        """:meth:`to_json` before :func:`plain` (a run's JSON converts its verdicts with the rest)."""
+        return (
             {
                 "metric": self.metric,
                 "unit": self.unit,
@@ -171,7 +176,7 @@ class RunResult:
                 "passed": self.passed,
                 "metrics": self.metrics,
                 "events": self.events,
-                "verdicts": [v.to_json() for v in self.verdicts],
+                "verdicts": [v._fields() for v in self.verdicts],  # plain() once, with the rest
                 "warnings": self.warnings,
             }
         )
@@ -207,7 +212,10 @@ class RunResult:
 
 def _compact(values: dict[str, Any]) -> dict[str, Any]:
     """A metric dict with interned names (JSON decoding makes new strings for every record)."""
-    return {sys.intern(k) if isinstance(k, str) else k: v for k, v in values.items()}
+    try:  # JSON's keys: all text
+        return dict(zip(map(sys.intern, values), values.values()))
+    except TypeError:
+        return {sys.intern(k) if isinstance(k, str) else k: v for k, v in values.items()}
 
 
 @dataclass
@@ -305,9 +313,17 @@ def criterion_groups(run: RunResult) -> list[list[CriterionResult]]:
 def event_metric_names(runs: list[RunResult]) -> list[str]:
     """Names of the scalar event metrics of the runs (lists such as the lock-up order left
     out), in first-seen order."""
-    names = dict.fromkeys(k for run in runs for event in run.events for k in event)
     scalar = (bool, int, float, str, type(None))
-    return [n for n in names if all(isinstance(e.get(n), scalar) for run in runs for e in run.events)]
+    names: dict[str, None] = {}
+    other: set[str] = set()  # a value that is not a scalar in some event (one pass over the events)
+    for run in runs:
+        for event in run.events:
+            for k, v in event.items():
+                if k not in names:
+                    names[k] = None
+                if not isinstance(v, scalar):
+                    other.add(k)
+    return [n for n in names if n not in other]
 
 
 def results_csv(results: CampaignResults) -> bytes:
@@ -343,6 +359,11 @@ def results_csv(results: CampaignResults) -> bytes:
 
 
 def _csv(value: Any) -> str:
+    kind = type(value)
+    if kind is str:
+        return value
+    if kind is float and math.isfinite(value):
+        return str(float(f"{value:.{DIGITS}g}"))  # what plain() gives, written
     value = plain(value)
     if value is None:
         return ""
