@@ -356,11 +356,15 @@ def _calibration(v_wheel: np.ndarray, f_corr: np.ndarray, calib: slice, dt: floa
 def _small_inverse(s: np.ndarray) -> np.ndarray:
     """Inverse of the (1x1 to 3x3) innovation covariance: closed form for 1x1 and 2x2 (one or two
     measurements a step, nearly always), numpy for larger; the filter's cost is mostly this call."""
-    if s.shape == (1, 1):
+    m = len(s)
+    if m == 1:
         return 1.0 / s
-    if s.shape == (2, 2):
+    if m == 2:  # each entry divided by the determinant as numpy divides an array by a float
         a, b, c, d = s.ravel().tolist()
-        return np.array([[d, -b], [-c, a]]) / (a * d - b * c)
+        det = a * d - b * c
+        if det == 0.0:  # numpy's inf/nan (with its warning), where a float division raises
+            return np.array([[d, -b], [-c, a]]) / det
+        return np.array([[d / det, -b / det], [-c / det, a / det]])
     return inv(s)
 
 
@@ -540,8 +544,11 @@ def estimate_speed(grid: Grid, vehicle: Vehicle, calib: slice, settings: SpeedSe
                 R = R_fixed.get(key)
                 if R is None:
                     R = R_fixed[key] = np.diag(rs)
-            # one measurement: z a float (filterpy's z - H x is then the same (1, 1) array)
-            kf.update(zs[0] if len(zs) == 1 else np.array(zs)[:, None], R, H)
+            # one measurement: z a float (filterpy's z - H x is then the same (1, 1) array). R as
+            # the filter's own (update(z, None, H) takes self.R as it is, where a given R is first
+            # tested with numpy.isscalar); H given, so z is not reshaped
+            kf.R = R
+            kf.update(zs[0] if len(zs) == 1 else np.array(zs)[:, None], None, H)
         x_steps.append(kf.x)
         P_steps.append(kf.P)
     xs = np.array(x_steps).reshape(n, 4)

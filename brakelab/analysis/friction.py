@@ -159,7 +159,8 @@ def _fit(slip: np.ndarray, mu: np.ndarray, var: np.ndarray, x_lin: np.ndarray) -
     kf.P = np.diag(np.square(PRIOR_STD))
     for j in range(blocks):
         sl = slice(j * CHUNK, (j + 1) * CHUNK)
-        kf.update(z[sl], R[j], H[sl])
+        kf.R = R[j]  # the filter's own R: update(z, None, H) uses it as it is (a given R is tested with isscalar)
+        kf.update(z[sl], None, H[sl])
     x = kf.x.copy()
     x[0, 0] = max(x[0, 0], C1_MIN)
     x[1, 0] = min(max(x[1, 0], C2_RANGE[0]), C2_RANGE[1])
