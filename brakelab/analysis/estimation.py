@@ -113,6 +113,7 @@ def resample(signals: dict[str, Signal], t0_s: float, t1_s: float, rate_hz: floa
     n = int(np.floor((t1_s - t0_s) * rate_hz + 1e-9)) + 1
     t = t0_s + dt * np.arange(n)
     grid = Grid(t_s=t, dt_s=dt)
+    bases: list[_TimeBase] = []  # the sample times met so far (the fields of a topic share theirs)
     for name, sig in signals.items():
         ts = sig.t_s
         lo = max(int(np.searchsorted(ts, t0_s - 1.0)), 0)
@@ -130,26 +131,52 @@ def resample(signals: dict[str, Signal], t0_s: float, t1_s: float, rate_hz: floa
             ts, ys = ts[good], ys[good]
         if len(ts) < 2:
             continue
-        grid.channels[name] = _interpolate(name, ts, ys, t, dt)
+        grid.channels[name] = _interpolate(name, ts, ys, t, dt, _time_base(bases, ts, t, dt))
     return grid
 
 
-def _interpolate(name: str, ts: np.ndarray, ys: np.ndarray, t: np.ndarray, dt: float) -> np.ndarray:
-    """Samples (finite, at least 2) at the times ``t``: cubic for CUBIC, PCHIP for MONOTONE,
-    else linear; NaN farther than 2.5 sample periods from a sample."""
+@dataclass
+class _TimeBase:
+    """What :func:`_interpolate` needs of sample times ``ts`` on the grid times ``t``: found once
+    for every signal with these very sample times."""
+
+    ts: np.ndarray
+    on_samples: bool  # every grid point is a sample: nothing to interpolate
+    far: np.ndarray | None  # grid points farther than 2.5 sample periods from a sample (None: none)
+
+
+def _time_base(bases: list[_TimeBase], ts: np.ndarray, t: np.ndarray, dt: float) -> _TimeBase:
+    """The entry of ``bases`` with sample times equal to ``ts`` (element by element), else a new
+    one, appended."""
+    for b in bases:
+        if len(b.ts) == len(ts) and b.ts[0] == ts[0] and b.ts[-1] == ts[-1] and np.array_equal(b.ts, ts):
+            return b
     pos = np.minimum(np.maximum(np.searchsorted(ts, t), 1), len(ts) - 1)
-    gap = np.minimum(np.abs(t - ts[pos - 1]), np.abs(ts[pos] - t))
-    on_samples = bool(np.all(gap < 1e-7))  # every grid point is a sample: nothing to interpolate
-    if name in CUBIC and len(ts) >= 4 and not on_samples:
+    gap = np.minimum(np.abs(t - ts[pos - 1]), np.abs(ts[pos] - t))  # to the nearest sample [s]
+    period = float(median(np.diff(ts)))
+    far = gap > 2.5 * max(period, dt)
+    b = _TimeBase(ts, bool(np.all(gap < 1e-7)), far if far.any() else None)
+    bases.append(b)
+    return b
+
+
+def _interpolate(name: str, ts: np.ndarray, ys: np.ndarray, t: np.ndarray, dt: float,
+                 base: _TimeBase | None = None) -> np.ndarray:
+    """Samples (finite, at least 2) at the times ``t``: cubic for CUBIC, PCHIP for MONOTONE,
+    else linear; NaN farther than 2.5 sample periods from a sample. ``base``: ``ts``'s
+    :class:`_TimeBase` on ``t``, when known."""
+    if base is None:
+        base = _time_base([], ts, t, dt)
+    if name in CUBIC and len(ts) >= 4 and not base.on_samples:
         y = cubic_spline(ts, ys, t)
-    elif name in MONOTONE and len(ts) >= 4 and not on_samples:
+    elif name in MONOTONE and len(ts) >= 4 and not base.on_samples:
         y = pchip(ts, ys, t)
         outside = np.isnan(y)
         y[outside] = np.interp(t[outside], ts, ys)  # beyond the samples: the end value held
     else:
         y = np.interp(t, ts, ys)
-    period = float(median(np.diff(ts)))
-    y[gap > 2.5 * max(period, dt)] = np.nan
+    if base.far is not None:
+        y[base.far] = np.nan
     return y
 
 
