@@ -30,6 +30,7 @@ from __future__ import annotations
 import zlib
 from dataclasses import dataclass
 from decimal import Decimal
+from typing import NamedTuple
 
 import numpy as np
 
@@ -104,7 +105,19 @@ def sample_times(t_end_s: float, rate_hz: float) -> np.ndarray:
     return np.arange(n) / rate_hz
 
 
-def _interpolant(t_rec: np.ndarray, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+class _Interpolant(NamedTuple):
+    """Linear interpolation at given times: left record index ``i`` (and ``i1 = i + 1``), weight
+    ``w``, and where the weight is exactly 1 or 0 (the sample is a record point's value). Found
+    once per set of sample times, for every channel taken at them."""
+
+    i: np.ndarray
+    i1: np.ndarray
+    w: np.ndarray
+    one: np.ndarray  # w == 1.0
+    zero: np.ndarray  # w == 0.0
+
+
+def _interpolant(t_rec: np.ndarray, t_s: np.ndarray) -> _Interpolant:
     """Left record index and weight of linear interpolation at ``t_s``; ends held.
 
     A time within 1 ns of a record point gets that point's value exactly.
@@ -114,10 +127,10 @@ def _interpolant(t_rec: np.ndarray, t_s: np.ndarray) -> tuple[np.ndarray, np.nda
     w = np.clip((t_s - left) / (right - left), 0.0, 1.0)
     w[np.abs(t_s - left) < 1e-9] = 0.0
     w[np.abs(right - t_s) < 1e-9] = 1.0
-    return i, w
+    return _Interpolant(i, i + 1, w, w == 1.0, w == 0.0)
 
 
-def _at(result: SimResult, channel: str, column: int | None, where: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+def _at(result: SimResult, channel: str, column: int | None, where: _Interpolant) -> np.ndarray:
     """Truth ``channel`` (its ``column``, or all columns) at the interpolant ``where``.
 
     Exact at record points and on constant stretches (so inf and NaN stay where they are).
@@ -125,13 +138,13 @@ def _at(result: SimResult, channel: str, column: int | None, where: tuple[np.nda
     y = np.asarray(result.channels[channel], dtype=float)
     if column is not None:
         y = y[:, column]
-    i, w = where
+    w, one, zero = where.w, where.one, where.zero
     if y.ndim == 2:
-        w = w[:, None]
-    lo, hi = y[i], y[i + 1]
+        w, one, zero = w[:, None], one[:, None], zero[:, None]
+    lo, hi = y[where.i], y[where.i1]
     with np.errstate(invalid="ignore"):  # inf - inf: those samples are taken from the ends below
         mid = lo + w * (hi - lo)
-    return np.where(w == 1.0, hi, np.where((w == 0.0) | (lo == hi), lo, mid))
+    return np.where(one, hi, np.where(zero | (lo == hi), lo, mid))
 
 
 def quantise(values: np.ndarray, quantum: float) -> np.ndarray:
@@ -168,6 +181,14 @@ def sample_sensors(result: SimResult, seed: int) -> Samples:
     scenario = result.scenario
     t_end = float(result.t_s[-1])
     out: Samples = {}
+    interpolants: dict[tuple[float, float], _Interpolant] = {}  # by (rate, latency): the fields sharing them
+
+    def interpolant(rate_hz: float, t: np.ndarray, latency_s: float) -> _Interpolant:
+        key = (rate_hz, latency_s)  # t: sample_times(t_end, rate_hz)
+        if key not in interpolants:
+            interpolants[key] = _interpolant(result.t_s, t - latency_s)
+        return interpolants[key]
+
     for topic in SENSOR_TOPICS:
         if topic.name == "/sensors/gnss" and not scenario.gnss:
             continue
@@ -177,14 +198,14 @@ def sample_sensors(result: SimResult, seed: int) -> Samples:
         data: dict[str, np.ndarray] = {"t_s": t}
         for name, src in sources.items():
             spec = getattr(sensors, src.spec) if src.spec else timing
-            truth = _at(result, src.channel, src.column, _interpolant(result.t_s, t - spec.latency_s)) * src.factor
+            truth = _at(result, src.channel, src.column, interpolant(timing.rate_hz, t, spec.latency_s)) * src.factor
             if src.spec:
                 truth = _measure(truth, spec, scenario.noise_scale, noise_stream(seed, topic.name, name), t)
             data[name] = truth
         if topic.name == "/control/demand":
             data["strategy"] = np.full(t.shape, scenario.strategy)
         elif topic.name == "/control/ebs":
-            data["triggered"] = _at(result, "ebs_triggered", None, _interpolant(result.t_s, t - timing.latency_s)) > 0.5
+            data["triggered"] = _at(result, "ebs_triggered", None, interpolant(timing.rate_hz, t, timing.latency_s)) > 0.5
             t_trigger = result.events.get("ebs_trigger_s")
             if t_trigger is not None and t_trigger + timing.latency_s <= t_end:
                 # an event topic: the state is also published when it changes, at the trigger
