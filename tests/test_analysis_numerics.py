@@ -163,6 +163,21 @@ def test_inv_is_numpys_bit_for_bit():
     np.testing.assert_array_equal(kalman.inv(stack), np.linalg.inv(stack))
 
 
+def test_loaded_filter_multiplies_with_numpys_own_dot():
+    """The loaded kalman_filter.py's ``dot`` is numpy's C dot without the __array_function__
+    dispatch (on this numpy), and gives numpy.dot's bits for the shapes the filters multiply."""
+    from brakelab.analysis import kalman
+
+    dot = kalman._kalman_filter.dot
+    assert dot is not np.dot and dot is getattr(np.dot, "_implementation", None)
+    rng = np.random.default_rng(5)
+    for shape_a, shape_b in (((4, 4), (4, 4)), ((4, 4), (4, 1)), ((1, 4), (4, 1)), ((2, 4), (4, 4)), ((4, 2), (2, 2)),
+                             ((3, 25), (25, 25)), ((25, 3), (3, 1)), ((3, 3), (3, 3))):
+        a, b = rng.normal(size=shape_a), rng.normal(size=shape_b)
+        assert dot(a, b).tobytes() == np.dot(a, b).tobytes()
+        assert dot(b.T, a.T).tobytes() == np.dot(b.T, a.T).tobytes()  # transposed views, as filterpy's H.T
+
+
 def test_smoother_method_with_the_inv_hook_equals_filterpys_function():
     """The speed filter's smoother, KalmanFilter.rts_smoother (its F and Q at every step) with
     kalman.inv, gives filterpy.kalman.rts_smoother's results with constant F and Q, bit for bit."""

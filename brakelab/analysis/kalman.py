@@ -19,8 +19,15 @@ files, unchanged, as private modules, with their imports redirected:
   block_diag`` gets :func:`brakelab.analysis.numerics.block_diag` (a copy of the blocks into a
   zero matrix, equal to scipy's bit for bit) and an ``expm`` that imports scipy when called.
 
-Every other import of those files is the ordinary one. The code that runs is filterpy's, so the
-results are filterpy's exactly (``tests/test_analysis_numerics.py`` compares them with a normally
+Every other import of those files is the ordinary one, but for one name: ``kalman_filter.py``'s
+``dot`` (``from numpy import dot``) is numpy's C ``dot`` itself, without the ``__array_function__``
+dispatch that ``numpy.dot`` wraps it in (a Python call per product, for arrays that are not
+ndarrays; the filter's are ndarrays: the same function computes the same product). The filter
+and the smoother take some 11,000 products of small matrices a campaign run, which that dispatch
+made a tenth slower (issue 13). That is a numpy internal (``numpy.dot._implementation``): checked
+at import against ``numpy.dot``, else ``numpy.dot`` itself.
+
+The code that runs is filterpy's, so the results are filterpy's exactly (``tests/test_analysis_numerics.py`` compares them with a normally
 imported ``filterpy.kalman.KalmanFilter``, and checks that importing the analysis leaves scipy
 out of ``sys.modules``).
 """
@@ -83,6 +90,24 @@ def _exec_file(path: Path, name: str, redirects: dict[str, ModuleType]) -> Modul
     return module
 
 
+def _undispatched_dot() -> Callable[..., Any]:
+    """numpy's C ``dot`` without the ``__array_function__`` dispatch of ``numpy.dot`` (which
+    only matters for arguments that are not ndarrays), where this numpy has it and it gives
+    ``numpy.dot``'s products on a test; else ``numpy.dot``."""
+    impl = getattr(np.dot, "_implementation", None)
+    if impl is None or not callable(impl):
+        return np.dot
+    try:
+        a = np.array([[4.0, 1.0, 0.5], [1.0, 3.0, 0.25], [0.5, 0.25, 2.0]]) / 3.0
+        x = np.array([[0.1], [-2.0], [7.0]])
+        tests = ((a, a), (a, x), (a.T, a), (x.T, a), (a[:1], x), (2.5, a))
+        if all(np.array_equal(impl(p, q), np.dot(p, q)) for p, q in tests):
+            return impl
+    except Exception:
+        pass
+    return np.dot
+
+
 def _load() -> tuple[ModuleType, ModuleType]:
     root = _filterpy_dir()
     helpers = _exec_file(root / "common" / "helpers.py", "brakelab.analysis._filterpy_helpers", {})
@@ -90,6 +115,7 @@ def _load() -> tuple[ModuleType, ModuleType]:
     stats = _namespace("filterpy.stats", logpdf=_deferred("filterpy.stats", "logpdf"))
     kalman_filter = _exec_file(root / "kalman" / "kalman_filter.py", "brakelab.analysis._filterpy_kalman_filter",
                                {"filterpy.common": common, "filterpy.stats": stats})
+    kalman_filter.dot = _undispatched_dot()  # the module's ``from numpy import dot``
     linalg = _namespace("scipy.linalg", block_diag=numerics.block_diag, expm=_deferred("scipy.linalg", "expm"))
     discretization = _exec_file(root / "common" / "discretization.py", "brakelab.analysis._filterpy_discretization",
                                 {"scipy.linalg": linalg})
