@@ -263,3 +263,38 @@ def test_a_noisy_imu_still_finds_the_standstill():
     assert sample_by_sample[after].mean() < 0.5
     assert smoothed[after].mean() > 0.9
     assert not smoothed[grid.t_s < T_STOP - 0.02].any()
+
+
+def test_resample_shares_time_bases_only_between_equal_sample_times():
+    """resample finds the nearest-sample distances once per set of equal sample times: each
+    channel comes out as it does interpolated alone, also for sample times of the same length
+    and ends but other points, and for a channel whose NaN samples are dropped."""
+    from brakelab.analysis.estimation import _interpolate
+
+    rng = np.random.default_rng(11)
+    t = np.arange(0.0, 2.0, 0.005) + 0.0013
+    other = t.copy()
+    other[100:140] += 0.002  # same length, same ends, other times inside
+    gappy = np.concatenate((t[:200], t[260:]))  # a 0.3 s dropout: grid points far from a sample
+    with_nan = rng.normal(size=t.size)
+    with_nan[50:55] = np.nan
+    signals = {
+        "wheel_speed_fl_radps": Signal(t, 50 + rng.normal(size=t.size)),
+        "wheel_speed_fr_radps": Signal(t.copy(), 50 + rng.normal(size=t.size)),
+        "accel_x_mps2": Signal(other, rng.normal(size=t.size)),
+        "accel_z_mps2": Signal(t.copy(), rng.normal(size=t.size)),
+        "pitch_rate_radps": Signal(t.copy(), with_nan),
+        "brake_pressure_front_pa": Signal(gappy, rng.normal(size=gappy.size)),
+        "brake_pressure_rear_pa": Signal(t.copy(), rng.normal(size=t.size)),
+    }
+    for t0 in (0.3, 0.3013):  # off the samples, and on them
+        grid = resample(signals, t0, 1.8, 200.0)
+        assert set(grid.channels) == set(signals)
+        for name, sig in signals.items():
+            ok = np.isfinite(sig.values)
+            lo, hi = np.searchsorted(sig.t_s, t0 - 1.0), np.searchsorted(sig.t_s, 1.8 + 1.0)
+            ts, ys = sig.t_s[lo:hi][ok[lo:hi]], sig.values[lo:hi][ok[lo:hi]]
+            alone = _interpolate(name, ts, ys, grid.t_s, grid.dt_s)
+            assert grid.channels[name].tobytes() == alone.tobytes(), name
+        assert np.isnan(grid.channels["brake_pressure_front_pa"]).any()  # the dropout's mask was applied ...
+        assert not np.isnan(grid.channels["brake_pressure_rear_pa"]).any()  # ... to its own channel only
