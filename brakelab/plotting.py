@@ -13,6 +13,7 @@ import io
 from contextlib import contextmanager
 
 import matplotlib
+from matplotlib.backends.backend_agg import FigureCanvasAgg, RendererAgg
 from matplotlib.figure import Figure
 
 # Readable in print: large enough type, thick lines, dashes that survive greyscale.
@@ -66,9 +67,96 @@ def new_figure(width_in: float = 7.0, height_in: float = 4.2, constrained: bool 
     return Figure(figsize=(width_in, height_in), layout="constrained" if constrained else None)
 
 
+# --- text layout kept from one figure to the next ----------------------------------------------
+# matplotlib (3.11, with its text shaping) spends 0.4 ms laying out "0.25" and 3 ms a panel title,
+# at each measurement and again at each draw, and keeps the measurements only as long as its
+# renderer, i.e. one figure. The report draws the same tick labels, titles and legend entries in
+# every run view: the layouts are kept here, per process, keyed by everything they depend on
+# (string, font file and size, dpi, hinting), so the pixels are those matplotlib would draw.
+_LAYOUT_MEMO_MAX = 20000  # entries of each memo; cleared when full (a few MB)
+_metrics_memo: dict = {}
+_layout_memo: dict = {}
+
+
+def _rc_text_key() -> tuple:
+    rc = matplotlib.rcParams
+    return rc["text.hinting"], rc["text.hinting_factor"], rc["text.kerning_factor"]
+
+
+def _remember(memo: dict, key, compute):
+    try:
+        return memo[key]
+    except KeyError:
+        pass
+    if len(memo) >= _LAYOUT_MEMO_MAX:
+        memo.clear()
+    value = memo[key] = compute()
+    return value
+
+
+class _MemoFont:
+    """An FT2Font as the renderer prepared it (cleared, sized), whose glyph layout of a string
+    is remembered; everything else goes to the font itself."""
+
+    __slots__ = ("_font", "_key")
+
+    def __init__(self, font, key: tuple) -> None:
+        self._font = font
+        self._key = key
+
+    def _layout(self, text, *args, **kwargs):
+        key = (self._font, self._key, text, args, tuple((k, _hashable(v)) for k, v in sorted(kwargs.items())))
+        return _remember(_layout_memo, key, lambda: tuple(self._font._layout(text, *args, **kwargs)))
+
+    def __getattr__(self, name):
+        return getattr(self._font, name)
+
+
+def _hashable(v):
+    return tuple(v) if isinstance(v, list) else v
+
+
+class _MemoRenderer(RendererAgg):
+    """Agg renderer that keeps text measurements and glyph layouts across figures."""
+
+    def _prepare_font(self, font_prop):
+        font = super()._prepare_font(font_prop)
+        return _MemoFont(font, (font_prop.get_size_in_points(), self.dpi))
+
+    def get_text_width_height_descent(self, s, prop, ismath):
+        if ismath:  # mathtext and TeX keep their own caches
+            return super().get_text_width_height_descent(s, prop, ismath)
+        key = (s, _prop_key(prop), self.dpi, _rc_text_key())
+        return _remember(_metrics_memo, key, lambda: super(_MemoRenderer, self).get_text_width_height_descent(
+            s, prop, ismath))
+
+
+def _prop_key(prop) -> tuple:
+    # what FontProperties.__hash__ hashes, as a value (a hash alone could collide)
+    return (tuple(prop.get_family()), prop.get_slant(), prop.get_variant(), prop.get_weight(),
+            prop.get_stretch(), prop.get_size_in_points(), prop.get_file(), prop.get_math_fontfamily())
+
+
+class _Canvas(FigureCanvasAgg):
+    def get_renderer(self):
+        w, h = self.get_width_height(physical=True)
+        key = w, h, self.figure.dpi
+        if self._lastKey != key:
+            self.renderer = _MemoRenderer(w, h, self.figure.dpi)
+            self._lastKey = key
+        return self.renderer
+
+
+def _canvas(fig: Figure) -> None:
+    """Draw ``fig`` with the renderer that keeps text layouts (once per figure)."""
+    if not isinstance(fig.canvas, _Canvas):
+        _Canvas(fig)
+
+
 def render_rgba(fig: Figure) -> tuple[int, int, bytes]:
     """(width, height [px], RGBA bytes) of the figure as :func:`render` draws it as PNG, the same
     pixels without the PNG encoding (for a caller that encodes the image itself)."""
+    _canvas(fig)
     buf = io.BytesIO()
     with style():
         fig.savefig(buf, format="rgba", dpi=PNG_DPI)
@@ -91,6 +179,7 @@ def render(fig: Figure, fmt: str) -> bytes:
     """The figure as PNG or SVG bytes, identical for identical figures."""
     if fmt not in _METADATA:
         raise ValueError(f"unsupported figure format {fmt!r}")
+    _canvas(fig)
     buf = io.BytesIO()
     with style():
         fig.savefig(buf, format=fmt, dpi=PNG_DPI, metadata=_METADATA[fmt], **_EXTRA[fmt])
