@@ -8,7 +8,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from matplotlib import axis as maxis
 from matplotlib.figure import Figure
+from matplotlib.patches import Rectangle
 
 from brakelab.plotting import COLOURS, DASHES, WHEEL_COLOURS, new_figure, style
 from brakelab.report.stats import GroupStats
@@ -142,10 +144,10 @@ def run_figure(s: RunSeries, title: str) -> Figure:
             if not lines:
                 ax.text(0.5, 0.5, "not in this log", transform=ax.transAxes, ha="center", va="center", color="0.4")
             for t0, t1, _label in s.spans:
-                ax.axvspan(t0, t1, color="0.85", alpha=0.5, lw=0)
+                _vspan(ax, t0, t1, 0.0, 1.0, color="0.85", alpha=0.5, lw=0)
             if key in ("speed", "slip"):
                 for wheel, t0, t1 in s.lockups:
-                    ax.axvspan(t0, t1, ymin=0.93, ymax=1.0, color=WHEEL_COLOURS[wheel], lw=0)
+                    _vspan(ax, t0, t1, 0.93, 1.0, color=WHEEL_COLOURS[wheel], lw=0)
             if lines:
                 ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=6.5, ncols=2 if len(lines) > 6 else 1)
         for t0, _t1, label in s.spans if len(s.spans) <= MAX_SPAN_LABELS else ():
@@ -163,6 +165,18 @@ def run_figure(s: RunSeries, title: str) -> Figure:
         axes[-1].set_xlabel("time from log start [s]")
         fig.suptitle(title)
     return fig
+
+
+def _vspan(ax, t0: float, t1: float, ymin: float, ymax: float, **kwargs) -> None:
+    """``ax.axvspan(t0, t1, ymin, ymax, **kwargs)``, the same rectangle and data limits, without
+    its costly general limit update (Bezier extrema of the patch through the inverted transforms:
+    5 ms a span, 16 spans a run view)."""
+    p = Rectangle((t0, ymin), t1 - t0, ymax - ymin, **kwargs)
+    p.set_transform(ax.get_xaxis_transform(which="grid"))
+    p.get_path()._interpolation_steps = maxis.GRIDLINE_INTERPOLATION_STEPS  # as axvspan does
+    ax.add_artist(p)
+    ax.update_datalim([(t0, 0.0), (t1, 0.0)], updatey=False)  # x only, as axvspan
+    ax._request_autoscale_view("x")
 
 
 @dataclass(frozen=True)
