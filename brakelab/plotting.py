@@ -9,6 +9,7 @@ the same way, in the same order, to get the same bytes.)
 
 from __future__ import annotations
 
+import gc
 import io
 from contextlib import contextmanager
 
@@ -59,6 +60,22 @@ def style():
     """Context in which figures are built and rendered."""
     with matplotlib.rc_context(STYLE):
         yield
+
+
+@contextmanager
+def figure_garbage():
+    """Context in which figures are drawn one after the other, with the automatic garbage
+    collection off; it yields ``collect()``, to call once a figure is dropped: it frees that
+    figure (a cycle of some 50,000 objects) in one pass over what was made since. Automatic
+    collections would instead have traversed each figure many times over, and with it, at each
+    full collection, the 200,000+ objects a report of 1000 runs holds (0.1 s a run view)."""
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield lambda: gc.collect(0)  # automatic collection off: all made since is in generation 0
+    finally:
+        if enabled:
+            gc.enable()
 
 
 def new_figure(width_in: float = 7.0, height_in: float = 4.2, constrained: bool = True) -> Figure:

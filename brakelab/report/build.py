@@ -168,9 +168,12 @@ def compose_report(
         campaign_figs = []
         drawn_runs = [by_id[rid] for rid, _ in selected]
         tell("figures", 0, len(selected) + 1)
-        for caption, anchor, fig in views.campaign_figures(results, loaded, answer, drawn_runs):
-            number += 1
-            campaign_figs.append(FigureEntry(number, caption, views.report_png(fig), anchor))
+        with views.figure_garbage() as collect:
+            for caption, anchor, fig in views.campaign_figures(results, loaded, answer, drawn_runs):
+                number += 1
+                campaign_figs.append(FigureEntry(number, caption, views.report_png(fig), anchor))
+                del fig
+                collect()
         tell("figures", 1, len(selected) + 1)
         run_views = []
         drawable = [rid for rid, _ in selected if by_id[rid].result.log]  # a log not kept has nothing to draw

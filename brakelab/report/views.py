@@ -18,7 +18,7 @@ from matplotlib.figure import Figure
 from brakelab.lazy import lazy_module
 from brakelab.physics import closed_form as cf
 from brakelab.physics import tyre
-from brakelab.plotting import render_rgba
+from brakelab.plotting import figure_garbage, render_rgba
 from brakelab.report import plots
 
 # imported on first use: a worker that draws run views needs neither the campaign questions nor
@@ -496,4 +496,10 @@ def rendered_run_figures(d: RunData) -> list[tuple[str, str, bytes]]:
     run whose log was not kept or could not be read (its view shows its verdicts and metrics)."""
     if d.log is None:
         return []
-    return [(caption, anchor, report_png(fig)) for caption, anchor, fig in run_figures(d)]
+    out = []
+    with figure_garbage() as collect:
+        for caption, anchor, fig in run_figures(d):
+            out.append((caption, anchor, report_png(fig)))
+            del fig
+            collect()
+    return out
