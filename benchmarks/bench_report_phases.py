@@ -7,7 +7,8 @@ e.g. the Monte Carlo of ``benchmarks/bench_campaign.py: monte_carlo_campaign(100
 the report as ``brakelab report DIR --jobs 1`` does (nothing written) and prints the CPU time
 (``time.process_time``) and wall time of each phase: the runs' results, the answer section
 (with the import of what it computes with), the campaign figures, and per run view reading +
-analysing its log, building each figure and turning it into the report's PNG; then the HTML.
+analysing its log, building each figure and turning it into the report's PNG (with the
+collection of the figure's garbage, as the report collects it).
 ``--repeat K`` runs it K times in fresh processes and prints the median of each phase.
 """
 
@@ -19,6 +20,7 @@ import statistics
 import subprocess
 import sys
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
 
@@ -68,29 +70,43 @@ def phases(out: Path) -> dict[str, float]:
     questions = clock.timed("answer: import (scipy.stats or not)", __import__, "brakelab.report.questions",
                             fromlist=["answer"])
     answer = clock.timed("answer: compute + figures built", questions.answer, results, loaded)
-    figs = clock.timed("campaign figures: build", lambda: list(views.campaign_figures(results, loaded, answer, drawn)))
-    for _caption, _anchor, fig in figs:
-        clock.timed("campaign figures: PNG", views.report_png, fig)
+    # as the report: automatic garbage collection off while figures are drawn, each collected once
+    # drawn (a no-op with a brakelab that has no figure_garbage, to measure an older one the same way)
+    garbage = getattr(views, "figure_garbage", _no_figure_garbage)
+    with garbage() as collect:
+        for _caption, _anchor, fig in _timed_iter(clock, views.campaign_figures(results, loaded, answer, drawn),
+                                                   "campaign figures: build"):
+            clock.timed("campaign figures: PNG", views.report_png, fig)
+            del fig
+            clock.timed("campaign figures: PNG", collect)
     for d in drawn:
-        for kind, (caption, anchor, fig) in zip(("series", "slip", "energy"), _timed_iter(clock, views.run_figures(d))):
-            width, height, rgba = clock.timed(f"run views: render {kind}", views.render_rgba, fig)
-            clock.timed(f"run views: PNG encode {kind}", views.png_of_rgba, width, height, rgba)
+        with garbage() as collect:
+            for kind, (caption, anchor, fig) in zip(("series", "slip", "energy"), _timed_iter(clock, views.run_figures(d))):
+                width, height, rgba = clock.timed(f"run views: render {kind}", views.render_rgba, fig)
+                clock.timed(f"run views: PNG encode {kind}", views.png_of_rgba, width, height, rgba)
+                del fig
+                clock.timed(f"run views: PNG encode {kind}", collect)
     clock.add("total", time.process_time() - c_all, time.perf_counter() - w_all)
     return (clock.cpu | {"wall: " + k: v for k, v in clock.wall.items() if k == "total"}
             | {"RSS MB after " + k: v for k, v in clock.rss.items()} | {"views": len(drawn)})
 
 
-def _timed_iter(clock: Clock, it):
+def _timed_iter(clock: Clock, it, phase: str | None = None):
     names = iter(("series", "slip", "energy"))
     while True:
-        name = next(names, "other")
+        name = phase or f"run views: build {next(names, 'other')}"
         c0, w0 = time.process_time(), time.perf_counter()
         try:
             item = next(it)
         except StopIteration:
             return
-        clock.add(f"run views: build {name}", time.process_time() - c0, time.perf_counter() - w0)
+        clock.add(name, time.process_time() - c0, time.perf_counter() - w0)
         yield item
+
+
+@contextmanager
+def _no_figure_garbage():
+    yield lambda: None
 
 
 def main() -> None:
