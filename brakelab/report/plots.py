@@ -5,6 +5,7 @@ title and axes with units, and says so when the log holds nothing to draw.
 
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -121,18 +122,19 @@ _KIND_STYLE = {
 }
 
 
-def run_figure(s: RunSeries, title: str) -> Figure:
+def run_figure(s: RunSeries, title: str, reuse: bool = False) -> Figure:
     """Time series of one run, panels stacked on a shared time axis; events shaded and
-    lock-ups marked."""
-    panels = list(RUN_PANELS)
+    lock-ups marked.
+
+    With ``reuse``, the figure is this thread's run-view figure, cleared of the previous run's
+    lines and drawn again: the same pixels as a new figure, without building its eight axes and
+    their ticks once more (a third of the cost of a run view). The previous figure returned with
+    ``reuse`` is then no longer what it was: render it before asking for the next one. (A run
+    with a panel that has nothing to draw gets a new figure: an empty panel keeps the limits of
+    a new one, which an emptied panel would not.)"""
     with style():
-        fig = new_figure(8.4, 14.0, constrained=False)
-        fig.subplots_adjust(left=0.085, right=0.735, top=0.955, bottom=0.035, hspace=0.42)
-        axes = fig.subplots(len(panels), 1, sharex=True)
-        for ax, key in zip(axes, panels):
-            head, ylabel = RUN_PANELS[key]
-            ax.set_title(head, fontsize=9, loc="left")
-            ax.set_ylabel(ylabel)
+        fig, axes = _run_axes(reuse and all(s.lines.get(key) for key in RUN_PANELS))
+        for ax, key in zip(axes, RUN_PANELS):
             lines = s.lines.get(key, [])
             for i, (label, t, y, kind) in enumerate(lines):
                 st = dict(_KIND_STYLE[kind])
@@ -162,9 +164,36 @@ def run_figure(s: RunSeries, title: str) -> Figure:
                 va="top",
                 color="0.3",
             )
-        axes[-1].set_xlabel("time from log start [s]")
         fig.suptitle(title)
     return fig
+
+
+_reusable = threading.local()  # this thread's run-view figure (see run_figure's reuse)
+
+
+def _run_axes(reuse: bool):
+    """(figure, axes) of a run view with its panels' titles and labels and nothing drawn: new, or
+    with ``reuse`` this thread's, emptied of the last run (its ticks and text kept)."""
+    if reuse and getattr(_reusable, "axes", None) is not None:
+        fig, axes = _reusable.axes
+        for ax in axes:
+            if ax.legend_ is not None:
+                ax.legend_.remove()
+            for artist in [*ax.lines, *ax.patches, *ax.texts, *ax.collections]:
+                artist.remove()
+            ax.relim()  # no data: the limits come from the next run's lines, as in a new figure
+            ax._request_autoscale_view()
+        return fig, axes
+    fig = new_figure(8.4, 14.0, constrained=False)
+    fig.subplots_adjust(left=0.085, right=0.735, top=0.955, bottom=0.035, hspace=0.42)
+    axes = fig.subplots(len(RUN_PANELS), 1, sharex=True)
+    for ax, (head, ylabel) in zip(axes, RUN_PANELS.values()):
+        ax.set_title(head, fontsize=9, loc="left")
+        ax.set_ylabel(ylabel)
+    axes[-1].set_xlabel("time from log start [s]")
+    if reuse:
+        _reusable.axes = fig, axes
+    return fig, axes
 
 
 def _vspan(ax, t0: float, t1: float, ymin: float, ymax: float, **kwargs) -> None:

@@ -439,15 +439,17 @@ def energy_flow(d: RunData) -> plots.EnergyFlow:
     return plots.EnergyFlow(released, sinks)
 
 
-def run_figures(d: RunData) -> Iterator[tuple[str, str, Figure]]:
-    """(caption, anchor, figure) of one run's view."""
+def run_figures(d: RunData, reuse: bool = False) -> Iterator[tuple[str, str, Figure]]:
+    """(caption, anchor, figure) of one run's view; with ``reuse``, the time series is drawn on
+    this thread's run-view figure (:func:`~brakelab.report.plots.run_figure`): render each figure
+    before asking for the next."""
     r = d.result
     yield (
         f"Run {r.label()} ({r.id}): speed, deceleration, slip, pressures, torques, accumulator current and "
         "energy, disc temperatures. Shaded: braking events; bars: lock-ups. Solid thick: estimates; thin: "
         "measurements; dashed: simulator truth (validation only).",
         f"run-{r.id}-series",
-        plots.run_figure(run_series(d), f"Run {r.label()}"),
+        plots.run_figure(run_series(d), f"Run {r.label()}", reuse=reuse),
     )
     yield (
         f"Run {r.label()}: friction used (Fx/Fz) against slip per wheel above {SLIP_MIN_SPEED_MPS:g} m/s, and the "
@@ -498,7 +500,7 @@ def rendered_run_figures(d: RunData) -> list[tuple[str, str, bytes]]:
         return []
     out = []
     with figure_garbage() as collect:
-        for caption, anchor, fig in run_figures(d):
+        for caption, anchor, fig in run_figures(d, reuse=True):
             out.append((caption, anchor, report_png(fig)))
             del fig
             collect()
