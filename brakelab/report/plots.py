@@ -286,6 +286,7 @@ def energy_flow_figure(e: EnergyFlow, title: str) -> Figure:
     with style():
         fig = new_figure(7.0, 1.6 + 0.9 * max(len(sources), 1))
         ax = fig.add_subplot()
+        labelled: set[str] = set()  # one legend entry per sink
         for row, src in enumerate(sources):
             left = 0.0
             for k, sink in enumerate(ENERGY_SINKS):
@@ -299,8 +300,9 @@ def energy_flow_figure(e: EnergyFlow, title: str) -> Figure:
                     color=COLOURS[k % len(COLOURS)],
                     edgecolor="white",
                     hatch=("", "//", "..", "xx")[k % 4],
-                    label=sink if sink not in ax.get_legend_handles_labels()[1] else None,
+                    label=sink if sink not in labelled else None,
                 )
+                labelled.add(sink)
                 if value * KJ > 0.06 * e.released_j[src] * KJ:
                     ax.text(
                         left + value * KJ / 2,
