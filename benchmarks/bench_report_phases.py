@@ -102,6 +102,7 @@ def _timed_iter(clock: Clock, it, phase: str | None = None):
             return
         clock.add(name, time.process_time() - c0, time.perf_counter() - w0)
         yield item
+        del item  # the figure is the caller's to drop (and to collect)
 
 
 @contextmanager
