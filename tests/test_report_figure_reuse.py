@@ -1,0 +1,84 @@
+"""The run views' drawing shortcuts (issue 13: 1000-run campaigns fast) change no pixel: the
+time-series figure reused from one run to the next draws the PNG a new figure draws, and the
+text layouts kept across figures are those matplotlib computes afresh. Synthetic series, drawn
+by the real figure code."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from brakelab import plotting
+from brakelab.plotting import new_figure, style
+from brakelab.report import plots
+from brakelab.report.views import report_png
+
+
+def _series(seed: int, t_end_s: float = 2.0, scale: float = 1.0, lockups: bool = True) -> plots.RunSeries:
+    rng = np.random.default_rng(seed)
+    s = plots.RunSeries()
+    t = np.linspace(0.0, t_end_s, 300)
+    for key in plots.RUN_PANELS:
+        s.add(key, "estimate", t, scale * np.cumsum(rng.normal(size=t.size)), "estimate")
+        for w in plots.WHEELS:
+            s.add(key, f"truth {w}", t, scale * rng.normal(size=t.size), "truth")
+        s.add(key, "measured", t, scale * (1.0 + rng.normal(size=t.size)), "measured")
+    s.spans = [(0.2 * t_end_s, 0.6 * t_end_s, "event 0")]
+    s.lockups = [("fl", 0.3 * t_end_s, 0.5 * t_end_s)] if lockups else []
+    return s
+
+
+def _without(s: plots.RunSeries, panel: str) -> plots.RunSeries:
+    out = plots.RunSeries(dict(s.lines), list(s.spans), list(s.lockups))
+    out.lines.pop(panel)
+    return out
+
+
+def test_a_reused_run_figure_draws_what_a_new_one_draws():
+    cases = {
+        "a": _series(1),
+        "longer, larger": _series(2, t_end_s=9.0, scale=300.0),
+        "no lock-up": _series(3, lockups=False),
+        "an empty panel": _without(_series(4), "disc"),
+        "nothing": plots.RunSeries(),
+    }
+    new = {name: report_png(plots.run_figure(s, name)) for name, s in cases.items()}
+    assert len(set(new.values())) == len(cases)  # the cases do draw differently
+    for order in (list(cases), ["a", "nothing", "a", "longer, larger", "a"]):
+        for name in order:
+            assert report_png(plots.run_figure(cases[name], name, reuse=True)) == new[name], (order, name)
+
+
+def _text_figure():
+    with style():
+        fig = new_figure(4.0, 2.0)
+        ax = fig.add_subplot()
+        ax.plot([0.0, 1.0], [0.0, 2.5], label="speed [m/s]")
+        for k, size in enumerate((6.5, 8.0, 11.0)):  # one string at three sizes: three layouts
+            ax.text(0.1, 0.3 * k, "wheel x r FL", fontsize=size)
+        ax.set_title("Friction against slip", loc="left")
+        ax.legend()
+    return fig
+
+
+@pytest.mark.parametrize("warm", [False, True])
+def test_text_layouts_kept_across_figures_are_matplotlibs(monkeypatch, warm):
+    monkeypatch.setattr(plotting, "_metrics_memo", {})
+    monkeypatch.setattr(plotting, "_layout_memo", {})
+    first = report_png(_text_figure())  # computed afresh
+    assert plotting._layout_memo and plotting._metrics_memo
+    if not warm:
+        plotting._metrics_memo.clear()
+        plotting._layout_memo.clear()
+    assert report_png(_text_figure()) == first
+    # and the layouts are those of a plain Agg canvas, which keeps none
+    fig = _text_figure()
+    import io
+
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    FigureCanvasAgg(fig)
+    buf = io.BytesIO()
+    with style():
+        fig.savefig(buf, format="rgba", dpi=plotting.PNG_DPI)
+    assert plotting.render_rgba(_text_figure())[2] == buf.getvalue()
