@@ -15,6 +15,7 @@ collection of the figure's garbage, as the report collects it).
 from __future__ import annotations
 
 import argparse
+import inspect
 import json
 import statistics
 import subprocess
@@ -79,9 +80,13 @@ def phases(out: Path) -> dict[str, float]:
             clock.timed("campaign figures: PNG", views.report_png, fig)
             del fig
             clock.timed("campaign figures: PNG", collect)
+    # the time series on the reused figure, as rendered_run_figures draws them (when it can)
+    reuse = {"reuse": True} if "reuse" in inspect.signature(views.run_figures).parameters else {}
     for d in drawn:
         with garbage() as collect:
-            for kind, (caption, anchor, fig) in zip(("series", "slip", "energy"), _timed_iter(clock, views.run_figures(d))):
+            kinds = iter(("series", "slip", "energy"))
+            for caption, anchor, fig in _timed_iter(clock, views.run_figures(d, **reuse)):  # no zip: it keeps
+                kind = next(kinds, "other")                                                # its last item
                 width, height, rgba = clock.timed(f"run views: render {kind}", views.render_rgba, fig)
                 clock.timed(f"run views: PNG encode {kind}", views.png_of_rgba, width, height, rgba)
                 del fig
