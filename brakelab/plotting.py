@@ -133,11 +133,18 @@ def _hashable(v):
     return tuple(v) if isinstance(v, list) else v
 
 
+# matplotlib >= 3.11 draws text from FT2Font._layout's glyphs (before, the renderer handed the
+# font itself to its C++ part, which a wrapper would not pass for)
+_GLYPH_LAYOUT = hasattr(RendererAgg, "_draw_text_glyphs_and_boxes")
+
+
 class _MemoRenderer(RendererAgg):
     """Agg renderer that keeps text measurements and glyph layouts across figures."""
 
     def _prepare_font(self, font_prop):
         font = super()._prepare_font(font_prop)
+        if not _GLYPH_LAYOUT or not hasattr(font, "_layout"):  # an older matplotlib draws the font itself
+            return font
         return _MemoFont(font, (font_prop.get_size_in_points(), self.dpi))
 
     def get_text_width_height_descent(self, s, prop, ismath):
