@@ -5,10 +5,13 @@ title and axes with units, and says so when the log holds nothing to draw.
 
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass, field
 
 import numpy as np
+from matplotlib import axis as maxis
 from matplotlib.figure import Figure
+from matplotlib.patches import Rectangle
 
 from brakelab.plotting import COLOURS, DASHES, WHEEL_COLOURS, new_figure, style
 from brakelab.report.stats import GroupStats
@@ -119,18 +122,19 @@ _KIND_STYLE = {
 }
 
 
-def run_figure(s: RunSeries, title: str) -> Figure:
+def run_figure(s: RunSeries, title: str, reuse: bool = False) -> Figure:
     """Time series of one run, panels stacked on a shared time axis; events shaded and
-    lock-ups marked."""
-    panels = list(RUN_PANELS)
+    lock-ups marked.
+
+    With ``reuse``, the figure is this thread's run-view figure, cleared of the previous run's
+    lines and drawn again: the same pixels as a new figure, without building its eight axes and
+    their ticks once more (a third of the cost of a run view). The previous figure returned with
+    ``reuse`` is then no longer what it was: render it before asking for the next one. (A run
+    with a panel that has nothing to draw gets a new figure: an empty panel keeps the limits of
+    a new one, which an emptied panel would not.)"""
     with style():
-        fig = new_figure(8.4, 14.0, constrained=False)
-        fig.subplots_adjust(left=0.085, right=0.735, top=0.955, bottom=0.035, hspace=0.42)
-        axes = fig.subplots(len(panels), 1, sharex=True)
-        for ax, key in zip(axes, panels):
-            head, ylabel = RUN_PANELS[key]
-            ax.set_title(head, fontsize=9, loc="left")
-            ax.set_ylabel(ylabel)
+        fig, axes = _run_axes(reuse and all(s.lines.get(key) for key in RUN_PANELS))
+        for ax, key in zip(axes, RUN_PANELS):
             lines = s.lines.get(key, [])
             for i, (label, t, y, kind) in enumerate(lines):
                 st = dict(_KIND_STYLE[kind])
@@ -142,10 +146,10 @@ def run_figure(s: RunSeries, title: str) -> Figure:
             if not lines:
                 ax.text(0.5, 0.5, "not in this log", transform=ax.transAxes, ha="center", va="center", color="0.4")
             for t0, t1, _label in s.spans:
-                ax.axvspan(t0, t1, color="0.85", alpha=0.5, lw=0)
+                _vspan(ax, t0, t1, 0.0, 1.0, color="0.85", alpha=0.5, lw=0)
             if key in ("speed", "slip"):
                 for wheel, t0, t1 in s.lockups:
-                    ax.axvspan(t0, t1, ymin=0.93, ymax=1.0, color=WHEEL_COLOURS[wheel], lw=0)
+                    _vspan(ax, t0, t1, 0.93, 1.0, color=WHEEL_COLOURS[wheel], lw=0)
             if lines:
                 ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=6.5, ncols=2 if len(lines) > 6 else 1)
         for t0, _t1, label in s.spans if len(s.spans) <= MAX_SPAN_LABELS else ():
@@ -160,9 +164,48 @@ def run_figure(s: RunSeries, title: str) -> Figure:
                 va="top",
                 color="0.3",
             )
-        axes[-1].set_xlabel("time from log start [s]")
         fig.suptitle(title)
     return fig
+
+
+_reusable = threading.local()  # this thread's run-view figure (see run_figure's reuse)
+
+
+def _run_axes(reuse: bool):
+    """(figure, axes) of a run view with its panels' titles and labels and nothing drawn: new, or
+    with ``reuse`` this thread's, emptied of the last run (its ticks and text kept)."""
+    if reuse and getattr(_reusable, "axes", None) is not None:
+        fig, axes = _reusable.axes
+        for ax in axes:
+            if ax.legend_ is not None:
+                ax.legend_.remove()
+            for artist in [*ax.lines, *ax.patches, *ax.texts, *ax.collections]:
+                artist.remove()
+            ax.relim()  # no data: the limits come from the next run's lines, as in a new figure
+            ax._request_autoscale_view()
+        return fig, axes
+    fig = new_figure(8.4, 14.0, constrained=False)
+    fig.subplots_adjust(left=0.085, right=0.735, top=0.955, bottom=0.035, hspace=0.42)
+    axes = fig.subplots(len(RUN_PANELS), 1, sharex=True)
+    for ax, (head, ylabel) in zip(axes, RUN_PANELS.values()):
+        ax.set_title(head, fontsize=9, loc="left")
+        ax.set_ylabel(ylabel)
+    axes[-1].set_xlabel("time from log start [s]")
+    if reuse:
+        _reusable.axes = fig, axes
+    return fig, axes
+
+
+def _vspan(ax, t0: float, t1: float, ymin: float, ymax: float, **kwargs) -> None:
+    """``ax.axvspan(t0, t1, ymin, ymax, **kwargs)``, the same rectangle and data limits, without
+    its costly general limit update (Bezier extrema of the patch through the inverted transforms:
+    5 ms a span, 16 spans a run view)."""
+    p = Rectangle((t0, ymin), t1 - t0, ymax - ymin, **kwargs)
+    p.set_transform(ax.get_xaxis_transform(which="grid"))
+    p.get_path()._interpolation_steps = maxis.GRIDLINE_INTERPOLATION_STEPS  # as axvspan does
+    ax.add_artist(p)
+    ax.update_datalim([(t0, 0.0), (t1, 0.0)], updatey=False)  # x only, as axvspan
+    ax._request_autoscale_view("x")
 
 
 @dataclass(frozen=True)
@@ -243,6 +286,7 @@ def energy_flow_figure(e: EnergyFlow, title: str) -> Figure:
     with style():
         fig = new_figure(7.0, 1.6 + 0.9 * max(len(sources), 1))
         ax = fig.add_subplot()
+        labelled: set[str] = set()  # one legend entry per sink
         for row, src in enumerate(sources):
             left = 0.0
             for k, sink in enumerate(ENERGY_SINKS):
@@ -256,8 +300,9 @@ def energy_flow_figure(e: EnergyFlow, title: str) -> Figure:
                     color=COLOURS[k % len(COLOURS)],
                     edgecolor="white",
                     hatch=("", "//", "..", "xx")[k % 4],
-                    label=sink if sink not in ax.get_legend_handles_labels()[1] else None,
+                    label=sink if sink not in labelled else None,
                 )
+                labelled.add(sink)
                 if value * KJ > 0.06 * e.released_j[src] * KJ:
                     ax.text(
                         left + value * KJ / 2,

@@ -18,7 +18,7 @@ from matplotlib.figure import Figure
 from brakelab.lazy import lazy_module
 from brakelab.physics import closed_form as cf
 from brakelab.physics import tyre
-from brakelab.plotting import render_rgba
+from brakelab.plotting import figure_garbage, render_rgba
 from brakelab.report import plots
 
 # imported on first use: a worker that draws run views needs neither the campaign questions nor
@@ -439,15 +439,17 @@ def energy_flow(d: RunData) -> plots.EnergyFlow:
     return plots.EnergyFlow(released, sinks)
 
 
-def run_figures(d: RunData) -> Iterator[tuple[str, str, Figure]]:
-    """(caption, anchor, figure) of one run's view."""
+def run_figures(d: RunData, reuse: bool = False) -> Iterator[tuple[str, str, Figure]]:
+    """(caption, anchor, figure) of one run's view; with ``reuse``, the time series is drawn on
+    this thread's run-view figure (:func:`~brakelab.report.plots.run_figure`): render each figure
+    before asking for the next."""
     r = d.result
     yield (
         f"Run {r.label()} ({r.id}): speed, deceleration, slip, pressures, torques, accumulator current and "
         "energy, disc temperatures. Shaded: braking events; bars: lock-ups. Solid thick: estimates; thin: "
         "measurements; dashed: simulator truth (validation only).",
         f"run-{r.id}-series",
-        plots.run_figure(run_series(d), f"Run {r.label()}"),
+        plots.run_figure(run_series(d), f"Run {r.label()}", reuse=reuse),
     )
     yield (
         f"Run {r.label()}: friction used (Fx/Fz) against slip per wheel above {SLIP_MIN_SPEED_MPS:g} m/s, and the "
@@ -496,4 +498,10 @@ def rendered_run_figures(d: RunData) -> list[tuple[str, str, bytes]]:
     run whose log was not kept or could not be read (its view shows its verdicts and metrics)."""
     if d.log is None:
         return []
-    return [(caption, anchor, report_png(fig)) for caption, anchor, fig in run_figures(d)]
+    out = []
+    with figure_garbage() as collect:
+        for caption, anchor, fig in run_figures(d, reuse=True):
+            out.append((caption, anchor, report_png(fig)))
+            del fig
+            collect()
+    return out
