@@ -63,6 +63,10 @@ def run_command(
         TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
         TextColumn("{task.fields[status]}"),
         TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn(), console=err_console,
+        # redrawn 10 times a second only where someone sees it: into a file or a pipe rich
+        # would build the whole bar 10 times a second and print only the last (0.65 s of CPU
+        # in a 2-minute campaign); the final state is printed either way
+        auto_refresh=err_console.is_terminal,
     )
     with make_backend(jobs, scheduler) as backend, bar or contextlib.nullcontext():
         show = started = report_show = None
