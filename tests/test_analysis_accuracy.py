@@ -75,6 +75,18 @@ def test_estimates_against_truth(analysed, name):
         assert m["braking_efficiency"] is None and "not observable" in analysis.events[0].unavailable["braking_efficiency"]
 
 
+def test_a_nominal_calibration_keeps_the_speed_on_the_truth(analysed):
+    """The 80 km/h dry stop: the mismatch between the wheels' entry speed and the IMU's integral
+    (0.09 %: the pitch correction, the integral across the deceleration's steps) is the IMU
+    model's, not a rolling-radius error; read as one it put the whole speed 0.1 % high (speed
+    RMSE 0.028 m/s, stopping distance +0.24 %; now 0.015 m/s and +0.12 %, before the scale
+    states of issue 9 0.016 m/s and +0.18 % at most over the built-in stops)."""
+    analysis, comparison = analysed["ebs_dry"]
+    c = comparison[0]
+    assert c["v_rmse_mps"] <= 0.02
+    assert abs(c["stopping_distance_m_rel_err"]) <= 0.0018
+
+
 def test_regen_energy_at_the_accumulator(analysed):
     """Series blending regenerates: the energy from voltage x current matches the truth."""
     analysis, _ = analysed["series_60kmh"]

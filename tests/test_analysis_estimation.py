@@ -214,14 +214,16 @@ def test_an_imu_scale_error_is_calibrated_against_the_wheels_and_the_standstill(
 
 def test_without_the_scale_state_the_speed_would_creep():
     """The same 3 % error (the IMU reading low) with the scale state pinned (prior std ~0): the
-    speed creeps above 0.01 m/s for 0.2 s after the true standstill, so the test above can fail."""
+    speed creeps above 0.01 m/s for 0.06 s after the true standstill (0.2 s without the steps'
+    variance, which lets part of the mismatch go at the standstill's step), so the test above
+    (within a sample of the standstill) can fail."""
     sig = signals(seed=3)
     a = sig["accel_x_mps2"]
     sig["accel_x_mps2"] = Signal(a.t_s, (a.values - OFFSET) * 0.97 + OFFSET)
     grid = resample(sig, 0.0, T_STOP + 1.0, 200.0)
     est = estimate_speed(grid, VEH, slice(0, int(T_BRAKE * 200)), SpeedSettings(imu_scale_std=1e-6, radius_scale_std=1e-6))
     k = np.flatnonzero((est.t_s > T_BRAKE) & (est.v_mps <= 0.01))[0]
-    assert est.t_s[k] - T_STOP > 0.15
+    assert est.t_s[k] - T_STOP > 0.04
 
 
 def test_the_vertical_axis_tells_the_imu_scale_from_the_radius():
@@ -246,6 +248,30 @@ def test_the_vertical_axis_tells_the_imu_scale_from_the_radius():
     assert abs(with_z.imu_scale - 0.03) < abs(plain.imu_scale - 0.03) - 0.008
     assert abs(with_z.radius_scale - rho_true) < abs(plain.radius_scale - rho_true) - 0.008
     assert abs(with_z.imu_scale - 0.03) < 3 * with_z.imu_scale_std
+
+
+def test_a_ratio_the_imu_model_explains_moves_no_scale():
+    """brakelab's own 80 km/h dry stop (seed 100) read a ratio of 0.088 % +- 0.053 % with the
+    vertical axis at -0.07 %: the IMU model's own mismatch, not a scale error. The nominal
+    hypothesis takes most of the weight and the radius stays near 0 (the plain split gave it
+    -0.095 %: the whole speed 0.1 % high). A 1.5 % IMU scale error (its vertical axis reading
+    the same), a 2 % radius error and the bench's corner (IMU +3 %, radius -2 %: ratio 0.81 %
+    +- 0.17 %, vertical +3.4 %) leave the nominal hypothesis no weight to speak of: the plain split."""
+    from brakelab.analysis.estimation import scale_hypotheses, split_scale
+
+    st, plain = SpeedSettings(), SpeedSettings(scale_nominal_weight=0.0)
+    w, x, _ = scale_hypotheses(0.00088, 0.00053**2, -0.0007, st)
+    s, _, rho, rho_var = split_scale(0.00088, 0.00053**2, -0.0007, st)
+    _, _, rho_plain, rho_var_plain = split_scale(0.00088, 0.00053**2, -0.0007, plain)
+    assert w < 0.15
+    assert rho_plain == pytest.approx(x[1]) and rho_plain < -0.0009
+    assert abs(rho) < 0.15 * abs(rho_plain) and abs(s) < 0.0002
+    assert rho_var < rho_var_plain  # the mixture's variance, the spread between the two included
+    for lam, lam_std, s_v in ((0.0152, 0.0005, 0.0154), (-0.022, 0.0005, -0.0001), (0.0081, 0.00167, 0.0343)):
+        w, _, _ = scale_hypotheses(lam, lam_std**2, s_v, st)
+        assert w > 0.999
+        np.testing.assert_allclose(split_scale(lam, lam_std**2, s_v, st), split_scale(lam, lam_std**2, s_v, plain),
+                                   rtol=5e-3, atol=1e-9)
 
 
 def test_a_noisy_imu_still_finds_the_standstill():

@@ -27,6 +27,7 @@ logged at ``t`` holds the quantity at ``t - latency``.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -245,6 +246,20 @@ class SpeedSettings:
     # the IMU's vertical axis (when logged) reads g at rest, which gives its own scale error:
     # the longitudinal axis' is taken as the same within this (axis mismatch, vertical bias)
     imu_axis_scale_std: float = 0.008
+    # the ratio's prior is a mixture (scale_hypotheses): with the weight scale_nominal_weight the
+    # log's declared calibration holds (IMU scale and radius nominal), and the ratio's mismatch
+    # is only the IMU model's own error (pitch correction, the integral across deceleration
+    # steps, the offset's noise: up to about 0.2 % on brakelab's own stops), of std
+    # imu_model_std; otherwise the priors above. The estimate is the posterior mixture: a
+    # mismatch the nominal hypothesis explains moves neither scale
+    imu_model_std: float = 0.002
+    scale_nominal_weight: float = 0.5
+    # a step of the deceleration between two IMU samples (the brakes' onset, a wheel locking,
+    # the standstill) falls somewhere in the interval, and the integral across it is uncertain
+    # by (dt J)^2 / 12 for a jump J of the reading (less the noise's share, 2 r_imu): added to
+    # the speed's process variance of that step, so that the filter can put a mismatch between
+    # the wheels and the IMU's integral where the integral is uncertain
+    step_variance: bool = True
 
 
 @dataclass
@@ -424,22 +439,58 @@ def _gravity_x(grid: Grid, v_wheel: np.ndarray, calib: slice, dt: float) -> floa
     return float(np.mean(fc[ok]) - slope)
 
 
-def split_scale(lam: float, lam_var: float, s_vertical: float | None,
-                settings: SpeedSettings) -> tuple[float, float, float, float]:
-    """(s, var s, rho, var rho): the IMU scale error and rolling-radius error from the filter's
-    ratio ``lam`` (= s - rho to first order) and, when the log has it, the vertical axis' scale
-    error ``s_vertical`` (= s within ``imu_axis_scale_std``: the axes of one accelerometer share
-    most of their scale error; the vertical one's bias counts in that std too), with the priors
-    of ``settings``: the posterior of a linear Gaussian model. Without the vertical axis a
-    mismatch between wheels and IMU is split in proportion to the priors' variances."""
+def scale_hypotheses(lam: float, lam_var: float, s_vertical: float | None,
+                     settings: SpeedSettings) -> tuple[float, np.ndarray, np.ndarray]:
+    """(w, x, P): the posterior weight of the hypothesis that the log's scales are off, and its
+    posterior of (s, rho) with their covariance, from the filter's ratio ``lam`` (= s - rho to
+    first order) and, when the log has it, the vertical axis' scale error ``s_vertical`` (= s
+    within ``imu_axis_scale_std``: the axes of one accelerometer share most of their scale
+    error; the vertical one's bias counts in that std too).
+
+    Two hypotheses, with the prior weights ``1 - scale_nominal_weight`` and
+    ``scale_nominal_weight``, each weighted after by how well it explains the data (its marginal
+    likelihood): the scales are off, with the priors ``imu_scale_std`` and ``radius_scale_std``
+    (the posterior of a linear Gaussian model; without the vertical axis a mismatch between
+    wheels and IMU is split in proportion to the priors' variances), or the calibration is
+    nominal (s = rho = 0): then ``lam`` is only the IMU model's own error (pitch correction,
+    the integral across deceleration steps, the offset's noise), of std ``imu_model_std``, and
+    the vertical axis reads g within its std."""
     P0 = np.diag([settings.imu_scale_std**2, max(settings.radius_scale_std, 1e-9) ** 2])
     rows, zs, rs = [[1.0, -1.0]], [lam], [max(lam_var, 1e-12)]
     if s_vertical is not None and np.isfinite(s_vertical):
         rows.append([1.0, 0.0]), zs.append(s_vertical), rs.append(settings.imu_axis_scale_std**2)
-    H, z, R_inv = np.array(rows), np.array(zs), np.diag(1.0 / np.array(rs))
+    H, z, R = np.array(rows), np.array(zs), np.diag(rs)
+    R_inv = np.diag(1.0 / np.array(rs))
     P = np.linalg.inv(np.linalg.inv(P0) + H.T @ R_inv @ H)
     x = P @ H.T @ R_inv @ z
-    return float(x[0]), float(P[0, 0]), float(x[1]), float(P[1, 1])
+    w0 = settings.scale_nominal_weight
+    if w0 <= 0.0:
+        return 1.0, x, P
+    if w0 >= 1.0:
+        return 0.0, x, P
+    C0 = R.copy()
+    C0[0, 0] += settings.imu_model_std**2
+    C1 = H @ P0 @ H.T + R
+
+    def log_lik(C: np.ndarray) -> float:  # of z ~ N(0, C), less the constant
+        return float(-0.5 * z @ np.linalg.solve(C, z) - 0.5 * np.log(np.linalg.det(C)))
+
+    odds = (1.0 - w0) / w0 * math.exp(min(log_lik(C1) - log_lik(C0), 700.0))
+    return odds / (1.0 + odds), x, P
+
+
+def split_scale(lam: float, lam_var: float, s_vertical: float | None,
+                settings: SpeedSettings) -> tuple[float, float, float, float]:
+    """(s, var s, rho, var rho): the IMU scale error and rolling-radius error, the mean and
+    variance of the posterior mixture of :func:`scale_hypotheses` (the nominal hypothesis'
+    s = rho = 0 with the weight 1 - w)."""
+    return _mixture_moments(*scale_hypotheses(lam, lam_var, s_vertical, settings))
+
+
+def _mixture_moments(w: float, x: np.ndarray, P: np.ndarray) -> tuple[float, float, float, float]:
+    """(s, var s, rho, var rho) of the mixture: (x, P) with the weight w, 0 with 1 - w."""
+    return (float(w * x[0]), float(w * P[0, 0] + w * (1.0 - w) * x[0] ** 2),
+            float(w * x[1]), float(w * P[1, 1] + w * (1.0 - w) * x[1] ** 2))
 
 
 def estimate_speed(grid: Grid, vehicle: Vehicle, calib: slice, settings: SpeedSettings = SpeedSettings()) -> SpeedEstimate:
@@ -453,7 +504,9 @@ def estimate_speed(grid: Grid, vehicle: Vehicle, calib: slice, settings: SpeedSe
     ``(1 + rho) v``: both are linearised at the prediction (an extended filter; the errors are
     a few per cent). The scale is seen wherever the car's speed changes while the speed is
     measured: free-rolling wheels during the braking (a braked axle is not), GNSS, and the
-    standstill at the end, which ties the IMU's integral to the wheels' entry speed.
+    standstill at the end, which ties the IMU's integral to the wheels' entry speed. Whether
+    the ratio's mismatch is a scale error at all is :func:`scale_hypotheses`' question: the
+    result is the posterior mixture of the states with the scales off and with lam = 0.
     """
     dt = grid.dt_s
     n = len(grid)
@@ -503,6 +556,13 @@ def estimate_speed(grid: Grid, vehicle: Vehicle, calib: slice, settings: SpeedSe
     kf.x = np.array([[v0], [(f0 - b0) / h_a], [b0], [0.0]])
     kf.P = np.diag([v0_std**2, 2.0**2, 0.3**2, var_s + var_rho])
     r_zupt = settings.zupt_noise_mps**2
+    # the speed's process variance across each interval, for a step of the reading in it (a
+    # jump J of f): (dt J)^2 / 12 (the step's position uniform in the interval), less the
+    # noise's share of J^2 (2 r_imu); the same Q elsewhere
+    q_step = [0.0] * n
+    if settings.step_variance and n > 1:
+        jump2 = np.diff(np.where(np.isfinite(f_corr), f_corr, b0)) ** 2
+        q_step = [0.0] + (np.maximum(jump2 - 2.0 * r_imu, 0.0) * dt**2 / (12.0 * h_a**2)).tolist()
     gate2 = settings.gate_sigma**2
     margin, inflation = settings.wheel_accel_margin_mps2, settings.inflation
     used = np.zeros(n, dtype=bool)
@@ -524,7 +584,12 @@ def estimate_speed(grid: Grid, vehicle: Vehicle, calib: slice, settings: SpeedSe
     P_steps: list[np.ndarray] = []
     for k in range(n):
         if k:
-            kf.predict()
+            if q_step[k] > 0.0:
+                Q_k = Q.copy()
+                Q_k[0, 0] += q_step[k]
+                kf.predict(Q=Q_k)
+            else:
+                kf.predict()
         # this step's measurements, judged on the prediction, then one (stacked) update; the
         # IMU's linearised at the prediction: z - h(x_p) + H x_p = H x
         v_pred, a_pred, _, lam_pred = kf.x.ravel().tolist()
@@ -580,18 +645,38 @@ def estimate_speed(grid: Grid, vehicle: Vehicle, calib: slice, settings: SpeedSe
         P_steps.append(kf.P)
     xs = np.array(x_steps).reshape(n, 4)
     Ps = np.array(P_steps)
-    # filterpy's RTS smoother, the filter's method form: the filter's F and Q at every step (the
-    # same computation as filterpy.kalman.rts_smoother with them), its inverse through the hook
-    xsm, Psm, _, _ = kf.rts_smoother(xs, Ps, inv=inv)
+    # filterpy's RTS smoother, the filter's method form: the filter's F at every step and its Q
+    # with the steps' variance (the same computation as filterpy.kalman.rts_smoother with them),
+    # its inverse through the hook
+    Qs = np.repeat(Q[None], n, axis=0)  # Qs[k]: from step k to k + 1
+    Qs[:-1, 0, 0] += q_step[1:]
+    xsm, Psm, _, _ = kf.rts_smoother(xs, Ps, Qs=Qs, inv=inv)
     lam, lam_var = float(xsm[-1, 3]), float(max(Psm[-1, 3, 3], 0.0))
-    s_imu, s_var, rho, rho_var = split_scale(lam, lam_var, vertical_scale(grid, calib, vehicle.sensors.imu_accel.bias,
-                                                                    _gravity_x(grid, v_wheel, calib, dt)), settings)
-    scale = 1.0 / (1.0 + rho)
-    u, alpha = xsm[:, 0], xsm[:, 1]
-    v_std = scale * np.sqrt(np.maximum(Psm[:, 0, 0], 0.0) + rho_var * (u * scale) ** 2)
-    a_std = scale * np.sqrt(np.maximum(Psm[:, 1, 1], 0.0) + rho_var * (alpha * scale) ** 2)
+    s_vertical = vertical_scale(grid, calib, vehicle.sensors.imu_accel.bias, _gravity_x(grid, v_wheel, calib, dt))
+    w, x1, P1 = scale_hypotheses(lam, lam_var, s_vertical, settings)
+    s_imu, s_var, rho, rho_var = _mixture_moments(w, x1, P1)  # = split_scale(...)
+    # the scales off: the states on the wheels' scale, divided by 1 + rho
+    scale = 1.0 / (1.0 + float(x1[1]))
+    u, alpha, bias = xsm[:, 0], xsm[:, 1], xsm[:, 2]
+    v_mps, a_mps2 = u * scale, alpha * scale
+    v_var = scale**2 * (np.maximum(Psm[:, 0, 0], 0.0) + P1[1, 1] * (u * scale) ** 2)
+    a_var = scale**2 * (np.maximum(Psm[:, 1, 1], 0.0) + P1[1, 1] * (alpha * scale) ** 2)
+    if w < 1.0 and lam_var > 0.0:
+        # the calibration nominal: the states given lam = 0, what a filter without the ratio
+        # gives (for the linear model, exactly: the smoothed cross-covariances with lam), and
+        # the mixture of the two with the weights of scale_hypotheses
+        c = Psm[:, :3, 3]
+        x0 = xsm[:, :3] - c * (lam / lam_var)
+        var0 = np.maximum(np.diagonal(Psm, axis1=1, axis2=2)[:, :3] - c**2 / lam_var, 0.0)
+        w0 = 1.0 - w
+        v_var = w0 * var0[:, 0] + w * v_var + w0 * w * (x0[:, 0] - v_mps) ** 2
+        a_var = w0 * var0[:, 1] + w * a_var + w0 * w * (x0[:, 1] - a_mps2) ** 2
+        v_mps = w0 * x0[:, 0] + w * v_mps
+        a_mps2 = w0 * x0[:, 1] + w * a_mps2
+        bias = w0 * x0[:, 2] + w * bias
+    v_std, a_std = np.sqrt(v_var), np.sqrt(a_var)
     return SpeedEstimate(
-        t_s=grid.t_s, v_mps=u * scale, a_mps2=alpha * scale, bias_mps2=xsm[:, 2],
+        t_s=grid.t_s, v_mps=v_mps, a_mps2=a_mps2, bias_mps2=bias,
         v_std_mps=v_std, a_std_mps2=a_std,
         f_corr_mps2=f_corr, v_wheel_mps=v_wheel, wheel_used=used, standstill=still, imu_gain=h_a,
         imu_scale=float(s_imu), imu_scale_std=float(np.sqrt(s_var)),
