@@ -266,7 +266,8 @@ def test_a_ratio_the_imu_model_explains_moves_no_scale():
     assert w < 0.15
     assert rho_plain == pytest.approx(x[1]) and rho_plain < -0.0009
     assert abs(rho) < 0.15 * abs(rho_plain) and abs(s) < 0.0002
-    assert rho_var < rho_var_plain  # the mixture's variance, the spread between the two included
+    # the std does not shrink: the ratio cannot tell a nominal calibration from two errors that cancel
+    assert rho_var_plain <= rho_var < 1.05 * rho_var_plain
     for lam, lam_std, s_v in ((0.0152, 0.0005, 0.0154), (-0.022, 0.0005, -0.0001), (0.0081, 0.00167, 0.0343)):
         w, _, _ = scale_hypotheses(lam, lam_std**2, s_v, st)
         assert w > 0.999

@@ -483,14 +483,18 @@ def split_scale(lam: float, lam_var: float, s_vertical: float | None,
                 settings: SpeedSettings) -> tuple[float, float, float, float]:
     """(s, var s, rho, var rho): the IMU scale error and rolling-radius error, the mean and
     variance of the posterior mixture of :func:`scale_hypotheses` (the nominal hypothesis'
-    s = rho = 0 with the weight 1 - w)."""
+    s = rho = 0 with the weight 1 - w; the variance the scaled hypothesis', see
+    :func:`_mixture_moments`)."""
     return _mixture_moments(*scale_hypotheses(lam, lam_var, s_vertical, settings))
 
 
 def _mixture_moments(w: float, x: np.ndarray, P: np.ndarray) -> tuple[float, float, float, float]:
-    """(s, var s, rho, var rho) of the mixture: (x, P) with the weight w, 0 with 1 - w."""
-    return (float(w * x[0]), float(w * P[0, 0] + w * (1.0 - w) * x[0] ** 2),
-            float(w * x[1]), float(w * P[1, 1] + w * (1.0 - w) * x[1] ** 2))
+    """(s, var s, rho, var rho) of the mixture: the mean x with the weight w, 0 with 1 - w, each
+    with the variance P. The nominal hypothesis keeps the scaled one's variance: the data do not
+    tell a nominal calibration from an IMU and a tyre off by the same amount (their ratio the
+    same); only the priors and the vertical axis bound that, as P says."""
+    return (float(w * x[0]), float(P[0, 0] + w * (1.0 - w) * x[0] ** 2),
+            float(w * x[1]), float(P[1, 1] + w * (1.0 - w) * x[1] ** 2))
 
 
 def estimate_speed(grid: Grid, vehicle: Vehicle, calib: slice, settings: SpeedSettings = SpeedSettings()) -> SpeedEstimate:
@@ -665,9 +669,11 @@ def estimate_speed(grid: Grid, vehicle: Vehicle, calib: slice, settings: SpeedSe
         # the calibration nominal: the states given lam = 0, what a filter without the ratio
         # gives (for the linear model, exactly: the smoothed cross-covariances with lam), and
         # the mixture of the two with the weights of scale_hypotheses
+        # (with the radius' variance of the scaled hypothesis, as in _mixture_moments)
         c = Psm[:, :3, 3]
         x0 = xsm[:, :3] - c * (lam / lam_var)
         var0 = np.maximum(np.diagonal(Psm, axis1=1, axis2=2)[:, :3] - c**2 / lam_var, 0.0)
+        var0[:, :2] += P1[1, 1] * x0[:, :2] ** 2
         w0 = 1.0 - w
         v_var = w0 * var0[:, 0] + w * v_var + w0 * w * (x0[:, 0] - v_mps) ** 2
         a_var = w0 * var0[:, 1] + w * a_var + w0 * w * (x0[:, 1] - a_mps2) ** 2
