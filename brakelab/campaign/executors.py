@@ -120,7 +120,7 @@ def execute_run(task: RunTask) -> RunOutcome:
             from brakelab.report.runs import analyse_run, cache_record  # the report's own analysis of a run
 
             entry = {**task.entry, "status": "done", "error": None, "log": rel, "log_sha256": sha}
-            log = read_log_bytes(data, run_log_path(out_dir, rel), truth=not _truth_finite(samples))
+            log = read_log_bytes(data, run_log_path(out_dir, rel), truth=not _truth_finite(samples), sha256=sha)
             run = analyse_run(out_dir, entry, log).result
             analysis, passed = cache_record(entry, run), run.passed
         kept = _keep(task.keep_log, passed)

@@ -1357,16 +1357,18 @@ def read_log(path: str | Path, mapping: Mapping | None = None, progress: Progres
     return collector.result(str(path), _sha256(files))
 
 
-def read_log_bytes(data: bytes, path: str | Path, *, truth: bool = True) -> LogData:
+def read_log_bytes(data: bytes, path: str | Path, *, truth: bool = True, sha256: str | None = None) -> LogData:
     """Read one MCAP log held in memory (``data``, the bytes of the file ``path`` names; the
     path is only its label) as :func:`read_log` reads the file: the same LogData.
 
     ``truth=False``: the ``/truth/...`` topics are counted, not decoded (``LogData.truth`` is
     empty; the analysis never reads it): for the campaign worker, which has just written the log.
+    ``sha256``: the hex digest of ``data`` when the caller has it already (the campaign worker
+    hashes the bytes it has written for the manifest), else computed here.
     """
     collector = _Collector(None, truth=truth)
     _FileReader(Path(path), collector, str(path), data).read(None, 0, len(data))
-    return collector.result(str(path), hashlib.sha256(data).hexdigest())
+    return collector.result(str(path), hashlib.sha256(data).hexdigest() if sha256 is None else sha256)
 
 
 def signal_rate_hz(signal: Signal) -> float | None:
