@@ -27,6 +27,8 @@ logged at ``t`` holds the quantity at ``t - latency``.
 
 from __future__ import annotations
 
+import math
+from collections.abc import Collection
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -76,6 +78,13 @@ MONOTONE = WHEEL_SPEEDS
 
 PITCH_BLEND_S = 1.0  # crossover of the gyro / static-pitch complementary filter [s]
 
+# what :func:`estimate_speed` reads of its grid (and the functions it calls: the pitch
+# correction, the wheels' reference speed and free axles, the standstill, the vertical scale);
+# the pipeline resamples only these on the speed filter's grid (:func:`resample`'s ``names``)
+SPEED_GRID_CHANNELS = frozenset((*WHEEL_SPEEDS, "accel_x_mps2", "accel_z_mps2", "pitch_rate_radps",
+                                 "brake_pressure_front_pa", "brake_pressure_rear_pa", "motor_torque_rl_nm",
+                                 "motor_torque_rr_nm", "gnss_speed_mps"))
+
 
 def align_latency(signals: dict[str, Signal], vehicle: Vehicle) -> dict[str, Signal]:
     """Signals with their times moved back by the sensor latency: ``t - latency_s`` [s]."""
@@ -103,11 +112,14 @@ class Grid:
         return len(self.t_s)
 
 
-def resample(signals: dict[str, Signal], t0_s: float, t1_s: float, rate_hz: float) -> Grid:
-    """Interpolation of every signal on ``t0 + k/rate`` over [t0, t1] (linear; cubic for CUBIC).
+def resample(signals: dict[str, Signal], t0_s: float, t1_s: float, rate_hz: float,
+             names: Collection[str] | None = None) -> Grid:
+    """Interpolation of every signal (of those in ``names``, when given) on ``t0 + k/rate``
+    over [t0, t1] (linear; cubic for CUBIC).
 
     A grid point farther than 2.5 sample periods of its signal from any sample is NaN (a dropout
     is not bridged). GNSS fixes are kept as sparse measurements at their nearest grid point.
+    Each channel is interpolated on its own: leaving a signal out changes no other channel.
     """
     dt = 1.0 / rate_hz
     n = int(np.floor((t1_s - t0_s) * rate_hz + 1e-9)) + 1
@@ -115,6 +127,8 @@ def resample(signals: dict[str, Signal], t0_s: float, t1_s: float, rate_hz: floa
     grid = Grid(t_s=t, dt_s=dt)
     bases: list[_TimeBase] = []  # the sample times met so far (the fields of a topic share theirs)
     for name, sig in signals.items():
+        if names is not None and name not in names:
+            continue
         ts = sig.t_s
         lo = max(int(np.searchsorted(ts, t0_s - 1.0)), 0)
         hi = min(int(np.searchsorted(ts, t1_s + 1.0)), len(ts))
@@ -203,14 +217,37 @@ def free_rolling_axles(grid: Grid, pressure_free_pa: float, torque_free_nm: floa
     pf = grid.get("brake_pressure_front_pa")
     pr = grid.get("brake_pressure_rear_pa")
     if pf is not None:
-        front &= ~(np.nan_to_num(pf, nan=np.inf) > pressure_free_pa)
+        front &= _not_above(pf, pressure_free_pa)
     if pr is not None:
-        rear &= ~(np.nan_to_num(pr, nan=np.inf) > pressure_free_pa)
+        rear &= _not_above(pr, pressure_free_pa)
     for m in ("motor_torque_rl_nm", "motor_torque_rr_nm"):
         tq = grid.get(m)
         if tq is not None:
-            rear &= ~(np.abs(np.nan_to_num(tq, nan=np.inf)) > torque_free_nm)
+            rear &= _not_above(np.abs(tq), torque_free_nm)
     return front, rear
+
+
+_MAX_FLOAT = float(np.finfo(np.float64).max)
+
+
+def _abs_below(x: np.ndarray, limit: float) -> np.ndarray:
+    """``np.all(np.abs(nan_to_num(x, nan=inf)) < limit, axis=1)``: every column's magnitude below
+    the limit, NaN counted above it. For a finite ``limit`` the magnitudes compare as they are
+    (NaN compares false; +-inf and nan_to_num's +-max float are below no finite limit), without
+    nan_to_num's copies (issue 13); else the definition itself."""
+    if math.isfinite(limit):
+        return np.all(np.abs(x) < limit, axis=1)
+    return np.all(np.abs(np.nan_to_num(x, nan=np.inf)) < limit, axis=1)
+
+
+def _not_above(x: np.ndarray, limit: float) -> np.ndarray:
+    """``~(nan_to_num(x, nan=inf) > limit)``: x within the limit, NaN counted above it. For a
+    ``limit`` strictly within +-max float that is ``x <= limit`` (NaN compares false; nan_to_num's
+    +-inf -> +-max float compares with such a limit as +-inf does), without nan_to_num's copies
+    (issue 13); else the definition itself."""
+    if -_MAX_FLOAT < limit < _MAX_FLOAT:
+        return x <= limit
+    return ~(np.nan_to_num(x, nan=np.inf) > limit)
 
 
 @dataclass(frozen=True)
@@ -325,7 +362,8 @@ def wheel_reference_speed(grid: Grid, vehicle: Vehicle, settings: SpeedSettings)
         return fastest
     fronts = vw[:, :2]
     n_front = np.isfinite(fronts).sum(axis=1)
-    v_front = np.where(n_front > 0, np.nansum(np.nan_to_num(fronts, nan=0.0), axis=1) / np.maximum(n_front, 1), np.nan)
+    # (np.sum: nan_to_num leaves no NaN for np.nansum to replace, which then sums as np.sum does)
+    v_front = np.where(n_front > 0, np.sum(np.nan_to_num(fronts, nan=0.0), axis=1) / np.maximum(n_front, 1), np.nan)
     return np.where(front & (n_front > 0), v_front, fastest)
 
 
@@ -344,7 +382,7 @@ def standstill_mask(grid: Grid, f_corr: np.ndarray, bias: float, vehicle: Vehicl
     logged = np.isfinite(vw).any(axis=0)
     if not logged.any():
         return np.zeros(len(grid), dtype=bool)
-    still = np.all(np.abs(np.nan_to_num(vw[:, logged], nan=np.inf)) < settings.still_wheel_mps, axis=1)
+    still = _abs_below(vw[:, logged], settings.still_wheel_mps)
     n_mean = max(int(round(settings.still_smoothing_s / grid.dt_s)), 1)
     dev = np.nan_to_num(f_corr - bias, nan=np.inf)
     if n_mean > 1 and len(dev) >= n_mean:
@@ -442,7 +480,8 @@ def split_scale(lam: float, lam_var: float, s_vertical: float | None,
     return float(x[0]), float(P[0, 0]), float(x[1]), float(P[1, 1])
 
 
-def estimate_speed(grid: Grid, vehicle: Vehicle, calib: slice, settings: SpeedSettings = SpeedSettings()) -> SpeedEstimate:
+def estimate_speed(grid: Grid, vehicle: Vehicle, calib: slice, settings: SpeedSettings = SpeedSettings(), *,
+                   v_wheel: np.ndarray | None = None) -> SpeedEstimate:
     """Kalman filter (filterpy) forward over the grid, RTS smoother back.
 
     ``calib`` selects the pre-event cruise samples (free rolling, used for the IMU offset, the
@@ -454,11 +493,15 @@ def estimate_speed(grid: Grid, vehicle: Vehicle, calib: slice, settings: SpeedSe
     a few per cent). The scale is seen wherever the car's speed changes while the speed is
     measured: free-rolling wheels during the braking (a braked axle is not), GNSS, and the
     standstill at the end, which ties the IMU's integral to the wheels' entry speed.
+
+    ``v_wheel``: :func:`wheel_reference_speed` of this grid with these settings, when the caller
+    has it (sample by sample: the pipeline's of the grid before it was cut); else computed.
     """
     dt = grid.dt_s
     n = len(grid)
     f_corr, h_a = pitch_corrected_specific_force(grid, calib, vehicle)
-    v_wheel = wheel_reference_speed(grid, vehicle, settings)
+    if v_wheel is None:
+        v_wheel = wheel_reference_speed(grid, vehicle, settings)
     b0, sf, sw = _calibration(v_wheel, f_corr, calib, dt)
     r_imu = max(sf if np.isfinite(sf) else 0.0, settings.imu_noise_floor_mps2) ** 2
     r_wheel = max(sw if np.isfinite(sw) else 0.0, settings.wheel_noise_floor_mps) ** 2

@@ -16,7 +16,8 @@ import numpy as np
 from pydantic import ValidationError
 
 from brakelab import __version__
-from brakelab.analysis.estimation import (WHEEL_SPEEDS, WHEELS, Grid, SpeedEstimate, SpeedSettings, align_latency,
+from brakelab.analysis.estimation import (SPEED_GRID_CHANNELS, WHEEL_SPEEDS, WHEELS, Grid, SpeedEstimate, SpeedSettings,
+                                          align_latency,
                                           estimate_speed, pitch_corrected_specific_force, resample, standstill_mask,
                                           wheel_reference_speed)
 from brakelab.analysis.events import BrakingEvent, EventSettings, find_events
@@ -297,7 +298,7 @@ def analyse_event(signals: dict[str, Signal], ev: BrakingEvent, vehicle: Vehicle
     # does (a locking wheel stops within one sample). The wheel grid gets the speed estimate
     # interpolated (it is smooth), and the series of both are reported.
     t0 = phased_start(ev.t_calib_start_s, grid_phase(signals, ("accel_x_mps2",), ev.t_calib_start_s, GRID_HZ), GRID_HZ)
-    grid = resample(signals, t0, min(t1, t_data_end), GRID_HZ)
+    grid = resample(signals, t0, min(t1, t_data_end), GRID_HZ, SPEED_GRID_CHANNELS)  # what the speed filter reads
     k_start = int(np.searchsorted(grid.t_s, ev.t_start_s))
     calib = slice(0, max(k_start, 1))
     if grid.get("accel_x_mps2") is None:
@@ -316,7 +317,8 @@ def analyse_event(signals: dict[str, Signal], ev: BrakingEvent, vehicle: Vehicle
     if after.size:  # zero-velocity updates start at after[0]: keep enough for the filter to find them again
         k_cut = k_start + int(after[0]) + int((speed.still_min_s + ZUPT_KEPT_S) * GRID_HZ)
         grid = _window(grid, 0, min(k_cut, len(grid)))
-    est = estimate_speed(grid, vehicle, calib, speed)
+    # the wheels' reference speed is sample by sample: the cut grid's is the first samples of the whole one's
+    est = estimate_speed(grid, vehicle, calib, speed, v_wheel=vw[:len(grid)])
     detected = standstill_mask(grid, est.f_corr_mps2, b0, vehicle, speed, noise, settle=False)
     k_end, t_end, stopped, t_end_std = _end_of_event(ev, est, k_start, detected)
     window = EventWindow(k_start=k_start, k_end=k_end, t_start_s=ev.t_start_s, t_end_s=t_end,
