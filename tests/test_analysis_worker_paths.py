@@ -16,6 +16,7 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import math
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -135,3 +136,20 @@ def test_read_log_bytes_given_its_digest_gives_the_same_log(logs):
             b = read_log_bytes(data, path, truth=truth, sha256=hashlib.sha256(data).hexdigest())
             assert _bits(dataclasses.asdict(a)) == _bits(dataclasses.asdict(b))
             assert a.sha256 == hashlib.sha256(data).hexdigest()
+
+
+def test_small_inverse_of_one_measurement_is_numpys_division():
+    values = [*SPECIALS.tolist(), 3.0, 1e-300, -7.25e12, 0.1, 1 / 3, 5e-324, -5e-324]
+    for v in values:
+        s = np.array([[v]])
+        with warnings.catch_warnings(record=True) as numpys:
+            warnings.simplefilter("always")
+            want = 1.0 / s
+        with warnings.catch_warnings(record=True) as ours:
+            warnings.simplefilter("always")
+            got = estimation._small_inverse(s)
+        assert got.shape == want.shape and got.dtype == want.dtype
+        assert got.tobytes() == want.tobytes(), v
+        assert [str(w.message) for w in ours] == [str(w.message) for w in numpys], v  # (numpy's own warnings)
+    s32 = np.array([[3.0]], dtype=np.float32)  # (another dtype: numpy's own division)
+    assert estimation._small_inverse(s32).dtype == (1.0 / s32).dtype

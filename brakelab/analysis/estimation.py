@@ -228,6 +228,7 @@ def free_rolling_axles(grid: Grid, pressure_free_pa: float, torque_free_nm: floa
 
 
 _MAX_FLOAT = float(np.finfo(np.float64).max)
+_INF = math.inf
 
 
 def _abs_below(x: np.ndarray, limit: float) -> np.ndarray:
@@ -423,6 +424,15 @@ def _small_inverse(s: np.ndarray) -> np.ndarray:
     measurements a step, nearly always), numpy for larger; the filter's cost is mostly this call."""
     m = len(s)
     if m == 1:
+        # the same IEEE division in a float, but where numpy's warns: by zero (which raises for a
+        # float) and an overflow to inf (which a float does silently)
+        v = s.item(0)
+        if v != 0.0 and s.dtype.char == "d":
+            r = 1.0 / v
+            if r != _INF and r != -_INF:
+                out = np.empty((1, 1))
+                out[0, 0] = r
+                return out
         return 1.0 / s
     if m == 2:  # each entry divided by the determinant as numpy divides an array by a float
         a, b, c, d = s.ravel().tolist()
