@@ -153,3 +153,18 @@ def test_small_inverse_of_one_measurement_is_numpys_division():
         assert [str(w.message) for w in ours] == [str(w.message) for w in numpys], v  # (numpy's own warnings)
     s32 = np.array([[3.0]], dtype=np.float32)  # (another dtype: numpy's own division)
     assert estimation._small_inverse(s32).dtype == (1.0 / s32).dtype
+
+
+def test_filtfilts_cached_filter_state_gives_the_computed_ones_result(monkeypatch):
+    from brakelab.analysis import numerics
+
+    rng = np.random.default_rng(5)
+    x = np.cumsum(rng.normal(size=300))
+    filters = [([0.025], [1.0, -0.975]), ([0.2], [1.0, -0.8]), ([0.0], [1.0, -0.5]), ([-0.0], [1.0, -0.5]),
+               ([0.1, 0.2, 0.1], [1.0, -0.9, 0.3]), ([0.3, 0.1], [2.0, -0.5, 0.1])]
+    for b, a in filters * 2:  # (the second round from the cache)
+        cached = numerics.filtfilt(b, a, x)
+        with monkeypatch.context() as m:
+            m.setattr(numerics, "_filter_state", numerics._filter_state.__wrapped__)
+            computed = numerics.filtfilt(b, a, x)
+        assert cached.tobytes() == computed.tobytes(), (b, a)

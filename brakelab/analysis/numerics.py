@@ -100,6 +100,27 @@ def _lfilter(b: np.ndarray, a: np.ndarray, x: np.ndarray, zi: np.ndarray) -> np.
     return out
 
 
+@functools.lru_cache(maxsize=16)
+def _filter_state(b_bytes: bytes, a_bytes: bytes) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(b, a, zi) of :func:`filtfilt`: the coefficients (float64, at least 2 of each; given as
+    their bytes, so that a cached entry is of these very bits) padded to one length and divided
+    by ``a[0]``, and scipy's ``lfilter_zi``; computed once per filter (the pitch blend's is the
+    same at every event), read-only."""
+    b = np.frombuffer(b_bytes, dtype=float)
+    a = np.frombuffer(a_bytes, dtype=float)
+    n = max(len(a), len(b))
+    b = np.concatenate([b, np.zeros(n - len(b))]) / a[0]
+    a = np.concatenate([a, np.zeros(n - len(a))]) / a[0]
+    # lfilter_zi: (I - A^T) zi = b[1:] - a[1:] b[0], A the companion matrix of a
+    companion = np.zeros((n - 1, n - 1))
+    companion[0, :] = -a[1:]
+    companion[1:, :-1] += np.eye(n - 2)
+    zi = np.linalg.solve(np.eye(n - 1) - companion.T, b[1:] - a[1:] * b[0])
+    for arr in (b, a, zi):
+        arr.flags.writeable = False
+    return b, a, zi
+
+
 def filtfilt(b, a, x: np.ndarray) -> np.ndarray:
     """Zero-phase IIR filter of the 1-D ``x``: forward, then backward, after odd extension by
     ``3 max(len(a), len(b))`` samples at each end and with the steady-state initial conditions
@@ -113,13 +134,9 @@ def filtfilt(b, a, x: np.ndarray) -> np.ndarray:
         raise ValueError(f"the input must be longer than {padlen} samples")
     if n < 2:
         return x * (b[0] / a[0]) ** 2
-    b = np.concatenate([b, np.zeros(n - len(b))]) / a[0]
-    a = np.concatenate([a, np.zeros(n - len(a))]) / a[0]
-    # lfilter_zi: (I - A^T) zi = b[1:] - a[1:] b[0], A the companion matrix of a
-    companion = np.zeros((n - 1, n - 1))
-    companion[0, :] = -a[1:]
-    companion[1:, :-1] += np.eye(n - 2)
-    zi = np.linalg.solve(np.eye(n - 1) - companion.T, b[1:] - a[1:] * b[0])
+    if b.ndim != 1 or a.ndim != 1:
+        raise ValueError("b and a must be 1-D")
+    b, a, zi = _filter_state(b.tobytes(), a.tobytes())
     ext = np.concatenate((2 * x[0] - x[padlen:0:-1], x, 2 * x[-1] - x[-2:-(padlen + 2):-1]))
     y = _lfilter(b, a, ext, zi * ext[0])
     y = _lfilter(b, a, y[::-1], zi * y[-1])[::-1]
