@@ -114,7 +114,14 @@ def friction_samples(wheels: WheelEstimate, v_mps: np.ndarray, vehicle: Vehicle,
     """(sample index, slip, nominal-load friction used, variance) of the usable wheel samples,
     in time order (wheels interleaved); with ``with_rolling`` also whether each is a rolling
     wheel's (force from its torque balance, not locked)."""
-    mu = nominal_friction(wheels.mu_used, wheels.fz_n, vehicle)
+    return _samples(wheels, v_mps, nominal_friction(wheels.mu_used, wheels.fz_n, vehicle), _variance(wheels, vehicle),
+                    with_rolling)
+
+
+def _samples(wheels: WheelEstimate, v_mps: np.ndarray, mu: np.ndarray, var: np.ndarray,
+             with_rolling: bool) -> tuple[np.ndarray, ...]:
+    """:func:`friction_samples` from the nominal-load friction used ``mu`` and its variance
+    ``var`` (:func:`nominal_friction`, :func:`_variance`), which the caller may have already."""
     near_held = ~wheels.fx_from_torque
     for shift in range(1, HELD_MARGIN + 1):
         near_held[shift:] |= ~wheels.fx_from_torque[:-shift]
@@ -123,7 +130,6 @@ def friction_samples(wheels: WheelEstimate, v_mps: np.ndarray, vehicle: Vehicle,
     ok |= ~wheels.fx_from_torque & wheels.locked  # a locked slide: force from the vehicle balance
     ok &= (v_mps > MIN_SPEED_MPS)[:, None] & np.isfinite(mu) & np.isfinite(wheels.slip)
     ok &= (wheels.slip >= 0.0) & (wheels.slip <= 1.0)
-    var = _variance(wheels, vehicle)
     k_idx, w_idx = np.nonzero(ok)
     order = np.lexsort((w_idx, k_idx))
     k_idx, w_idx = k_idx[order], w_idx[order]
@@ -176,9 +182,9 @@ def _curve(x: np.ndarray, slip: np.ndarray) -> np.ndarray:
 def estimate_friction(wheels: WheelEstimate, v_mps: np.ndarray, vehicle: Vehicle) -> FrictionEstimate:
     """Iterated Kalman filter over the curve parameters; peak mu with its std and the
     observability flag."""
-    k_idx, slip, mu, var, rolling = friction_samples(wheels, v_mps, vehicle, with_rolling=True)
-    mu_nom = nominal_friction(wheels.mu_used, wheels.fz_n, vehicle)
-    used_max, used_std = _largest_used(mu_nom, wheels, v_mps, _variance(wheels, vehicle))
+    mu_nom, var_all = nominal_friction(wheels.mu_used, wheels.fz_n, vehicle), _variance(wheels, vehicle)  # (once)
+    k_idx, slip, mu, var, rolling = _samples(wheels, v_mps, mu_nom, var_all, with_rolling=True)
+    used_max, used_std = _largest_used(mu_nom, wheels, v_mps, var_all)
     bound, bound_std = car_friction_bound(wheels, v_mps, vehicle)
     if len(k_idx) < 5:
         return FrictionEstimate(bound, bound_std, False, "too few wheel samples with a known braking force",
