@@ -168,3 +168,21 @@ def test_filtfilts_cached_filter_state_gives_the_computed_ones_result(monkeypatc
             m.setattr(numerics, "_filter_state", numerics._filter_state.__wrapped__)
             computed = numerics.filtfilt(b, a, x)
         assert cached.tobytes() == computed.tobytes(), (b, a)
+
+
+def test_the_cruise_slope_is_shared_only_by_fits_of_the_same_samples():
+    rng = np.random.default_rng(11)
+    n, dt = 120, 0.005
+    v = 20.0 - 0.3 * np.arange(n) * dt + rng.normal(0, 0.01, n)
+    raw = rng.normal(0.2, 0.05, n)
+    calib = slice(0, 80)
+    for nan_raw, nan_corr in (((), ()), ((5, 9), (5, 9)), ((5,), ()), ((), (30, 31)), ((3,), (4,))):
+        f_raw, f_corr = raw.copy(), raw + 0.01
+        f_raw[list(nan_raw)] = np.nan
+        f_corr[list(nan_corr)] = np.nan
+        grid = estimation.Grid(t_s=np.arange(n) * dt, dt_s=dt, channels={"accel_x_mps2": f_raw})
+        fits: dict = {}
+        shared = (estimation._calibration(v, f_corr, calib, dt, fits), estimation._gravity_x(grid, v, calib, dt, fits))
+        alone = (estimation._calibration(v, f_corr, calib, dt), estimation._gravity_x(grid, v, calib, dt))
+        assert _bits(list(shared)) == _bits(list(alone)), (nan_raw, nan_corr)
+        assert len(fits) == (1 if nan_raw == nan_corr else 2)

@@ -403,17 +403,30 @@ def standstill_mask(grid: Grid, f_corr: np.ndarray, bias: float, vehicle: Vehicl
     return out
 
 
-def _calibration(v_wheel: np.ndarray, f_corr: np.ndarray, calib: slice, dt: float) -> tuple[float, float, float]:
+def _cruise_slope(v: np.ndarray, ok: np.ndarray, dt: float, fits: dict[bytes, float] | None = None) -> float:
+    """Slope of the line fitted to the cruise's wheel speed ``v`` at its ``ok`` samples [m/s^2];
+    ``fits``: the slopes found already for this ``v`` by mask (the offset's and the gravity's
+    fits take the same samples when the IMU's raw and corrected readings are finite alike)."""
+    key = ok.tobytes()
+    if fits is not None and key in fits:
+        return fits[key]
+    slope = np.polyfit(np.arange(len(v))[ok] * dt, v[ok], 1)[0]
+    if fits is not None:
+        fits[key] = slope
+    return slope
+
+
+def _calibration(v_wheel: np.ndarray, f_corr: np.ndarray, calib: slice, dt: float,
+                 fits: dict[bytes, float] | None = None) -> tuple[float, float, float]:
     """(offset b, IMU noise std, wheel noise std) from the pre-event cruise: b = mean(f) minus
     the slope of a line fitted to the wheel speed; the noise levels from successive differences
-    (std(diff)/sqrt 2: blind to a slowly changing speed)."""
+    (std(diff)/sqrt 2: blind to a slowly changing speed). ``fits``: see :func:`_cruise_slope`."""
     v = v_wheel[calib]
     f = f_corr[calib]
     ok = np.isfinite(v) & np.isfinite(f)
     if ok.sum() < 10:
         return float(np.nanmean(f)) if np.isfinite(f).any() else 0.0, np.nan, np.nan
-    tt = np.arange(len(v))[ok] * dt
-    slope = np.polyfit(tt, v[ok], 1)[0]
+    slope = _cruise_slope(v, ok, dt, fits)
     sw = float(np.std(np.diff(v[ok])) / np.sqrt(2.0))
     sf = float(np.std(np.diff(f[ok])) / np.sqrt(2.0))
     return float(np.mean(f[ok]) - slope), sf, sw
@@ -460,15 +473,16 @@ def vertical_scale(grid: Grid, calib: slice, bias_mps2: float = 0.0, gravity_x_m
     return float(np.hypot(gravity_x_mps2, float(np.mean(seg)) - bias_mps2)) / G_MPS2 - 1.0
 
 
-def _gravity_x(grid: Grid, v_wheel: np.ndarray, calib: slice, dt: float) -> float:
+def _gravity_x(grid: Grid, v_wheel: np.ndarray, calib: slice, dt: float, fits: dict[bytes, float] | None = None) -> float:
     """The raw longitudinal reading over the cruise less the cruise's acceleration (the slope of
-    the wheels' speed): gravity's x component (grade and mounting pitch) and the x bias [m/s^2]."""
+    the wheels' speed): gravity's x component (grade and mounting pitch) and the x bias [m/s^2].
+    ``fits``: see :func:`_cruise_slope`."""
     f = grid.get("accel_x_mps2")
     v, fc = v_wheel[calib], f[calib]
     ok = np.isfinite(v) & np.isfinite(fc)
     if ok.sum() < 10:
         return 0.0
-    slope = np.polyfit(np.arange(len(v))[ok] * dt, v[ok], 1)[0]
+    slope = _cruise_slope(v, ok, dt, fits)
     return float(np.mean(fc[ok]) - slope)
 
 
@@ -512,7 +526,8 @@ def estimate_speed(grid: Grid, vehicle: Vehicle, calib: slice, settings: SpeedSe
     f_corr, h_a = pitch_corrected_specific_force(grid, calib, vehicle)
     if v_wheel is None:
         v_wheel = wheel_reference_speed(grid, vehicle, settings)
-    b0, sf, sw = _calibration(v_wheel, f_corr, calib, dt)
+    fits: dict[bytes, float] = {}  # the cruise's wheel-speed slopes (v_wheel[calib]) by samples taken
+    b0, sf, sw = _calibration(v_wheel, f_corr, calib, dt, fits)
     r_imu = max(sf if np.isfinite(sf) else 0.0, settings.imu_noise_floor_mps2) ** 2
     r_wheel = max(sw if np.isfinite(sw) else 0.0, settings.wheel_noise_floor_mps) ** 2
     r_gnss = max(vehicle.sensors.gnss_speed.noise_std, settings.gnss_noise_floor_mps) ** 2
@@ -638,7 +653,7 @@ def estimate_speed(grid: Grid, vehicle: Vehicle, calib: slice, settings: SpeedSe
     xsm, Psm, _, _ = kf.rts_smoother(xs, Ps, inv=inv)
     lam, lam_var = float(xsm[-1, 3]), float(max(Psm[-1, 3, 3], 0.0))
     s_imu, s_var, rho, rho_var = split_scale(lam, lam_var, vertical_scale(grid, calib, vehicle.sensors.imu_accel.bias,
-                                                                    _gravity_x(grid, v_wheel, calib, dt)), settings)
+                                                                    _gravity_x(grid, v_wheel, calib, dt, fits)), settings)
     scale = 1.0 / (1.0 + rho)
     u, alpha = xsm[:, 0], xsm[:, 1]
     v_std = scale * np.sqrt(np.maximum(Psm[:, 0, 0], 0.0) + rho_var * (u * scale) ** 2)
