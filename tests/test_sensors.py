@@ -399,3 +399,35 @@ def test_ebs_state_is_also_published_at_the_trigger_instant():
         assert np.all(np.diff(t) >= 0.0)
         periodic = np.delete(t, k)
         np.testing.assert_allclose(periodic, sample_times(float(result.t_s[-1]), 100.0))
+
+
+def test_interpolation_at_sample_times_is_the_nested_where_of_its_definition():
+    """sensors._at (rows taken with take, the exact-weight and equal-ends cases written in place)
+    gives, bit for bit, np.where(one, hi, np.where(zero | (lo == hi), lo, lo + w (hi - lo)))."""
+    from types import SimpleNamespace
+
+    from brakelab.simulation import sensors
+
+    rng = np.random.default_rng(23)
+    t_rec = np.cumsum(rng.uniform(0.0005, 0.0015, 400))
+    t_rec[50:53] = t_rec[50] + np.array([0.0, 1e-10, 0.002])  # points closer than 2 ns
+    channels = {"one": rng.normal(size=400), "rows": rng.normal(size=(400, 4))}
+    for y in channels.values():
+        y[rng.integers(0, 400, 25)] = np.inf
+        y[rng.integers(0, 400, 25)] = -np.inf
+        y[rng.integers(0, 400, 25)] = np.nan
+        y[100:120] = 3.25  # a constant stretch
+    result = SimpleNamespace(channels=channels)
+    for t in (np.sort(rng.uniform(t_rec[0] - 0.01, t_rec[-1] + 0.01, 300)), t_rec[::3].copy(), t_rec[::2] + 5e-10):
+        where = sensors._interpolant(t_rec, t)
+        for name, column in (("one", None), ("rows", None), ("rows", 2)):
+            y = channels[name] if column is None else channels[name][:, column]
+            w, one, zero = where.w, where.one, where.zero
+            if y.ndim == 2:
+                w, one, zero = w[:, None], one[:, None], zero[:, None]
+            lo, hi = y[where.i], y[where.i1]
+            with np.errstate(invalid="ignore"):
+                want = np.where(one, hi, np.where(zero | (lo == hi), lo, lo + w * (hi - lo)))
+            got = sensors._at(result, name, column, where)
+            assert got.shape == want.shape and got.dtype == want.dtype
+            assert got.tobytes() == want.tobytes(), (name, column)

@@ -139,12 +139,18 @@ def _at(result: SimResult, channel: str, column: int | None, where: _Interpolant
     if column is not None:
         y = y[:, column]
     w, one, zero = where.w, where.one, where.zero
-    if y.ndim == 2:
+    if y.ndim == 2:  # whole rows: take, the same gather as y[i] (which is several times slower on rows)
         w, one, zero = w[:, None], one[:, None], zero[:, None]
-    lo, hi = y[where.i], y[where.i1]
+        lo, hi = y.take(where.i, axis=0), y.take(where.i1, axis=0)
+    else:
+        lo, hi = y[where.i], y[where.i1]
     with np.errstate(invalid="ignore"):  # inf - inf: those samples are taken from the ends below
         mid = lo + w * (hi - lo)
-    return np.where(one, hi, np.where(zero | (lo == hi), lo, mid))
+    # np.where(one, hi, np.where(zero | (lo == hi), lo, mid)), in place: the record point's value
+    # where the weight is exactly 0 or 1 or both ends are equal (1 applied last: it wins, as there)
+    np.copyto(mid, lo, where=zero | (lo == hi))
+    np.copyto(mid, hi, where=one)
+    return mid
 
 
 def quantise(values: np.ndarray, quantum: float) -> np.ndarray:
