@@ -130,8 +130,8 @@ def resample(signals: dict[str, Signal], t0_s: float, t1_s: float, rate_hz: floa
         if names is not None and name not in names:
             continue
         ts = sig.t_s
-        lo = max(int(np.searchsorted(ts, t0_s - 1.0)), 0)
-        hi = min(int(np.searchsorted(ts, t1_s + 1.0)), len(ts))
+        lo = max(int(ts.searchsorted(t0_s - 1.0)), 0)  # (the method: np.searchsorted's, without its wrapper)
+        hi = min(int(ts.searchsorted(t1_s + 1.0)), len(ts))
         ts, ys = ts[lo:hi], sig.values[lo:hi]
         if len(ts) < 2:
             continue
@@ -163,7 +163,8 @@ def _time_base(bases: list[_TimeBase], ts: np.ndarray, t: np.ndarray, dt: float)
     """The entry of ``bases`` with sample times equal to ``ts`` (element by element), else a new
     one, appended."""
     for b in bases:
-        if len(b.ts) == len(ts) and b.ts[0] == ts[0] and b.ts[-1] == ts[-1] and np.array_equal(b.ts, ts):
+        # (np.array_equal of two 1-D arrays of one length, without its wrapper)
+        if len(b.ts) == len(ts) and b.ts[0] == ts[0] and b.ts[-1] == ts[-1] and (b.ts == ts).all():
             return b
     pos = np.minimum(np.maximum(np.searchsorted(ts, t), 1), len(ts) - 1)
     gap = np.minimum(np.abs(t - ts[pos - 1]), np.abs(ts[pos] - t))  # to the nearest sample [s]
