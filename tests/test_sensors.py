@@ -402,7 +402,7 @@ def test_ebs_state_is_also_published_at_the_trigger_instant():
 
 
 def test_interpolation_at_sample_times_is_the_nested_where_of_its_definition():
-    """sensors._at (rows taken with take, the exact-weight and equal-ends cases written in place)
+    """sensors._at (column by column, the exact-weight and equal-ends cases written in place)
     gives, bit for bit, np.where(one, hi, np.where(zero | (lo == hi), lo, lo + w (hi - lo)))."""
     from types import SimpleNamespace
 
@@ -411,7 +411,9 @@ def test_interpolation_at_sample_times_is_the_nested_where_of_its_definition():
     rng = np.random.default_rng(23)
     t_rec = np.cumsum(rng.uniform(0.0005, 0.0015, 400))
     t_rec[50:53] = t_rec[50] + np.array([0.0, 1e-10, 0.002])  # points closer than 2 ns
-    channels = {"one": rng.normal(size=400), "rows": rng.normal(size=(400, 4))}
+    table = rng.normal(size=(400, 12))  # a record's channels are strided views of its table
+    channels = {"one": rng.normal(size=400), "rows": rng.normal(size=(400, 4)), "view": table[:, 5:9],
+                "col": table[:, 2]}
     for y in channels.values():
         y[rng.integers(0, 400, 25)] = np.inf
         y[rng.integers(0, 400, 25)] = -np.inf
@@ -420,7 +422,7 @@ def test_interpolation_at_sample_times_is_the_nested_where_of_its_definition():
     result = SimpleNamespace(channels=channels)
     for t in (np.sort(rng.uniform(t_rec[0] - 0.01, t_rec[-1] + 0.01, 300)), t_rec[::3].copy(), t_rec[::2] + 5e-10):
         where = sensors._interpolant(t_rec, t)
-        for name, column in (("one", None), ("rows", None), ("rows", 2)):
+        for name, column in (("one", None), ("rows", None), ("rows", 2), ("view", None), ("view", 1), ("col", None)):
             y = channels[name] if column is None else channels[name][:, column]
             w, one, zero = where.w, where.one, where.zero
             if y.ndim == 2:

@@ -138,18 +138,31 @@ def _at(result: SimResult, channel: str, column: int | None, where: _Interpolant
     y = np.asarray(result.channels[channel], dtype=float)
     if column is not None:
         y = y[:, column]
-    w, one, zero = where.w, where.one, where.zero
-    if y.ndim == 2:  # whole rows: take, the same gather as y[i] (which is several times slower on rows)
-        w, one, zero = w[:, None], one[:, None], zero[:, None]
-        lo, hi = y.take(where.i, axis=0), y.take(where.i1, axis=0)
-    else:
-        lo, hi = y[where.i], y[where.i1]
-    with np.errstate(invalid="ignore"):  # inf - inf: those samples are taken from the ends below
+    if y.ndim == 1:
+        return _at_column(y, where)
+    if y.ndim == 2:  # column by column: each value is its column's alone (a record's channels are
+        # strided views of its table, whose rows numpy gathers and masks several times slower)
+        out = np.empty((len(where.i), y.shape[1]))
+        for c in range(y.shape[1]):
+            out[:, c] = _at_column(y[:, c], where)
+        return out
+    w, one, zero = where.w[:, None], where.one[:, None], where.zero[:, None]
+    lo, hi = y[where.i], y[where.i1]
+    with np.errstate(invalid="ignore"):
         mid = lo + w * (hi - lo)
-    # np.where(one, hi, np.where(zero | (lo == hi), lo, mid)), in place: the record point's value
-    # where the weight is exactly 0 or 1 or both ends are equal (1 applied last: it wins, as there)
-    np.copyto(mid, lo, where=zero | (lo == hi))
-    np.copyto(mid, hi, where=one)
+    return np.where(one, hi, np.where(zero | (lo == hi), lo, mid))
+
+
+def _at_column(y: np.ndarray, where: _Interpolant) -> np.ndarray:
+    """:func:`_at` of one column ``y``: ``np.where(one, hi, np.where(zero | (lo == hi), lo, mid))``,
+    the interpolated value ``mid`` replaced in place (issue 13)."""
+    lo, hi = y[where.i], y[where.i1]
+    with np.errstate(invalid="ignore"):  # inf - inf: those samples are taken from the ends below
+        mid = lo + where.w * (hi - lo)
+    # the record point's value where the weight is exactly 0 or 1 or both ends are equal (1
+    # written last: it wins, as in the nested where)
+    np.copyto(mid, lo, where=where.zero | (lo == hi))
+    np.copyto(mid, hi, where=where.one)
     return mid
 
 
