@@ -15,14 +15,17 @@ import contextlib
 import multiprocessing
 import os
 import hashlib
+import pickle
 import signal
 import sys
+import threading
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
+from pydantic import BaseModel
 
 from brakelab.errors import BrakelabInputError
 from brakelab.io.manifest import is_out_dir_error, log_relpath
@@ -60,6 +63,105 @@ class RunTask:
     @property
     def log_path(self) -> str:
         return str(Path(self.out_dir) / log_relpath(self.id))
+
+    def __reduce__(self):
+        """Pickled with the parts of its vehicle and scenario (their sections, the scenario's
+        profiles) as their own pickles, made once per part in the client and loaded once per
+        distinct pickle in a worker (:class:`_Part`): a campaign's runs share all parts but the
+        ones their overrides and drawn values touch (issue 13). The task loaded is the one a
+        plain pickle gives (``tests/test_campaign_task_pickle.py``)."""
+        values = [getattr(self, f.name) for f in fields(self)]
+        values[1], values[2] = _ModelParcel.of(self.vehicle), _ModelParcel.of(self.scenario)
+        return (_run_task, tuple(values))
+
+
+def _run_task(*values: Any) -> RunTask:
+    return RunTask(*values)
+
+
+# A task's pickle (issue 13): pickling a Vehicle pickles its nine sections (some 50 models), and a
+# Scenario its profiles, about 0.1 ms in the client and 0.3 ms in the worker a task, for parts
+# most runs share. The client keeps each part object's pickle (and the object, so that its id
+# names it while kept), the worker each pickle's part (frozen models and tuples of them: sharing
+# one between tasks changes nothing), both bounded.
+_CACHED_PARTS = 64
+_PART_PICKLES: dict[int, tuple[Any, bytes]] = {}  # client: id(part) -> (part, its pickle)
+_PARTS: dict[bytes, Any] = {}  # worker: a part's pickle -> the part loaded from it
+
+
+_PARTS_LOCK = threading.Lock()  # (a pool pickles its tasks in a feeder thread)
+
+
+def _part_pickle(part: Any) -> bytes:
+    with _PARTS_LOCK:
+        hit = _PART_PICKLES.get(id(part))
+        if hit is not None and hit[0] is part:
+            return hit[1]
+    data = pickle.dumps(part, protocol=pickle.HIGHEST_PROTOCOL)
+    with _PARTS_LOCK:
+        if len(_PART_PICKLES) >= _CACHED_PARTS:
+            del _PART_PICKLES[next(iter(_PART_PICKLES))]
+        _PART_PICKLES[id(part)] = (part, data)
+    return data
+
+
+def _part(data: bytes) -> Any:
+    with _PARTS_LOCK:
+        part = _PARTS.get(data)
+    if part is None:
+        part = pickle.loads(data)
+        with _PARTS_LOCK:
+            if len(_PARTS) >= _CACHED_PARTS:
+                del _PARTS[next(iter(_PARTS))]
+            _PARTS[data] = part
+    return part
+
+
+class _Part:
+    """A part of a model in a task's pickle: the bytes of its own pickle, loaded by :func:`_part`."""
+
+    __slots__ = ("data",)
+
+    def __init__(self, data: bytes) -> None:
+        self.data = data
+
+    def __reduce__(self):
+        return (_part, (self.data,))
+
+
+def _is_part(value: Any) -> bool:
+    """A model, or a non-empty tuple of models (a scenario's profiles)."""
+    if isinstance(value, BaseModel):
+        return True
+    return type(value) is tuple and bool(value) and all(isinstance(v, BaseModel) for v in value)
+
+
+class _ModelParcel:
+    """A Vehicle or Scenario in a task's pickle: pickled as pickle pickles a model (its class,
+    then its ``__setstate__`` with its ``__getstate__``), the parts in its state as :class:`_Part`."""
+
+    __slots__ = ("model",)
+
+    def __init__(self, model: BaseModel) -> None:
+        self.model = model
+
+    @staticmethod
+    def of(model: Any) -> Any:
+        return _ModelParcel(model) if type(model) in (Vehicle, Scenario) else model
+
+    def __reduce__(self):
+        state = self.model.__getstate__()
+        values = {name: _Part(_part_pickle(value)) if _is_part(value) else value
+                  for name, value in state["__dict__"].items()}
+        return (_model, (type(self.model), {**state, "__dict__": values}))
+
+
+def _model(cls: type, state: dict[str, Any]) -> Any:
+    """What unpickling does with a model's class and state (``copyreg.__newobj__``, then
+    ``__setstate__``)."""
+    model = cls.__new__(cls)
+    model.__setstate__(state)
+    return model
 
 
 @dataclass(frozen=True)
