@@ -28,6 +28,7 @@ logged at ``t`` holds the quantity at ``t - latency``.
 from __future__ import annotations
 
 import math
+from collections.abc import Collection
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -77,6 +78,13 @@ MONOTONE = WHEEL_SPEEDS
 
 PITCH_BLEND_S = 1.0  # crossover of the gyro / static-pitch complementary filter [s]
 
+# what :func:`estimate_speed` reads of its grid (and the functions it calls: the pitch
+# correction, the wheels' reference speed and free axles, the standstill, the vertical scale);
+# the pipeline resamples only these on the speed filter's grid (:func:`resample`'s ``names``)
+SPEED_GRID_CHANNELS = frozenset((*WHEEL_SPEEDS, "accel_x_mps2", "accel_z_mps2", "pitch_rate_radps",
+                                 "brake_pressure_front_pa", "brake_pressure_rear_pa", "motor_torque_rl_nm",
+                                 "motor_torque_rr_nm", "gnss_speed_mps"))
+
 
 def align_latency(signals: dict[str, Signal], vehicle: Vehicle) -> dict[str, Signal]:
     """Signals with their times moved back by the sensor latency: ``t - latency_s`` [s]."""
@@ -104,11 +112,14 @@ class Grid:
         return len(self.t_s)
 
 
-def resample(signals: dict[str, Signal], t0_s: float, t1_s: float, rate_hz: float) -> Grid:
-    """Interpolation of every signal on ``t0 + k/rate`` over [t0, t1] (linear; cubic for CUBIC).
+def resample(signals: dict[str, Signal], t0_s: float, t1_s: float, rate_hz: float,
+             names: Collection[str] | None = None) -> Grid:
+    """Interpolation of every signal (of those in ``names``, when given) on ``t0 + k/rate``
+    over [t0, t1] (linear; cubic for CUBIC).
 
     A grid point farther than 2.5 sample periods of its signal from any sample is NaN (a dropout
     is not bridged). GNSS fixes are kept as sparse measurements at their nearest grid point.
+    Each channel is interpolated on its own: leaving a signal out changes no other channel.
     """
     dt = 1.0 / rate_hz
     n = int(np.floor((t1_s - t0_s) * rate_hz + 1e-9)) + 1
@@ -116,9 +127,11 @@ def resample(signals: dict[str, Signal], t0_s: float, t1_s: float, rate_hz: floa
     grid = Grid(t_s=t, dt_s=dt)
     bases: list[_TimeBase] = []  # the sample times met so far (the fields of a topic share theirs)
     for name, sig in signals.items():
+        if names is not None and name not in names:
+            continue
         ts = sig.t_s
-        lo = max(int(np.searchsorted(ts, t0_s - 1.0)), 0)
-        hi = min(int(np.searchsorted(ts, t1_s + 1.0)), len(ts))
+        lo = max(int(ts.searchsorted(t0_s - 1.0)), 0)  # (the method: np.searchsorted's, without its wrapper)
+        hi = min(int(ts.searchsorted(t1_s + 1.0)), len(ts))
         ts, ys = ts[lo:hi], sig.values[lo:hi]
         if len(ts) < 2:
             continue
@@ -150,7 +163,8 @@ def _time_base(bases: list[_TimeBase], ts: np.ndarray, t: np.ndarray, dt: float)
     """The entry of ``bases`` with sample times equal to ``ts`` (element by element), else a new
     one, appended."""
     for b in bases:
-        if len(b.ts) == len(ts) and b.ts[0] == ts[0] and b.ts[-1] == ts[-1] and np.array_equal(b.ts, ts):
+        # (np.array_equal of two 1-D arrays of one length, without its wrapper)
+        if len(b.ts) == len(ts) and b.ts[0] == ts[0] and b.ts[-1] == ts[-1] and (b.ts == ts).all():
             return b
     pos = np.minimum(np.maximum(np.searchsorted(ts, t), 1), len(ts) - 1)
     gap = np.minimum(np.abs(t - ts[pos - 1]), np.abs(ts[pos] - t))  # to the nearest sample [s]
@@ -204,14 +218,38 @@ def free_rolling_axles(grid: Grid, pressure_free_pa: float, torque_free_nm: floa
     pf = grid.get("brake_pressure_front_pa")
     pr = grid.get("brake_pressure_rear_pa")
     if pf is not None:
-        front &= ~(np.nan_to_num(pf, nan=np.inf) > pressure_free_pa)
+        front &= _not_above(pf, pressure_free_pa)
     if pr is not None:
-        rear &= ~(np.nan_to_num(pr, nan=np.inf) > pressure_free_pa)
+        rear &= _not_above(pr, pressure_free_pa)
     for m in ("motor_torque_rl_nm", "motor_torque_rr_nm"):
         tq = grid.get(m)
         if tq is not None:
-            rear &= ~(np.abs(np.nan_to_num(tq, nan=np.inf)) > torque_free_nm)
+            rear &= _not_above(np.abs(tq), torque_free_nm)
     return front, rear
+
+
+_MAX_FLOAT = float(np.finfo(np.float64).max)
+_INF = math.inf
+
+
+def _abs_below(x: np.ndarray, limit: float) -> np.ndarray:
+    """``np.all(np.abs(nan_to_num(x, nan=inf)) < limit, axis=1)``: every column's magnitude below
+    the limit, NaN counted above it. For a finite ``limit`` the magnitudes compare as they are
+    (NaN compares false; +-inf and nan_to_num's +-max float are below no finite limit), without
+    nan_to_num's copies (issue 13); else the definition itself."""
+    if math.isfinite(limit):
+        return np.all(np.abs(x) < limit, axis=1)
+    return np.all(np.abs(np.nan_to_num(x, nan=np.inf)) < limit, axis=1)
+
+
+def _not_above(x: np.ndarray, limit: float) -> np.ndarray:
+    """``~(nan_to_num(x, nan=inf) > limit)``: x within the limit, NaN counted above it. For a
+    ``limit`` strictly within +-max float that is ``x <= limit`` (NaN compares false; nan_to_num's
+    +-inf -> +-max float compares with such a limit as +-inf does), without nan_to_num's copies
+    (issue 13); else the definition itself."""
+    if -_MAX_FLOAT < limit < _MAX_FLOAT:
+        return x <= limit
+    return ~(np.nan_to_num(x, nan=np.inf) > limit)
 
 
 @dataclass(frozen=True)
@@ -340,7 +378,8 @@ def wheel_reference_speed(grid: Grid, vehicle: Vehicle, settings: SpeedSettings)
         return fastest
     fronts = vw[:, :2]
     n_front = np.isfinite(fronts).sum(axis=1)
-    v_front = np.where(n_front > 0, np.nansum(np.nan_to_num(fronts, nan=0.0), axis=1) / np.maximum(n_front, 1), np.nan)
+    # (np.sum: nan_to_num leaves no NaN for np.nansum to replace, which then sums as np.sum does)
+    v_front = np.where(n_front > 0, np.sum(np.nan_to_num(fronts, nan=0.0), axis=1) / np.maximum(n_front, 1), np.nan)
     return np.where(front & (n_front > 0), v_front, fastest)
 
 
@@ -359,7 +398,7 @@ def standstill_mask(grid: Grid, f_corr: np.ndarray, bias: float, vehicle: Vehicl
     logged = np.isfinite(vw).any(axis=0)
     if not logged.any():
         return np.zeros(len(grid), dtype=bool)
-    still = np.all(np.abs(np.nan_to_num(vw[:, logged], nan=np.inf)) < settings.still_wheel_mps, axis=1)
+    still = _abs_below(vw[:, logged], settings.still_wheel_mps)
     n_mean = max(int(round(settings.still_smoothing_s / grid.dt_s)), 1)
     dev = np.nan_to_num(f_corr - bias, nan=np.inf)
     if n_mean > 1 and len(dev) >= n_mean:
@@ -379,17 +418,30 @@ def standstill_mask(grid: Grid, f_corr: np.ndarray, bias: float, vehicle: Vehicl
     return out
 
 
-def _calibration(v_wheel: np.ndarray, f_corr: np.ndarray, calib: slice, dt: float) -> tuple[float, float, float]:
+def _cruise_slope(v: np.ndarray, ok: np.ndarray, dt: float, fits: dict[bytes, float] | None = None) -> float:
+    """Slope of the line fitted to the cruise's wheel speed ``v`` at its ``ok`` samples [m/s^2];
+    ``fits``: the slopes found already for this ``v`` by mask (the offset's and the gravity's
+    fits take the same samples when the IMU's raw and corrected readings are finite alike)."""
+    key = ok.tobytes()
+    if fits is not None and key in fits:
+        return fits[key]
+    slope = np.polyfit(np.arange(len(v))[ok] * dt, v[ok], 1)[0]
+    if fits is not None:
+        fits[key] = slope
+    return slope
+
+
+def _calibration(v_wheel: np.ndarray, f_corr: np.ndarray, calib: slice, dt: float,
+                 fits: dict[bytes, float] | None = None) -> tuple[float, float, float]:
     """(offset b, IMU noise std, wheel noise std) from the pre-event cruise: b = mean(f) minus
     the slope of a line fitted to the wheel speed; the noise levels from successive differences
-    (std(diff)/sqrt 2: blind to a slowly changing speed)."""
+    (std(diff)/sqrt 2: blind to a slowly changing speed). ``fits``: see :func:`_cruise_slope`."""
     v = v_wheel[calib]
     f = f_corr[calib]
     ok = np.isfinite(v) & np.isfinite(f)
     if ok.sum() < 10:
         return float(np.nanmean(f)) if np.isfinite(f).any() else 0.0, np.nan, np.nan
-    tt = np.arange(len(v))[ok] * dt
-    slope = np.polyfit(tt, v[ok], 1)[0]
+    slope = _cruise_slope(v, ok, dt, fits)
     sw = float(np.std(np.diff(v[ok])) / np.sqrt(2.0))
     sf = float(np.std(np.diff(f[ok])) / np.sqrt(2.0))
     return float(np.mean(f[ok]) - slope), sf, sw
@@ -400,6 +452,15 @@ def _small_inverse(s: np.ndarray) -> np.ndarray:
     measurements a step, nearly always), numpy for larger; the filter's cost is mostly this call."""
     m = len(s)
     if m == 1:
+        # the same IEEE division in a float, but where numpy's warns: by zero (which raises for a
+        # float) and an overflow to inf (which a float does silently)
+        v = s.item(0)
+        if v != 0.0 and s.dtype.char == "d":
+            r = 1.0 / v
+            if r != _INF and r != -_INF:
+                out = np.empty((1, 1))
+                out[0, 0] = r
+                return out
         return 1.0 / s
     if m == 2:  # each entry divided by the determinant as numpy divides an array by a float
         a, b, c, d = s.ravel().tolist()
@@ -427,15 +488,16 @@ def vertical_scale(grid: Grid, calib: slice, bias_mps2: float = 0.0, gravity_x_m
     return float(np.hypot(gravity_x_mps2, float(np.mean(seg)) - bias_mps2)) / G_MPS2 - 1.0
 
 
-def _gravity_x(grid: Grid, v_wheel: np.ndarray, calib: slice, dt: float) -> float:
+def _gravity_x(grid: Grid, v_wheel: np.ndarray, calib: slice, dt: float, fits: dict[bytes, float] | None = None) -> float:
     """The raw longitudinal reading over the cruise less the cruise's acceleration (the slope of
-    the wheels' speed): gravity's x component (grade and mounting pitch) and the x bias [m/s^2]."""
+    the wheels' speed): gravity's x component (grade and mounting pitch) and the x bias [m/s^2].
+    ``fits``: see :func:`_cruise_slope`."""
     f = grid.get("accel_x_mps2")
     v, fc = v_wheel[calib], f[calib]
     ok = np.isfinite(v) & np.isfinite(fc)
     if ok.sum() < 10:
         return 0.0
-    slope = np.polyfit(np.arange(len(v))[ok] * dt, v[ok], 1)[0]
+    slope = _cruise_slope(v, ok, dt, fits)
     return float(np.mean(fc[ok]) - slope)
 
 
@@ -497,7 +559,8 @@ def _mixture_moments(w: float, x: np.ndarray, P: np.ndarray) -> tuple[float, flo
             float(w * x[1]), float(P[1, 1] + w * (1.0 - w) * x[1] ** 2))
 
 
-def estimate_speed(grid: Grid, vehicle: Vehicle, calib: slice, settings: SpeedSettings = SpeedSettings()) -> SpeedEstimate:
+def estimate_speed(grid: Grid, vehicle: Vehicle, calib: slice, settings: SpeedSettings = SpeedSettings(), *,
+                   v_wheel: np.ndarray | None = None) -> SpeedEstimate:
     """Kalman filter (filterpy) forward over the grid, RTS smoother back.
 
     ``calib`` selects the pre-event cruise samples (free rolling, used for the IMU offset, the
@@ -511,12 +574,17 @@ def estimate_speed(grid: Grid, vehicle: Vehicle, calib: slice, settings: SpeedSe
     standstill at the end, which ties the IMU's integral to the wheels' entry speed. Whether
     the ratio's mismatch is a scale error at all is :func:`scale_hypotheses`' question: the
     result is the posterior mixture of the states with the scales off and with lam = 0.
+
+    ``v_wheel``: :func:`wheel_reference_speed` of this grid with these settings, when the caller
+    has it (sample by sample: the pipeline's of the grid before it was cut); else computed.
     """
     dt = grid.dt_s
     n = len(grid)
     f_corr, h_a = pitch_corrected_specific_force(grid, calib, vehicle)
-    v_wheel = wheel_reference_speed(grid, vehicle, settings)
-    b0, sf, sw = _calibration(v_wheel, f_corr, calib, dt)
+    if v_wheel is None:
+        v_wheel = wheel_reference_speed(grid, vehicle, settings)
+    fits: dict[bytes, float] = {}  # the cruise's wheel-speed slopes (v_wheel[calib]) by samples taken
+    b0, sf, sw = _calibration(v_wheel, f_corr, calib, dt, fits)
     r_imu = max(sf if np.isfinite(sf) else 0.0, settings.imu_noise_floor_mps2) ** 2
     r_wheel = max(sw if np.isfinite(sw) else 0.0, settings.wheel_noise_floor_mps) ** 2
     r_gnss = max(vehicle.sensors.gnss_speed.noise_std, settings.gnss_noise_floor_mps) ** 2
@@ -656,7 +724,7 @@ def estimate_speed(grid: Grid, vehicle: Vehicle, calib: slice, settings: SpeedSe
     Qs[:-1, 0, 0] += q_step[1:]
     xsm, Psm, _, _ = kf.rts_smoother(xs, Ps, Qs=Qs, inv=inv)
     lam, lam_var = float(xsm[-1, 3]), float(max(Psm[-1, 3, 3], 0.0))
-    s_vertical = vertical_scale(grid, calib, vehicle.sensors.imu_accel.bias, _gravity_x(grid, v_wheel, calib, dt))
+    s_vertical = vertical_scale(grid, calib, vehicle.sensors.imu_accel.bias, _gravity_x(grid, v_wheel, calib, dt, fits))
     w, x1, P1 = scale_hypotheses(lam, lam_var, s_vertical, settings)
     s_imu, s_var, rho, rho_var = _mixture_moments(w, x1, P1)  # = split_scale(...)
     # the scales off: the states on the wheels' scale, divided by 1 + rho
