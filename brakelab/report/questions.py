@@ -804,27 +804,27 @@ def _rule_check(ans: Answer, spec: ReportSpec, results: CampaignResults, loaded:
 def overlay_figure(loaded: list[RunData], max_runs: int = 12) -> Iterator[tuple[str, str, Figure]]:
     """Speed against distance and deceleration against time of several runs, aligned on the
     trigger (start of each run's first braking event), from the analysis' estimates."""
-    picked = [d for d in loaded if d.analysis is not None and d.analysis.events][:max_runs]
+    from brakelab.report.views import overlay_trace
+
+    yield from overlay_traces_figure([overlay_trace(d) for d in loaded], max_runs)
+
+
+def overlay_traces_figure(traces: list[Any], max_runs: int = 12) -> Iterator[tuple[str, str, Figure]]:
+    """:func:`overlay_figure` of the runs' :class:`~brakelab.report.views.OverlayTrace` (None:
+    a run without an analysed braking event, left out), e.g. sent back with their run views."""
+    picked = [tr for tr in traces if tr is not None][:max_runs]
     if len(picked) < 2:
         return
     with style():
         fig = new_figure(7.4, 6.4)
         ax_v, ax_a = fig.subplots(2, 1)
-        for k, d in enumerate(picked):
-            e = d.analysis.events[0]
-            sp = e.speed_series if e.speed_series is not None else e.series
-            if "v_est_mps" not in sp:
-                continue
-            t = sp["t_s"].to_numpy() - float(e.event.t_start_s)
-            v = sp["v_est_mps"].to_numpy()
-            a = -sp["a_est_mps2"].to_numpy()
-            keep = (t >= 0) & (t <= float(e.t_end_s) - float(e.event.t_start_s))  # the braking event only
-            t, v, a = t[keep], v[keep], a[keep]
+        for k, tr in enumerate(picked):
+            t, v, a = tr.t_s, tr.v_mps, tr.decel_mps2
             if t.size < 2:
                 continue
             s = np.concatenate(([0.0], np.cumsum(0.5 * (v[1:] + v[:-1]) * np.diff(t))))
             colour, dash = COLOURS[k % len(COLOURS)], DASHES[(k // len(COLOURS)) % len(DASHES)]
-            ax_v.plot(s, v * 3.6, color=colour, ls=dash, lw=1.2, label=d.result.label())
+            ax_v.plot(s, v * 3.6, color=colour, ls=dash, lw=1.2, label=tr.label)
             ax_a.plot(t, a, color=colour, ls=dash, lw=1.0)
         ax_v.set_xlabel("distance from the trigger [m]")
         ax_v.set_ylabel("speed [km/h]")

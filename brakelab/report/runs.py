@@ -35,7 +35,6 @@ from brakelab import __version__
 from brakelab.criteria import Criterion, evaluate_criteria
 from brakelab.errors import BrakelabDataError, BrakelabInputError
 from brakelab.io.log_data import LogData
-from brakelab.io.mcap_log import read_log_metadata
 from brakelab.io.manifest import MANIFEST_RESULT_KEYS, analysis_record, file_sha256, read_analysis, write_analysis
 from brakelab.io.manifest_check import log_hash_problem, run_log_path
 from brakelab.report.results import CriterionResult, RunResult, plain
@@ -45,6 +44,7 @@ from brakelab.lazy import lazy_module
 
 _pipeline = lazy_module("brakelab.analysis.pipeline")
 _log_reader = lazy_module("brakelab.io.log_reader")
+_mcap_log = lazy_module("brakelab.io.mcap_log")  # the log writer's module (numba): only its metadata reader
 
 MANIFEST_LABEL = "manifest.json"
 
@@ -87,7 +87,7 @@ class RunData:
         if self.loaded_vehicle is None and self.source is not None:
             out_dir, entry = self.source
             try:
-                meta = read_log_metadata(run_log_path(out_dir, str(entry.get("log"))))
+                meta = _mcap_log.read_log_metadata(run_log_path(out_dir, str(entry.get("log"))))
                 self.loaded_vehicle = _pipeline.vehicle_for(LogData(str(entry.get("log")), "", "brakelab", metadata=meta),
                                                   None)[0]
             except (BrakelabDataError, BrakelabInputError, OSError):

@@ -8,8 +8,10 @@ energy flow.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from collections.abc import Iterator
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -17,7 +19,6 @@ from matplotlib.figure import Figure
 
 from brakelab.lazy import lazy_module
 from brakelab.physics import closed_form as cf
-from brakelab.physics import tyre
 from brakelab.plotting import figure_garbage, render_rgba
 from brakelab.report import plots
 
@@ -26,6 +27,7 @@ from brakelab.report import plots
 diagrams = lazy_module("brakelab.design.diagrams")
 design_plots = lazy_module("brakelab.design.plots")
 questions = lazy_module("brakelab.report.questions")
+tyre = lazy_module("brakelab.physics.tyre")  # numba: for the campaign figures, not the run views
 from brakelab.report.results import CampaignResults, RunResult, param_text, plain
 from brakelab.report.runs import RunData
 from brakelab.report.stats import group_stats, summarise
@@ -134,6 +136,13 @@ def campaign_figures(
     if answer is not None:
         yield from answer.figures
     yield from questions.overlay_figure(drawn or [])
+    yield from check_figures(results, loaded, answer)
+
+
+def check_figures(results: CampaignResults, loaded: list[RunData], answer: questions.Answer | None = None
+                  ) -> Iterator[tuple[str, str, Figure]]:
+    """The campaign view's figures after the overlay: the metrics against a swept parameter
+    (rule checks only) and the design check."""
     if answer is None or answer.view == "rule_check":
         for i, p in enumerate(sweep_plots(results, loaded)):
             per = f", one line per {' and '.join(p.group_by)}" if p.group_by else ""
@@ -299,25 +308,37 @@ def run_series(d: RunData) -> plots.RunSeries:
     return s
 
 
+def _series(e, speed: bool = False) -> dict[str, np.ndarray]:
+    """An event's series, column -> values (``speed``: the speed filter's, on its own grid,
+    when the event has them): the arrays the analysis made, which its ``series`` DataFrame
+    holds (without pandas: a process that draws run views does not import it, 40 MB)."""
+    columns = e.speed_series_columns if speed and e.speed_series_columns is not None else e.series_columns
+    return {name: np.asarray(values) for name, values in columns.items()}
+
+
+def _rows(columns: dict[str, np.ndarray]) -> int:
+    return len(next(iter(columns.values()))) if columns else 0
+
+
 def estimate_series(d: RunData) -> list[tuple[str, str, np.ndarray, np.ndarray, str]]:
     """(panel, label, t, y, 'estimate') from the analysis' per-event series."""
     out = []
     if d.analysis is None:
         return out
     for k, e in enumerate(d.analysis.events):
-        df = e.series
-        if not len(df) or "v_est_mps" not in df:
+        df = _series(e)
+        if not _rows(df) or "v_est_mps" not in df:
             continue
-        t = df["t_s"].to_numpy()
+        t = df["t_s"]
         hide = "_" if k else ""  # one legend entry for all events
-        sp = e.speed_series if e.speed_series is not None else df  # the filter's own grid
-        ts = sp["t_s"].to_numpy()
-        out.append(("speed", f"{hide}estimate", ts, sp["v_est_mps"].to_numpy(), "estimate"))
-        out.append(("decel", f"{hide}estimate", ts, -sp["a_est_mps2"].to_numpy(), "estimate"))
+        sp = _series(e, speed=True)  # the filter's own grid
+        ts = sp["t_s"]
+        out.append(("speed", f"{hide}estimate", ts, sp["v_est_mps"], "estimate"))
+        out.append(("decel", f"{hide}estimate", ts, -sp["a_est_mps2"], "estimate"))
         for w in plots.WHEELS:
             if f"slip_{w}" in df:
                 # drawn while the car moves: at standstill no patch slides and the state says nothing
-                slip = np.where(df["v_est_mps"].to_numpy() > SLIP_LINE_MIN_SPEED_MPS, df[f"slip_{w}"].to_numpy(), np.nan)
+                slip = np.where(df["v_est_mps"] > SLIP_LINE_MIN_SPEED_MPS, df[f"slip_{w}"], np.nan)
                 out.append(("slip", f"{hide}estimate {w}", t, slip, "estimate"))
             if f"brake_torque_{w}_nm" in df:
                 out.append(
@@ -325,7 +346,7 @@ def estimate_series(d: RunData) -> list[tuple[str, str, np.ndarray, np.ndarray, 
                         "torque",
                         f"{hide}from pressure {w}",
                         t,
-                        df[f"brake_torque_{w}_nm"].to_numpy(),
+                        df[f"brake_torque_{w}_nm"],
                         "estimate",
                     )
                 )
@@ -337,11 +358,9 @@ def lockup_spans(d: RunData) -> list[tuple[str, float, float]]:
     above 0.9 while the car moved faster than 1 m/s)."""
     pieces: list[tuple[str, np.ndarray, np.ndarray]] = []
     for e in d.analysis.events if d.analysis is not None else []:
-        pieces += [
-            (w, e.series["t_s"].to_numpy(), e.series[f"locked_{w}"].to_numpy(dtype=bool))
-            for w in plots.WHEELS
-            if f"locked_{w}" in e.series
-        ]
+        df = _series(e)
+        pieces += [(w, df["t_s"], np.asarray(df[f"locked_{w}"], dtype=bool)) for w in plots.WHEELS
+                   if f"locked_{w}" in df]
     if not pieces and (sl := _truth(d, "/truth/wheels.slip")) and (v := _truth(d, "/truth/vehicle.v_mps")):
         moving = np.interp(sl[0], v[0], v[1]) > 1.0
         pieces = [(w, sl[0], (sl[1][:, i] > 0.9) & moving) for i, w in enumerate(plots.WHEELS)]
@@ -358,12 +377,12 @@ def slip_points(d: RunData) -> plots.SlipPoints:
     slip: dict[str, list[np.ndarray]] = {}
     mu: dict[str, list[np.ndarray]] = {}
     for e in d.analysis.events if d.analysis is not None else []:
-        df = e.series
+        df = _series(e)
         for w in plots.WHEELS:
             if f"slip_{w}" not in df or f"mu_used_{w}" not in df:
                 continue
-            x, y = df[f"slip_{w}"].to_numpy(), df[f"mu_used_{w}"].to_numpy()
-            keep = np.isfinite(x) & np.isfinite(y) & (df["v_est_mps"].to_numpy() > SLIP_MIN_SPEED_MPS)
+            x, y = df[f"slip_{w}"], df[f"mu_used_{w}"]
+            keep = np.isfinite(x) & np.isfinite(y) & (df["v_est_mps"] > SLIP_MIN_SPEED_MPS)
             slip.setdefault(w, []).append(x[keep])
             mu.setdefault(w, []).append(y[keep])
     m = d.result.metrics
@@ -491,6 +510,52 @@ def png_of_rgba(width: int, height: int, rgba: bytes) -> bytes:
     out = io.BytesIO()
     quantised.save(out, "PNG", compress_level=PNG_ZLIB_LEVEL)
     return out.getvalue()
+
+
+@dataclass(frozen=True)
+class OverlayTrace:
+    """A run's lines in the overlay of the drawn runs (:func:`brakelab.report.questions.overlay_figure`):
+    its first braking event's estimated speed [m/s] and deceleration [m/s^2] against the time
+    from the trigger [s], the event only (empty: nothing to draw, the run keeps its colour)."""
+
+    label: str
+    t_s: np.ndarray
+    v_mps: np.ndarray
+    decel_mps2: np.ndarray
+
+
+def overlay_trace(d: RunData) -> OverlayTrace | None:
+    """The run's lines in the overlay, or None for a run without an analysed braking event (the
+    overlay leaves it out)."""
+    if d.analysis is None or not d.analysis.events:
+        return None
+    e = d.analysis.events[0]
+    sp = _series(e, speed=True)
+    if "v_est_mps" not in sp:
+        empty = np.empty(0)
+        return OverlayTrace(d.result.label(), empty, empty, empty)
+    t = sp["t_s"] - float(e.event.t_start_s)
+    v = sp["v_est_mps"]
+    a = -sp["a_est_mps2"]
+    keep = (t >= 0) & (t <= float(e.t_end_s) - float(e.event.t_start_s))  # the braking event only
+    return OverlayTrace(d.result.label(), t[keep], v[keep], a[keep])
+
+
+@dataclass(frozen=True)
+class DrawnRunView:
+    """What a run view contributes to the report: its figures, (caption, anchor, PNG), and its
+    lines in the overlay of the drawn runs."""
+
+    figures: list[tuple[str, str, bytes]]
+    overlay: OverlayTrace | None
+
+
+def drawn_run_view(d: RunData) -> DrawnRunView:
+    """One run's view drawn (a picklable job for an executor: the report's other figures are
+    made meanwhile), from a copy of ``d``: the log and the analysis read for it are dropped
+    once it is drawn."""
+    d = dataclasses.replace(d)
+    return DrawnRunView(rendered_run_figures(d), overlay_trace(d))
 
 
 def rendered_run_figures(d: RunData) -> list[tuple[str, str, bytes]]:
