@@ -76,6 +76,9 @@ def post_process(manifest: dict[str, Any], out_dir: Path, *, report: bool = True
             with open(summary_path, "a", encoding="utf-8") as stream:
                 stream.write(summary.read_text(encoding="utf-8") + "\n")
         return PostProcessResult(outputs=outputs, failed_criteria=failed, inputs_key=key, reused=True)
+    from brakelab.report.drawers import start_workers
+
+    start_workers(executor)  # a pool's processes start (import) while the results are read
     outcome = write_report(out_dir, executor=executor if isinstance(executor, cf.Executor) else None,
                            summary_path=summary_path, regenerate=regenerate, progress=progress)
     return PostProcessResult(outputs=tuple(outcome.outputs),

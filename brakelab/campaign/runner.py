@@ -20,6 +20,7 @@ and leaves the last manifest written, which is consistent with the files.
 from __future__ import annotations
 
 import concurrent.futures as cf
+import contextlib
 import dataclasses
 import os
 import time
@@ -34,6 +35,7 @@ from brakelab.campaign.expand import CampaignPlan, RunRef, RunSpec, plan_campaig
 from brakelab.campaign.postprocess import PostProcessResult, post_process
 from brakelab.errors import BrakelabInputError
 from brakelab.io import storage
+from brakelab.report.drawers import drawing_pool
 from brakelab.io.manifest import (KEEP_LOGS, MANIFEST_FORMAT, MANIFEST_FORMAT_VERSION, file_sha256, is_out_dir_error,
                                   MANIFEST_NAME, RUN_INDENT, lock_out_dir, log_is_complete, log_relpath, manifest_dumps, manifest_text,
                                   open_out_dir, out_dir_error, read_analysis, remove_run_logs, remove_temporaries,
@@ -410,15 +412,18 @@ def _run_locked(plan: CampaignPlan, out: Path, executor: cf.Executor, window: in
             mirror.fetch_logs(manifest["runs"])  # the logs the workers wrote to the store, for the report
         # workers without the campaign's disk cannot read its logs: the report is made here
         figures = None if return_logs else executor
-        if report and isinstance(figures, cf.ProcessPoolExecutor):
-            # the local workers hold the simulator (numba) and would each load the report's
-            # plotting on top of it: they are closed, and the report draws here (issue 13: 1000
-            # runs with --jobs 2 peaked at 967 MB of RSS with the workers drawing)
-            figures.shutdown(wait=True)
-            figures = None
-        post = post_process(manifest, out, report=report, ci=ci, executor=figures,
-                            regenerate=regenerate if keep_logs == "failed" else None, progress=report_progress,
-                            previous_key=report_key[0])
+        with contextlib.ExitStack() as drawers:
+            if report and isinstance(figures, cf.ProcessPoolExecutor):
+                # the local workers hold the simulator (numba) and would each load the report's
+                # plotting on top of it (issue 13: 1000 runs with --jobs 2 peaked at 967 MB of RSS
+                # with the workers drawing): they are closed, and the run views are drawn by
+                # N - 1 new processes without the simulator while this one makes the rest
+                jobs = getattr(figures, "_max_workers", 2)
+                figures.shutdown(wait=True)
+                figures = drawers.enter_context(drawing_pool(jobs - 1)) if jobs > 1 else None
+            post = post_process(manifest, out, report=report, ci=ci, executor=figures,
+                                regenerate=regenerate if keep_logs == "failed" else None, progress=report_progress,
+                                previous_key=report_key[0])
         if set(post.outputs) - set(outputs):
             outputs = tuple(sorted(set(outputs) | set(post.outputs)))
         report_key[0] = post.inputs_key if report else None

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import os
+import threading
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -164,26 +165,40 @@ def compose_report(
     if "junit" in formats:
         files[FILE_NAMES["junit"]] = junit_xml(results, comparison)
     if "html" in formats:
+        drawable = [rid for rid, _ in selected if by_id[rid].result.log]  # a log not kept has nothing to draw
+        tell("figures", 0, len(selected) + 1)
+        # the run views are drawn on the executor while this process draws the campaign figures
+        # (the overlay last: it is made of the drawn runs' lines, which come with their views)
+        drawing = _RunViews(executor, [by_id[rid] for rid in drawable])
+        try:
+            answer_figs, check_figs = [], []
+            with views.figure_garbage() as collect:
+                for target, figs in ((answer_figs, answer.figures if answer else ()),
+                                     (check_figs, views.check_figures(results, loaded, answer))):
+                    for caption, anchor, fig in figs:
+                        target.append((caption, anchor, views.report_png(fig)))
+                        del fig
+                        collect()
+            tell("figures", 1, len(selected) + 1)
+            drawn = dict(zip(drawable, drawing.results(lambda k: tell("figures", 1 + k, len(selected) + 1))))
+            traces = [drawn[rid].overlay if rid in drawn else views.overlay_trace(by_id[rid]) for rid, _ in selected]
+            overlay_figs = []
+            with views.figure_garbage() as collect:
+                for caption, anchor, fig in questions.overlay_traces_figure(traces):
+                    overlay_figs.append((caption, anchor, views.report_png(fig)))
+                    del fig
+                    collect()
+        except BaseException:
+            drawing.cancel()
+            raise
         number = 0
         campaign_figs = []
-        drawn_runs = [by_id[rid] for rid, _ in selected]
-        tell("figures", 0, len(selected) + 1)
-        with views.figure_garbage() as collect:
-            for caption, anchor, fig in views.campaign_figures(results, loaded, answer, drawn_runs):
-                number += 1
-                campaign_figs.append(FigureEntry(number, caption, views.report_png(fig), anchor))
-                del fig
-                collect()
-        tell("figures", 1, len(selected) + 1)
+        for caption, anchor, png in answer_figs + overlay_figs + check_figs:
+            number += 1
+            campaign_figs.append(FigureEntry(number, caption, png, anchor))
         run_views = []
-        drawable = [rid for rid, _ in selected if by_id[rid].result.log]  # a log not kept has nothing to draw
-        # list(): a Dask executor's map is a generator that cancels what is left when it is
-        # collected, which after its client closed printed "IOLoop is closed": run it to its end
-        figures_of = list(executor.map(views.rendered_run_figures, [by_id[rid] for rid in drawable]))
-        drawn = dict(zip(drawable, figures_of))
-        for k, (rid, why) in enumerate(selected):
-            tell("figures", k + 2, len(selected) + 1)
-            figures = drawn.get(rid, [])
+        for rid, why in selected:
+            figures = drawn[rid].figures if rid in drawn else []
             if rid not in drawn and by_id[rid].result.status == "done":
                 why += "; its log was not kept (--keep-logs), so there is nothing to draw"
             view = RunView(by_id[rid].result, why)
@@ -191,10 +206,83 @@ def compose_report(
                 number += 1
                 view.figures.append(FigureEntry(number, caption, png, anchor))
             run_views.append(view)
+        tell("figures", len(selected) + 1, len(selected) + 1)
         page = ReportPage(results, comparison, campaign_figs, repeats, run_views, omitted, answer=answer)
         files[FILE_NAMES["html"]] = report_html(page, KEY_METRICS)
 
     return files, md
+
+
+class _RunViews:
+    """The run views of ``runs`` (:func:`~brakelab.report.views.drawn_run_view`), drawn on
+    ``executor`` while this process makes the rest of the report, then here too.
+
+    In process (:class:`InProcessExecutor`) they are drawn when :meth:`results` asks. On a
+    process pool, a thread per worker hands the views to it one at a time, from the first one
+    up, as soon as this object is made; :meth:`results` then draws the views left here, from
+    the last one down, until the two meet: the work is shared whatever the speed of each
+    process (a pool holds several calls queued, which could not be taken back). On another
+    executor (Dask) every view is submitted at once. The same bytes whoever draws a view."""
+
+    def __init__(self, executor: cf.Executor, runs: list[RunData]) -> None:
+        self.runs = runs
+        self.out: list[views.DrawnRunView | None] = [None] * len(runs)
+        self.lock = threading.Lock()
+        self.front, self.back = 0, len(runs)  # the views not taken: [front, back)
+        self.errors: list[BaseException] = []
+        self.here = isinstance(executor, InProcessExecutor)
+        self.futures: list[cf.Future] = []
+        self.feeders: list[threading.Thread] = []
+        if isinstance(executor, cf.ProcessPoolExecutor):
+            for _ in range(min(getattr(executor, "_max_workers", 1), len(runs))):
+                feeder = threading.Thread(target=self._feed, args=(executor,), name="brakelab-run-views", daemon=True)
+                feeder.start()
+                self.feeders.append(feeder)
+        elif not self.here:
+            self.futures = [executor.submit(views.drawn_run_view, d) for d in runs]
+
+    def _take(self, first: bool) -> int | None:
+        with self.lock:
+            if self.front >= self.back:
+                return None
+            if first:
+                self.front += 1
+                return self.front - 1
+            self.back -= 1
+            return self.back
+
+    def _feed(self, pool: cf.ProcessPoolExecutor) -> None:
+        try:
+            while (k := self._take(first=True)) is not None:
+                self.out[k] = pool.submit(views.drawn_run_view, self.runs[k]).result()
+        except BaseException as exc:  # raised by results(), in the report's thread
+            self.errors.append(exc)
+            self.cancel()
+
+    def results(self, done: Callable[[int], None]) -> list[views.DrawnRunView]:
+        """Every run's view, in order (``done(n)``: n views drawn)."""
+        if self.futures:
+            for k, future in enumerate(self.futures):
+                self.out[k] = future.result()
+                done(k + 1)
+            return self.out  # type: ignore[return-value]
+        while (k := self._take(first=self.here)) is not None:
+            self.out[k] = views.drawn_run_view(self.runs[k])
+            done(sum(v is not None for v in self.out))
+        for feeder in self.feeders:
+            while feeder.is_alive():
+                feeder.join(0.25)
+                done(sum(v is not None for v in self.out))
+        if self.errors:
+            raise self.errors[0]
+        return self.out  # type: ignore[return-value]
+
+    def cancel(self) -> None:
+        """No more views are started (an error or Ctrl-C): those being drawn are left to finish."""
+        with self.lock:
+            self.back = self.front
+        for future in self.futures:
+            future.cancel()
 
 
 def load_runs(out: Path, entries: list[dict], executor: cf.Executor,
