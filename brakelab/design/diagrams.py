@@ -18,9 +18,9 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 from scipy.optimize import minimize_scalar
 
 from brakelab.errors import BrakelabInputError
@@ -30,6 +30,9 @@ from brakelab.physics.accumulator import PackParams, cell_parameters, max_charge
 from brakelab.units import G_MPS2, kmh_to_mps, radps_to_rpm, rpm_to_radps
 from brakelab.vehicle.derived import rear_wheel_inertia
 from brakelab.vehicle.model import Vehicle
+
+if TYPE_CHECKING:  # pandas (0.4 s, 40 MB) is imported by the tables, not by the diagrams the report draws
+    import pandas as pd
 
 
 def _geometry(vehicle: Vehicle) -> tuple[float, float, float, float]:
@@ -75,6 +78,8 @@ class AxleForceLimits:
         d = np.append(np.arange(0.0, self.decel_mps2[-1] + 1e-9, step_mps2), self.lockup_decel_mps2)
         d = np.unique(d[d <= self.decel_mps2[-1]])
         at = lambda y: np.interp(d, self.decel_mps2, y)  # noqa: E731
+        import pandas as pd
+
         return pd.DataFrame(
             {
                 "decel [m/s^2]": d,
@@ -446,6 +451,8 @@ class ForceDiagram:
                         "efficiency": lock.efficiency,
                     }
                 )
+        import pandas as pd
+
         return pd.DataFrame(rows)
 
 
@@ -537,6 +544,8 @@ class BalanceDiagram:
 
     def table(self, rows: int = 13) -> pd.DataFrame:
         idx = np.unique(np.linspace(0, len(self.mu) - 1, rows).round().astype(int))
+        import pandas as pd
+
         return pd.DataFrame(
             {
                 "mu": self.mu[idx],
@@ -609,6 +618,8 @@ class SlipCurves:
     peak_slip: dict[str, float]
 
     def table(self) -> pd.DataFrame:
+        import pandas as pd
+
         return pd.DataFrame(
             [
                 {
