@@ -139,7 +139,9 @@ def compose_report(
     ``loaded`` holds the runs with what their views draw from (log, vehicle, analysis); it may
     hold only some runs (e.g. those whose log was kept): a run without one gets no overlay line
     and its run view says what it has. Only the selected run views (at most
-    :data:`MAX_RUN_VIEWS`) need a log. ``progress(phase, done, total)``: the ``figures`` phase.
+    :data:`MAX_RUN_VIEWS`) need a log, read where the view is drawn (:class:`_RunViews`: on
+    ``executor``'s processes while this one makes the rest, and here). ``progress(phase, done,
+    total)``: the ``figures`` phase.
     """
     executor = executor or InProcessExecutor()
     tell = progress or (lambda phase, done, total: None)
