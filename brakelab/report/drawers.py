@@ -5,8 +5,8 @@ simulator, numba, and would load the plotting on top of it: 1000 runs with ``--j
 peaked at 967 MB of RSS) and :func:`drawing_pool` starts N - 1 new ones that import only what
 a run view needs: the log reader, the analysis and the plotting (no simulator, numba, pandas
 or CLI). The report hands them its run views (:func:`brakelab.report.views.drawn_run_view`)
-and takes back those not started when it is done with the rest (see
-:class:`brakelab.report.build.compose_report`). This module imports nothing heavy: a drawer
+and draws those not started once it is done with the rest (see
+:func:`brakelab.report.build.compose_report`). This module imports nothing heavy: a drawer
 imports it to run :func:`_drawer_init`.
 """
 
