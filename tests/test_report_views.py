@@ -453,3 +453,29 @@ def test_a_case_of_one_run_is_its_own_extreme():
     assert extreme_runs(results) == [("a", "the only run of case dry"), ("b", "the only run of case wet"),
                                      ("c", "lowest stopping_distance_m of case mc"),
                                      ("d", "highest stopping_distance_m of case mc")]
+
+
+def test_energy_figure_legend_follows_the_sinks_and_names_the_slivers():
+    """The legend lists the drawn sinks in ENERGY_SINKS order, a sink too thin to see carries its
+    value per source, one under 5 J is left out, and the x axis holds every bar and released mark."""
+    from brakelab.report.plots import ENERGY_SINKS, EnergyFlow, energy_flow_figure
+
+    flow = EnergyFlow(
+        released_j={"analysis (sensors)": 38_500.0, "truth (simulator)": 41_500.0},
+        sinks={
+            "analysis (sensors)": {"friction heat": 28_800.0, "to accumulator": 9_600.0, "other / unresolved": 100.0},
+            "truth (simulator)": {"friction heat": 28_800.0, "driveline": 150.0, "to accumulator": 9_700.0,
+                                  "tyre slip": 3_600.0, "other / unresolved": 2.0},
+        },
+    )
+    fig = energy_flow_figure(flow, "t")
+    labels = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert labels == ["friction heat", "tyre slip", "driveline (truth 0.15 kJ)", "to accumulator",
+                      "other / unresolved (analysis 0.10 kJ)"]
+    assert [s for s in ENERGY_SINKS if any(label.startswith(s) for label in labels)] == \
+        [label.split(" (")[0] for label in labels]
+    ax = fig.axes[0]
+    assert ax.get_xlim()[1] >= 28.8 + 0.15 + 9.7 + 3.6  # the truth's bar, longer than its released mark
+    values = sorted(t.get_text() for t in ax.texts)
+    assert values == ["28.8", "28.8", "3.6", "9.6", "9.7"]
+    assert all(t.get_bbox_patch() is not None for t in ax.texts)  # readable on any hatch

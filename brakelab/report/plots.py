@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import threading
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from matplotlib import axis as maxis
@@ -281,47 +282,65 @@ ENERGY_SINKS = (
 
 
 def energy_flow_figure(e: EnergyFlow, title: str) -> Figure:
-    """Horizontal stacked bars: energy released against where it went."""
+    """Horizontal stacked bars: energy released against where it went.
+
+    A segment wide enough carries its value [kJ] in dark text on a light box (readable on any
+    colour and hatch). A sink too small to see (under 1 % of the largest energy released) is
+    still drawn, and its legend entry gives its value per source; one under 5 J (0.00 kJ) is
+    left out. The legend lists the sinks in
+    the order of :data:`ENERGY_SINKS`, and only those drawn.
+    """
     sources = list(e.sinks)
+    scale_kj = max([e.released_j[s] * KJ for s in sources] + [0.0])
     with style():
         fig = new_figure(7.0, 1.6 + 0.9 * max(len(sources), 1))
         ax = fig.add_subplot()
-        labelled: set[str] = set()  # one legend entry per sink
+        handles: dict[str, Any] = {}  # sink -> its first bar, for one legend entry per sink
+        tiny: dict[str, list[str]] = {}  # sink -> "source value" where the segment is too thin to see
+        right_kj = scale_kj
         for row, src in enumerate(sources):
             left = 0.0
             for k, sink in enumerate(ENERGY_SINKS):
                 value = e.sinks[src].get(sink)
-                if not value or value <= 0.0:
+                if not value or value < 5.0:  # under 5 J: 0.00 kJ on the figure, nothing to see
                     continue
-                ax.barh(
+                width = value * KJ
+                bars = ax.barh(
                     row,
-                    value * KJ,
+                    width,
                     left=left,
                     color=COLOURS[k % len(COLOURS)],
                     edgecolor="white",
                     hatch=("", "//", "..", "xx")[k % 4],
-                    label=sink if sink not in labelled else None,
                 )
-                labelled.add(sink)
-                if value * KJ > 0.06 * e.released_j[src] * KJ:
+                handles.setdefault(sink, bars)
+                if width < 0.01 * scale_kj:
+                    tiny.setdefault(sink, []).append(f"{src.split(' ')[0]} {width:.2f} kJ")
+                if width > 0.06 * e.released_j[src] * KJ:
                     ax.text(
-                        left + value * KJ / 2,
+                        left + width / 2,
                         row,
-                        f"{value * KJ:.1f}",
+                        f"{width:.1f}",
                         ha="center",
                         va="center",
                         fontsize=7,
-                        color="white",
+                        color="0.1",
+                        bbox={"boxstyle": "round,pad=0.2", "facecolor": "white", "edgecolor": "none", "alpha": 0.85},
                     )
-                left += value * KJ
+                left += width
+            right_kj = max(right_kj, left)
             ax.plot([e.released_j[src] * KJ] * 2, [row - 0.45, row + 0.45], color="k", lw=1.5)
         ax.set_yticks(range(len(sources)), [f"{s}\nreleased {e.released_j[s] * KJ:.1f} kJ" for s in sources])
         ax.invert_yaxis()  # first source on top
+        if sources:
+            ax.set_xlim(0.0, 1.03 * right_kj)  # the released marks and the longest bar in full
         ax.set_xlabel("energy [kJ]")
         ax.set_title(title)
         ax.grid(axis="y", visible=False)
         if sources:
-            fig.legend(loc="outside lower center", ncols=4, fontsize=7)
+            order = [sink for sink in ENERGY_SINKS if sink in handles]
+            labels = [f"{sink} ({', '.join(tiny[sink])})" if sink in tiny else sink for sink in order]
+            fig.legend([handles[sink] for sink in order], labels, loc="outside lower center", ncols=3, fontsize=7)
         else:
             ax.text(0.5, 0.5, "no energy figures for this run", transform=ax.transAxes, ha="center")
     return fig
