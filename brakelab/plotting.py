@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import gc
 import io
+import os
 from contextlib import contextmanager
 
 import matplotlib
@@ -93,6 +94,25 @@ def new_figure(width_in: float = 7.0, height_in: float = 4.2, constrained: bool 
 _LAYOUT_MEMO_MAX = 20000  # entries of each memo; cleared when full (a few MB)
 _metrics_memo: dict = {}
 _layout_memo: dict = {}
+
+
+def _forget_layouts() -> None:
+    """After a fork, in the child: the glyph layouts refer to the parent's FT2Font objects, which
+    read their font files through file descriptors the two processes share, one file offset for
+    both; a child drawing from them while the parent draws read each other's glyph data
+    ("invalid outline", "too many hints", "raster overflow"). matplotlib clears its own font
+    cache at a fork for the same reason, though not mathtext's parses, whose glyphs hold fonts
+    too: those are cleared here as well. The measurements are numbers: they stay."""
+    _layout_memo.clear()
+    from matplotlib.mathtext import MathTextParser
+
+    parses = getattr(MathTextParser, "_parse_cached", None)
+    if parses is not None and hasattr(parses, "cache_clear"):
+        parses.cache_clear()
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_forget_layouts)
 
 
 def _rc_text_key() -> tuple:

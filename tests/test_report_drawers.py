@@ -199,3 +199,57 @@ def test_ctrl_c_while_the_drawer_draws_exits_130_and_leaves_no_process(five, tmp
     assert not _group_alive(proc.pid), "a drawer or a worker outlived the CLI"
     assert read_manifest(out)["counts"]["done"] == 5  # the runs are kept; there is no report
     assert not (out / "report" / "report.html").exists()
+
+
+@pytest.mark.skipif(sys.platform != "linux", reason="the campaign's local workers fork on Linux only")
+def test_a_forking_pool_draws_its_views_only_once_this_process_is_done_drawing():
+    """A forked worker shares this process' open font files (one file offset for both): the two
+    drawing at once read each other's glyphs ("invalid outline"). The views wait for results()."""
+    import concurrent.futures as cf
+    import multiprocessing
+
+    forking = cf.ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("fork"))
+    try:
+        assert build._forks(forking)
+        later = build._RunViews(forking, [])
+        assert later.deferred is forking and not later.futures and not later.feeders
+    finally:
+        forking.shutdown()
+    with drawing_pool(1) as spawned:  # the drawers are spawned: they draw while this one does
+        assert not build._forks(spawned)
+
+
+def test_a_forked_child_forgets_the_glyph_layouts_of_its_parent():
+    """The layout memo's and mathtext's glyphs hold the parent's FT2Font objects (shared font
+    files): a forked child starts without them, and draws the same pixels."""
+    import multiprocessing
+
+    from brakelab import plotting
+    from matplotlib.figure import Figure
+
+    def draw() -> bytes:
+        fig = Figure(figsize=(2, 1))
+        fig.add_subplot().set_title("0.25 deceleration [m/s$^2$]")
+        return plotting.render_rgba(fig)[2]
+
+    from matplotlib.mathtext import MathTextParser
+
+    here = draw()
+    assert plotting._layout_memo and MathTextParser._parse_cached.cache_info().currsize  # remembered here
+    context = multiprocessing.get_context("fork")
+    with context.Pool(1) as pool:
+        memo_size, there = pool.apply(_child_memo_and_pixels)
+    assert memo_size == 0
+    assert there == here
+
+
+def _child_memo_and_pixels():
+    from brakelab import plotting
+    from matplotlib.figure import Figure
+
+    from matplotlib.mathtext import MathTextParser
+
+    size = len(plotting._layout_memo) + MathTextParser._parse_cached.cache_info().currsize
+    fig = Figure(figsize=(2, 1))
+    fig.add_subplot().set_title("0.25 deceleration [m/s$^2$]")
+    return size, plotting.render_rgba(fig)[2]

@@ -223,8 +223,10 @@ class _RunViews:
     process pool, a thread per worker hands the views to it one at a time, from the first one
     up, as soon as this object is made; :meth:`results` then draws the views left here, from
     the last one down, until the two meet: the work is shared whatever the speed of each
-    process (a pool holds several calls queued, which could not be taken back). On another
-    executor (Dask) every view is submitted at once. The same bytes whoever draws a view."""
+    process (a pool holds several calls queued, which could not be taken back). A forking pool
+    (the campaign's local workers, ``brakelab report --jobs N``) gets every view once this
+    process has drawn the rest, and draws them alone (see ``__init__``). On another executor
+    (Dask) every view is submitted at once. The same bytes whoever draws a view."""
 
     def __init__(self, executor: cf.Executor, runs: list[RunData]) -> None:
         self.runs = runs
@@ -235,7 +237,14 @@ class _RunViews:
         self.here = isinstance(executor, InProcessExecutor)
         self.futures: list[cf.Future] = []
         self.feeders: list[threading.Thread] = []
-        if isinstance(executor, cf.ProcessPoolExecutor):
+        self.deferred: cf.Executor | None = None
+        if isinstance(executor, cf.ProcessPoolExecutor) and _forks(executor):
+            # a forked worker inherits this process' open font files, one file offset shared by
+            # both: drawing here while it draws, the two read each other's glyph data ("invalid
+            # outline", "raster overflow"). Its views are submitted when this process is done
+            # drawing (results()), and it draws them alone
+            self.deferred = executor
+        elif isinstance(executor, cf.ProcessPoolExecutor):
             for _ in range(min(getattr(executor, "_max_workers", 1), len(runs))):
                 feeder = threading.Thread(target=self._feed, args=(executor,), name="brakelab-run-views", daemon=True)
                 feeder.start()
@@ -263,6 +272,9 @@ class _RunViews:
 
     def results(self, done: Callable[[int], None]) -> list[views.DrawnRunView]:
         """Every run's view, in order (``done(n)``: n views drawn)."""
+        if self.deferred is not None and self.runs:
+            self.futures = [self.deferred.submit(views.drawn_run_view, d) for d in self.runs]
+            self.deferred = None
         if self.futures:
             for k, future in enumerate(self.futures):
                 self.out[k] = future.result()
@@ -285,6 +297,13 @@ class _RunViews:
             self.back = self.front
         for future in self.futures:
             future.cancel()
+
+
+def _forks(pool: cf.ProcessPoolExecutor) -> bool:
+    """Whether the pool's processes are forked from this one (the campaign's local workers on
+    Linux; :mod:`brakelab.report.drawers`' are spawned)."""
+    context = getattr(pool, "_mp_context", None)
+    return context is not None and context.get_start_method() == "fork"
 
 
 def load_runs(out: Path, entries: list[dict], executor: cf.Executor,
