@@ -82,6 +82,20 @@ def handle_errors(func):
 
     @functools.wraps(func)
     def wrapper(*args, **kwargs):
+        import signal
+
+        interrupted: list[int] = []
+
+        def on_sigint(signum, frame):  # Python's own handler, remembering that it ran
+            interrupted.append(signum)
+            signal.default_int_handler(signum, frame)
+
+        previous = None
+        try:  # an ignored SIGINT (nohup) stays ignored; a thread other than the main one cannot
+            if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+                previous = signal.signal(signal.SIGINT, on_sigint)
+        except ValueError:
+            previous = None
         try:
             return func(*args, **kwargs)
         except (BrakelabInputError, BrakelabDataError) as exc:
@@ -90,6 +104,16 @@ def handle_errors(func):
         except KeyboardInterrupt:
             err_console.print("interrupted", highlight=False)
             raise typer.Exit(130) from None
+        except Exception:
+            # Ctrl-C inside C++ code (matplotlib's Agg: "ValueError: Invalid bounding box") comes
+            # out as another exception: it is still the user's interrupt
+            if interrupted:
+                err_console.print("interrupted", highlight=False)
+                raise typer.Exit(130) from None
+            raise
+        finally:
+            if previous is not None:
+                signal.signal(signal.SIGINT, previous)
 
     return wrapper
 
