@@ -341,15 +341,16 @@ def estimate_series(d: RunData) -> list[tuple[str, str, np.ndarray, np.ndarray, 
                 slip = np.where(df["v_est_mps"] > SLIP_LINE_MIN_SPEED_MPS, df[f"slip_{w}"], np.nan)
                 out.append(("slip", f"{hide}estimate {w}", t, slip, "estimate"))
             if f"brake_torque_{w}_nm" in df:
-                out.append(
-                    (
-                        "torque",
-                        f"{hide}from pressure {w}",
-                        t,
-                        df[f"brake_torque_{w}_nm"],
-                        "estimate",
-                    )
-                )
+                # a wheel that does not turn (locked, or the car stopped) holds whatever the
+                # tyre's force needs, up to what the pressure could hold: the pressure does not
+                # give its torque (the sign of a wheel speed about zero is noise), so it is not
+                # drawn there
+                torque = np.asarray(df[f"brake_torque_{w}_nm"], dtype=float)
+                still = np.asarray(df["v_est_mps"]) <= SLIP_LINE_MIN_SPEED_MPS
+                if f"locked_{w}" in df:
+                    still = still | np.asarray(df[f"locked_{w}"], dtype=bool)
+                torque = np.where(still, np.nan, torque)
+                out.append(("torque", f"{hide}from pressure {w}", t, torque, "estimate"))
     return out
 
 
