@@ -45,11 +45,12 @@ def test_median_along_an_axis_and_with_nans(x, axis):
               elements=st.sampled_from([0.0, -0.0, 1.0, -1.0, 2.5, 1e-300, float("inf"), float("-inf"), float("nan")])))
 def test_median_of_doubles_is_numpys_bit_for_bit(x):
     """The 1-D float64 path: the same bits as numpy's (signed zeros, infinities, NaN), the same type."""
-    with np.errstate(invalid="ignore"):
+    with np.errstate(invalid="ignore"):  # inf + -inf in the middle: NaN, as numpy's
         got, want = median(x), np.median(x)
+        general = median(x.reshape(1, -1))
     assert type(got) is type(want)
     assert np.asarray(got).tobytes() == np.asarray(want).tobytes()
-    assert median(x.reshape(1, -1)).tobytes() == want.tobytes()
+    assert general.tobytes() == want.tobytes()
 
 
 def test_nanmedian():
