@@ -11,6 +11,7 @@ names, keys, values, error texts) goes through :func:`escape` or the helpers bel
 from __future__ import annotations
 
 import functools
+import sys
 
 import typer
 from rich.console import Console
@@ -90,14 +91,27 @@ def handle_errors(func):
             interrupted.append(signum)
             signal.default_int_handler(signum, frame)
 
+        # Ctrl-C inside a callback from C (numba's LLVM, ctypes) cannot leave the callback:
+        # Python reports it as "Exception ignored ..." with a traceback, and the C code goes on.
+        # It is still the user's interrupt: no traceback, and exit 130 once the work returns
+        swallowed: list[BaseException] = []
+        hook = sys.unraisablehook
+
+        def on_unraisable(unraisable):
+            if isinstance(unraisable.exc_value, KeyboardInterrupt):
+                swallowed.append(unraisable.exc_value)
+            else:
+                hook(unraisable)
+
         previous = None
         try:  # an ignored SIGINT (nohup) stays ignored; a thread other than the main one cannot
             if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
                 previous = signal.signal(signal.SIGINT, on_sigint)
         except ValueError:
             previous = None
+        sys.unraisablehook = on_unraisable
         try:
-            return func(*args, **kwargs)
+            result = func(*args, **kwargs)
         except (BrakelabInputError, BrakelabDataError) as exc:
             print_error(exc)
             raise typer.Exit(EXIT_BAD_INPUT) from None
@@ -112,8 +126,13 @@ def handle_errors(func):
                 raise typer.Exit(130) from None
             raise
         finally:
+            sys.unraisablehook = hook
             if previous is not None:
                 signal.signal(signal.SIGINT, previous)
+        if swallowed:
+            err_console.print("interrupted", highlight=False)
+            raise typer.Exit(130)
+        return result
 
     return wrapper
 
