@@ -47,18 +47,22 @@ class RunTask:
     run that fails or is unavailable on a criterion, or could not be analysed) or ``none``;
     ``return_log``: write nothing and return the bytes of a kept log (a worker that does not
     share the campaign's disk); ``store_url``: with ``return_log``, write a kept log to this
-    storage URL instead of returning its bytes.
+    storage URL instead of returning its bytes; ``plan_index``: the run's index in the plan a
+    forked worker inherited (:func:`make_backend` with ``plan``), which builds the vehicle and
+    scenario itself (``vehicle`` and ``scenario`` are then None: a task of a few hundred bytes,
+    not 9 kB of pickled models).
     """
 
     id: str
-    vehicle: Vehicle
-    scenario: Scenario
+    vehicle: Vehicle | None
+    scenario: Scenario | None
     seed: int
     out_dir: str
     entry: dict[str, Any] | None = None
     keep_log: str = "all"
     return_log: bool = False
     store_url: str | None = None  # with return_log: write a kept log to this storage URL, not back
+    plan_index: int | None = None
 
     @property
     def log_path(self) -> str:
@@ -210,7 +214,10 @@ def execute_run(task: RunTask) -> RunOutcome:
     out_dir = Path(task.out_dir)
     rel = log_relpath(task.id)
     try:
-        result = simulate(task.vehicle, task.scenario, seed=task.seed)
+        vehicle, scenario = task.vehicle, task.scenario
+        if task.plan_index is not None:  # built here from the plan this worker inherited
+            vehicle, scenario = _inherited_run(task)
+        result = simulate(vehicle, scenario, seed=task.seed)
         samples, metadata = log_contents(result, task.seed)
         data = log_bytes(samples, metadata)
         del result
@@ -240,6 +247,30 @@ def execute_run(task: RunTask) -> RunOutcome:
     except Exception as exc:  # a failed run is recorded, the campaign goes on
         return RunOutcome(task.id, "failed", error=f"{type(exc).__name__}: {exc}", fatal=is_out_dir_error(exc),
                           os_errno=getattr(exc, "errno", None))
+
+
+# The plan of the campaign a local pool was forked for (make_backend's ``plan``): the parent
+# holds it by pool, a forked worker the copy it inherited. The runner then sends a run's index,
+# not its vehicle and scenario: building them again in the worker (about 60 us) costs what
+# unpickling them did, and the client neither builds nor pickles them (issue 13).
+_FORKED_PLAN: list[Any] = [None]  # in the parent while forking, then in each worker: the plan
+_POOL_PLANS: dict[int, tuple[cf.Executor, Any]] = {}  # id(pool) -> (pool, the plan its workers hold)
+
+
+def plan_in_workers(executor: cf.Executor) -> Any:
+    """The plan ``executor``'s workers inherited when forked (None: none, send whole runs)."""
+    held = _POOL_PLANS.get(id(executor))
+    return held[1] if held is not None and held[0] is executor else None
+
+
+def _inherited_run(task: RunTask) -> tuple[Vehicle, Scenario]:
+    plan = _FORKED_PLAN[0]
+    if plan is None:
+        raise RuntimeError("a run sent by its index to a worker that holds no plan")
+    run = plan.runs[task.plan_index]
+    if run.id != task.id or run.seed != task.seed:
+        raise RuntimeError(f"run {task.plan_index} of the inherited plan is {run.id}, not {task.id}")
+    return run.vehicle, run.scenario
 
 
 class InProcessExecutor(cf.Executor):
@@ -290,10 +321,12 @@ class Backend:
 
 
 @contextlib.contextmanager
-def make_backend(jobs: int | None = None, scheduler: str | None = None) -> Iterator[Backend]:
+def make_backend(jobs: int | None = None, scheduler: str | None = None, plan: Any = None) -> Iterator[Backend]:
     """The executor of ``--jobs N`` (1: in this process) or ``--scheduler ADDRESS`` (Dask).
 
     Pool workers are started once, before anything else runs, and reused for every run.
+    ``plan``: the campaign plan the pool will run; forked workers inherit it, and the runner
+    then sends them each run's index in it (:func:`plan_in_workers`).
     """
     if scheduler is not None:
         from distributed import Client
@@ -325,9 +358,17 @@ def make_backend(jobs: int | None = None, scheduler: str | None = None) -> Itera
     context = multiprocessing.get_context("fork") if sys.platform == "linux" else None
     if context is not None:
         import_worker_modules()
+    inherit = context is not None and plan is not None
     with cf.ProcessPoolExecutor(max_workers=jobs, mp_context=context, initializer=_worker_init) as pool:
-        pool.submit(_ready).result()  # start every worker now, before the caller starts threads
+        _FORKED_PLAN[0] = plan if inherit else None
+        try:
+            pool.submit(_ready).result()  # start (fork) every worker now, before the caller starts threads
+        finally:
+            _FORKED_PLAN[0] = None
+        if inherit:
+            _POOL_PLANS[id(pool)] = (pool, plan)
         try:
             yield Backend(pool, 2 * jobs, f"{jobs} local processes")
         finally:
+            _POOL_PLANS.pop(id(pool), None)
             pool.shutdown(wait=True, cancel_futures=True)

@@ -30,7 +30,7 @@ from pathlib import Path
 from typing import Any
 
 from brakelab import __version__
-from brakelab.campaign.executors import InProcessExecutor, RunOutcome, RunTask, execute_run
+from brakelab.campaign.executors import InProcessExecutor, RunOutcome, RunTask, execute_run, plan_in_workers
 from brakelab.campaign.expand import CampaignPlan, RunRef, RunSpec, plan_campaign
 from brakelab.campaign.postprocess import PostProcessResult, post_process
 from brakelab.errors import BrakelabInputError
@@ -324,6 +324,16 @@ def _run_locked(plan: CampaignPlan, out: Path, executor: cf.Executor, window: in
         return RunTask(run.id, run.vehicle, run.scenario, run.seed, base, meta if analysed else None, keep,
                        return_logs, store_url)
 
+    # forked workers that hold this plan get each run's index in it, not its vehicle and scenario
+    by_index = plan_in_workers(executor) is plan
+
+    def indexed_task(k: int) -> RunTask:
+        ref = plan.refs[k]
+        entry = entries.by_id[ref.id]
+        meta = {key: entry[key] for key in ("id", "case", "parameters", "seed", "criteria")}
+        return RunTask(ref.id, None, None, ref.seed, base, meta if analyse else None, keep_logs, return_logs,
+                       store_url, plan_index=k)
+
     def store(outcome: RunOutcome) -> None:
         """Write what the worker sent back (a log, its analysis) into the output directory."""
         try:
@@ -343,7 +353,7 @@ def _run_locked(plan: CampaignPlan, out: Path, executor: cf.Executor, window: in
         todo_runs = [k for k, ref in enumerate(plan.refs) if entries.by_id[ref.id]["status"] != "done"]
         if started is not None:
             started(len(todo_runs))
-        todo = (plan.runs[k] for k in todo_runs)
+        todo = (indexed_task(k) if by_index else task(plan.runs[k]) for k in todo_runs)
         in_flight: dict[cf.Future, str] = {}  # submitted and not yet recorded
         stop: list[OSError] = []  # the output directory failed: submit no more
 
@@ -364,8 +374,8 @@ def _run_locked(plan: CampaignPlan, out: Path, executor: cf.Executor, window: in
 
         try:
             while True:
-                while not stop and len(in_flight) < window and (run := next(todo, None)) is not None:
-                    in_flight[executor.submit(execute_run, task(run))] = run.id
+                while not stop and len(in_flight) < window and (run_task := next(todo, None)) is not None:
+                    in_flight[executor.submit(execute_run, run_task)] = run_task.id
                 if not in_flight:
                     break
                 done, _ = cf.wait(in_flight, return_when=cf.FIRST_COMPLETED)

@@ -68,7 +68,7 @@ def run_command(
         # in a 2-minute campaign); the final state is printed either way
         auto_refresh=err_console.is_terminal,
     )
-    with make_backend(jobs, scheduler) as backend, bar or contextlib.nullcontext():
+    with make_backend(jobs, scheduler, plan=plan) as backend, bar or contextlib.nullcontext():
         show = started = report_show = None
         if bar is not None:
             tasks: dict[str, int] = {}

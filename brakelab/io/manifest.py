@@ -91,19 +91,28 @@ def analysis_record(result: dict[str, Any], log_sha256: str, criteria: dict[str,
 
 
 def write_analysis(out_dir: str | Path, run_id: str, data: bytes) -> Path:
-    """Write a run's analysis record (bytes of :func:`analysis_record`) atomically."""
-    path = Path(out_dir) / analysis_relpath(run_id)
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    """Write a run's analysis record (bytes of :func:`analysis_record`) atomically (temporary
+    file, then renamed; plain ``os`` calls: the campaign's process writes one per run)."""
+    directory = os.path.join(out_dir, ANALYSIS_DIR)
+    path = os.path.join(directory, f"{run_id}.json")  # analysis_relpath
+    tmp = os.path.join(directory, f".{run_id}.json.tmp-{os.getpid()}")
     try:
-        tmp.write_bytes(data)
+        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_TRUNC | os.O_CLOEXEC, 0o666)
+        try:
+            view = memoryview(data)
+            while view:
+                view = view[os.write(fd, view):]
+        finally:
+            os.close(fd)
         os.replace(tmp, path)
     except FileNotFoundError:  # the analysis directory of an output directory made before it existed
-        path.parent.mkdir(parents=True, exist_ok=True)
+        os.makedirs(directory, exist_ok=True)
         return write_analysis(out_dir, run_id, data)
     except BaseException:
-        tmp.unlink(missing_ok=True)
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
         raise
-    return path
+    return Path(path)
 
 
 def read_analysis(out_dir: str | Path, run_id: str, *, log_sha256: str | None, criteria: dict[str, Any],

@@ -19,6 +19,8 @@ the log the campaign wrote for this run, so its criteria cannot be judged on it)
 
 from __future__ import annotations
 
+import errno
+import os
 import re
 from pathlib import Path, PurePosixPath, PureWindowsPath
 from typing import Any, Literal
@@ -97,11 +99,24 @@ class Manifest(_Open):
         return value
 
 
-def _inside(out_dir: Path, relative: str) -> Path | None:
+def _resolved(path: str) -> str:
+    """``Path(path).resolve()`` as text: ``os.path.realpath``, and a symbolic link loop a
+    RuntimeError, as pathlib raises it (without pathlib's objects: a report checks the log
+    path of every run kept, a worker that of every run)."""
+    resolved = os.path.realpath(path)
+    try:
+        os.stat(resolved)
+    except OSError as exc:
+        if exc.errno == errno.ELOOP:
+            raise RuntimeError(f"Symlink loop from {exc.filename!r}") from None
+    return resolved
+
+
+def _inside(out_dir: str | Path, relative: str) -> str | None:
     """``out_dir / relative`` when it resolves (symbolic links followed) inside ``out_dir``."""
-    base = Path(out_dir).resolve()
-    path = (base / relative).resolve()
-    return path if path == base or path.is_relative_to(base) else None
+    base = _resolved(os.fspath(out_dir))
+    path = _resolved(os.path.join(base, relative))
+    return path if path == base or path.startswith(base if base.endswith("/") else base + "/") else None
 
 
 def check_manifest(data: Any, path: str | Path) -> dict[str, Any]:
