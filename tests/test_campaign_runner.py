@@ -581,3 +581,47 @@ def test_keep_logs_failed_with_two_jobs_gives_the_bytes_of_one_job_and_resumes(j
     rest = run_campaign(plan, part, keep_logs="failed", report=False, resume=True)
     assert (rest.simulated, rest.skipped) == (3, 2)
     assert files(part) == reference
+
+
+def test_workers_forked_with_the_plan_build_each_run_from_its_index_to_the_same_bytes(judged, tmp_path, monkeypatch):
+    """make_backend(plan=...): the forked workers inherit the plan and the runner sends each
+    run's index, not its vehicle and scenario; the files are those of a run in process. A pool
+    forked without the plan, or for another plan, gets whole runs."""
+    from brakelab.campaign import executors
+
+    path, _ = judged
+    one = tmp_path / "one"
+    run_campaign(path, one, keep_logs="failed", report=False)
+    plan = plan_campaign(path)
+    sent: list[executors.RunTask] = []
+    submit = ProcessPoolExecutor.submit
+
+    def spy(self, fn, *args, **kwargs):
+        sent.extend(a for a in args if isinstance(a, executors.RunTask))
+        return submit(self, fn, *args, **kwargs)
+
+    monkeypatch.setattr(ProcessPoolExecutor, "submit", spy)
+    with make_backend(jobs=2, plan=plan) as backend:
+        assert executors.plan_in_workers(backend.executor) is plan
+        run_campaign(plan, tmp_path / "two", executor=backend.executor, max_in_flight=backend.max_in_flight,
+                     keep_logs="failed", report=False)
+    assert executors.plan_in_workers(backend.executor) is None  # closed: forgotten
+    assert len(sent) == len(plan.runs) and all(t.plan_index is not None and t.vehicle is None for t in sent)
+    assert [t.id for t in sent] == [plan.refs[t.plan_index].id for t in sent]
+    sent.clear()
+    with make_backend(jobs=2, plan=plan_campaign(path)) as backend:  # another plan object: whole runs
+        run_campaign(plan, tmp_path / "three", executor=backend.executor, max_in_flight=backend.max_in_flight,
+                     keep_logs="failed", report=False)
+    assert sent and all(t.plan_index is None and t.vehicle is not None for t in sent)
+
+    def files(out: Path) -> dict[str, bytes]:
+        return {p.relative_to(out).as_posix(): p.read_bytes() for p in sorted(out.rglob("*")) if p.is_file()}
+
+    assert files(tmp_path / "two") == files(one) == files(tmp_path / "three")
+
+
+def test_a_run_sent_by_index_to_a_worker_without_the_plan_fails_as_a_run(tmp_path):
+    from brakelab.campaign import executors
+
+    outcome = executors.execute_run(executors.RunTask("x", None, None, 1, str(tmp_path), plan_index=0))
+    assert outcome.status == "failed" and "holds no plan" in outcome.error and not outcome.fatal
