@@ -149,3 +149,38 @@ def test_another_runs_log_puts_the_run_in_error(copy):
 def test_the_untouched_campaign_reports(copy):
     result = report(copy)
     assert result.exit_code == 0, result.output
+
+
+def _pathlib_inside(out_dir: Path, relative: str) -> bool | str:
+    """What the check answered with pathlib objects (before it used os.path.realpath)."""
+    try:
+        base = Path(out_dir).resolve()
+        path = (base / relative).resolve()
+    except RuntimeError as exc:
+        return f"RuntimeError: {exc}"
+    return path == base or path.is_relative_to(base)
+
+
+def test_the_log_path_check_answers_as_pathlib_did(tmp_path):
+    from brakelab.io.manifest_check import _inside
+
+    out = tmp_path / "campaign"
+    (out / "runs").mkdir(parents=True)
+    (tmp_path / "elsewhere").mkdir()
+    (out / "runs" / "a.mcap").write_bytes(b"")
+    os.symlink(tmp_path / "elsewhere", out / "linked")  # a directory link out of DIR
+    os.symlink(out / "runs", out / "inner")  # a link that stays inside
+    os.symlink("loop2", out / "runs" / "loop1")
+    os.symlink("loop1", out / "runs" / "loop2")
+    (tmp_path / "campaign-other").mkdir()  # a sibling whose name starts with DIR's
+    cases = ["runs/a.mcap", "runs/missing.mcap", "./runs/a.mcap", "runs//a.mcap", "runs/../runs/a.mcap",
+             "../campaign/runs/a.mcap", "../campaign-other/x.mcap", "..", ".", "linked/x.mcap", "inner/a.mcap",
+             "runs/loop1", "runs/loop1/x.mcap", "/etc/passwd"]
+    for relative in cases:
+        for base in (out, Path(os.path.relpath(out))):
+            try:
+                found: bool | str = _inside(base, relative) is not None
+            except RuntimeError as exc:
+                found = f"RuntimeError: {exc}"
+            assert found == _pathlib_inside(base, relative), (base, relative)
+    assert _inside(Path("/"), "etc/passwd") is not None
