@@ -116,7 +116,7 @@ def _inside(out_dir: str | Path, relative: str) -> str | None:
     """``out_dir / relative`` when it resolves (symbolic links followed) inside ``out_dir``."""
     base = _resolved(os.fspath(out_dir))
     path = _resolved(os.path.join(base, relative))
-    return path if path == base or path.startswith(base if base.endswith("/") else base + "/") else None
+    return path if path == base or path.startswith(base if base.endswith(os.sep) else base + os.sep) else None
 
 
 def check_manifest(data: Any, path: str | Path) -> dict[str, Any]:
