@@ -157,6 +157,7 @@ class _TimeBase:
     ts: np.ndarray
     on_samples: bool  # every grid point is a sample: nothing to interpolate
     far: np.ndarray | None  # grid points farther than 2.5 sample periods from a sample (None: none)
+    in_gap: np.ndarray | None = None  # the other grid points inside a dropout, off its samples (None: none)
 
 
 def _time_base(bases: list[_TimeBase], ts: np.ndarray, t: np.ndarray, dt: float) -> _TimeBase:
@@ -168,9 +169,17 @@ def _time_base(bases: list[_TimeBase], ts: np.ndarray, t: np.ndarray, dt: float)
             return b
     pos = np.minimum(np.maximum(np.searchsorted(ts, t), 1), len(ts) - 1)
     gap = np.minimum(np.abs(t - ts[pos - 1]), np.abs(ts[pos] - t))  # to the nearest sample [s]
-    period = float(median(np.diff(ts)))
-    far = gap > 2.5 * max(period, dt)
-    b = _TimeBase(ts, bool(np.all(gap < 1e-7)), far if far.any() else None)
+    steps = np.diff(ts)
+    period = float(median(steps))
+    limit = 2.5 * max(period, dt)
+    far = gap > limit
+    in_gap = None
+    if steps.max() > limit:
+        # inside a dropout (samples farther apart than the limit), the points off its samples
+        in_gap = (steps[pos - 1] > limit) & (gap > 0.25 * max(period, dt)) & ~far
+        if not in_gap.any():
+            in_gap = None
+    b = _TimeBase(ts, bool(np.all(gap < 1e-7)), far if far.any() else None, in_gap)
     bases.append(b)
     return b
 
@@ -192,6 +201,11 @@ def _interpolate(name: str, ts: np.ndarray, ys: np.ndarray, t: np.ndarray, dt: f
         y = np.interp(t, ts, ys)
     if base.far is not None:
         y[base.far] = np.nan
+    if name in CUBIC and base.in_gap is not None:
+        # a cubic across a dropout makes up the signal inside it (through a deceleration that
+        # ends in the gap it read 0.08 m/s of it that was not there): NaN, as the speed filter
+        # bridges a dropout itself (estimation._bridge_gaps)
+        y[base.in_gap] = np.nan
     return y
 
 
@@ -266,6 +280,11 @@ class SpeedSettings:
     gate_sigma: float = 5.0  # innovation gate of wheel and GNSS speeds
     wheel_accel_margin_mps2: float = 2.0  # wheel decelerating / spinning up faster than the car by this
     inflation: float = 1.0e4  # R factor for such wheel samples
+    # the wheel speeds' timing against the IMU's, beyond what the vehicle file declares (sample
+    # jitter, an undeclared latency of one topic): a wheel speed is off by a x this while the car
+    # accelerates, which at the brakes' onset (a few samples, a speed change of a few cm/s) the
+    # filter would otherwise read as the IMU-to-wheel scale ratio
+    wheel_timing_std_s: float = 0.01
     still_wheel_mps: float = 0.06  # standstill: every wheel slower than this ...
     still_accel_mps2: float = 0.4  # ... and |f_corr - b| below this ...
     still_min_s: float = 0.1  # ... for at least this long
@@ -559,6 +578,50 @@ def _mixture_moments(w: float, x: np.ndarray, P: np.ndarray) -> tuple[float, flo
             float(w * x[1]), float(P[1, 1] + w * (1.0 - w) * x[1] ** 2))
 
 
+COUPLING_SMOOTHING_S = 0.025  # the IMU reading's centred mean taken as the ratio's coupling
+
+
+def _smoothed(x: np.ndarray, m: int) -> np.ndarray:
+    """Centred moving mean of ``x`` over ``m`` samples (NaN where any of them is NaN; the ends
+    over the samples there are)."""
+    if m <= 1 or len(x) < m:
+        return x.copy()
+    c = np.concatenate(([0.0], np.cumsum(x)))
+    mean = (c[m:] - c[:-m]) / m
+    lead = (m - 1) // 2
+    return np.concatenate((np.full(lead, mean[0]), mean, np.full(m - 1 - lead, mean[-1])))
+
+
+def _bridge_gaps(f: np.ndarray, r_imu: float) -> tuple[np.ndarray, np.ndarray]:
+    """(reading, its variance) on every grid point: the samples with ``r_imu``, and across a
+    dropout of the IMU (NaN between two samples) a pseudo-reading: the line between the samples
+    either side, with the variance ``r_imu + J^2 m / 12`` for a jump ``J`` between them over
+    the ``m`` points of the gap. The acceleration is continuous across a gap unless it steps there
+    (the standstill), and where in the gap the step falls the samples do not say: the integral
+    across the gap is then uncertain by ``(m dt J)^2 / 12``, which m independent points of that
+    variance carry. (Without them the filter's acceleration, a random walk of 400 m/s^3, is free
+    within the gap: a 45 ms dropout in the middle of a stop let the smoother put 0.05 m/s of the
+    wheels' mismatch there, and one over the standstill's step all of it, leaving the IMU's scale
+    ratio unseen.) NaN before the first sample and after the last."""
+    n = len(f)
+    z = f.copy()
+    r = np.full(n, r_imu)
+    ok = np.flatnonzero(np.isfinite(f))
+    if ok.size < 2:
+        r[~np.isfinite(f)] = np.nan
+        return z, r
+    span = np.diff(ok)
+    for k0, m1 in zip(ok[:-1][span > 1].tolist(), span[span > 1].tolist()):
+        k1 = k0 + m1
+        jump = f[k1] - f[k0]
+        idx = np.arange(k0 + 1, k1)
+        z[idx] = f[k0] + jump * (idx - k0) / m1
+        r[idx] = r_imu + jump**2 * (m1 - 1) / 12.0
+    r[: ok[0]] = np.nan
+    r[ok[-1] + 1:] = np.nan
+    return z, r
+
+
 def estimate_speed(grid: Grid, vehicle: Vehicle, calib: slice, settings: SpeedSettings = SpeedSettings(), *,
                    v_wheel: np.ndarray | None = None) -> SpeedEstimate:
     """Kalman filter (filterpy) forward over the grid, RTS smoother back.
@@ -597,21 +660,26 @@ def estimate_speed(grid: Grid, vehicle: Vehicle, calib: slice, settings: SpeedSe
         keep = (idx >= 0) & (idx < n)
         gnss_at[idx[keep]] = val[keep]
 
-    # state [u, alpha, b, lam]: the speed and acceleration on the wheels' scale (what a free
-    # wheel reads: u = (1 + rho) v), the IMU offset, and the ratio of the IMU's scale to the
-    # wheels', 1 + lam = (1 + s) / (1 + rho), the one combination the data hold: the IMU reads
-    # (1 + lam) h alpha + b. The split of lam between s and rho comes from their priors, after.
+    # state [u, c, b, lam]: the speed on the wheels' scale (what a free wheel reads:
+    # u = (1 + rho) v), the acceleration as the IMU sees it (c = (1 + lam) h alpha, alpha = du/dt),
+    # the IMU offset, and the ratio of the IMU's scale to the wheels', 1 + lam = (1 + s) / (1 + rho),
+    # the one combination the data hold. The IMU reads c + b, linear in the state: the ratio
+    # enters where it acts, in the integral du/dt = c / (h (1 + lam)) (the dynamics, linearised
+    # at the filtered state and, for the coupling, at the IMU reading's 25 ms mean: an extended
+    # filter), and is seen only where that integral meets a measured speed (wheels free during
+    # the stop, GNSS, the standstill). (To first order the model of the ratio in the reading,
+    # (1 + lam) h alpha + b; the coupling taken from the filter's own acceleration, noisy and
+    # correlated with the next wheel innovation, drifted lam by +0.5 % over a 2 s cruise of the
+    # bench's slow stack, from its mean +0.34 %.) The split of lam between s and rho comes from
+    # their priors, after.
     if not np.isfinite(v_wheel).any():  # no wheel speeds: the "wheels' scale" is the true one
         settings = replace(settings, radius_scale_std=0.0)
     radius_std = settings.radius_scale_std
     var_s, var_rho = settings.imu_scale_std**2, settings.radius_scale_std**2
-    F = np.eye(4)
-    F[0, 1] = dt
-    Q = block_diag(Q_discrete_white_noise(dim=2, dt=dt, var=settings.jerk_std_mps3**2),
+    Q = block_diag(Q_discrete_white_noise(dim=2, dt=dt, var=(settings.jerk_std_mps3 * h_a) ** 2),
                    [[settings.bias_walk_mps2_per_sqrt_s**2 * dt]], [[1e-14]])
     kf = KalmanFilter(dim_x=4, dim_z=1)
     kf.inv = _small_inverse  # filterpy's hook for the innovation covariance inverse
-    kf.F = F
     kf.Q = Q
     # the initial speed: the first wheel reference, else the first GNSS fix (not their mean over
     # the window: a stop's mean is half its entry speed, and the innovation gate would then
@@ -625,52 +693,73 @@ def estimate_speed(grid: Grid, vehicle: Vehicle, calib: slice, settings: SpeedSe
     else:
         v0, v0_std = 0.0, 0.5
     f0 = float(f_corr[0]) if np.isfinite(f_corr[0]) else b0
-    kf.x = np.array([[v0], [(f0 - b0) / h_a], [b0], [0.0]])
-    kf.P = np.diag([v0_std**2, 2.0**2, 0.3**2, var_s + var_rho])
+    kf.x = np.array([[v0], [f0 - b0], [b0], [0.0]])
+    kf.P = np.diag([v0_std**2, (2.0 * h_a) ** 2, 0.3**2, var_s + var_rho])
     r_zupt = settings.zupt_noise_mps**2
     # the speed's process variance across each interval, for a step of the reading in it (a
     # jump J of f): (dt J)^2 / 12 (the step's position uniform in the interval), less the
     # noise's share of J^2 (2 r_imu); the same Q elsewhere
+    f_meas, r_meas = _bridge_gaps(f_corr, r_imu)
     q_step = [0.0] * n
     if settings.step_variance and n > 1:
-        jump2 = np.diff(np.where(np.isfinite(f_corr), f_corr, b0)) ** 2
+        jump2 = np.diff(np.where(np.isfinite(f_meas), f_meas, b0)) ** 2
         q_step = [0.0] + (np.maximum(jump2 - 2.0 * r_imu, 0.0) * dt**2 / (12.0 * h_a**2)).tolist()
     gate2 = settings.gate_sigma**2
+    r_timing = settings.wheel_timing_std_s**2
     margin, inflation = settings.wheel_accel_margin_mps2, settings.inflation
     used = np.zeros(n, dtype=bool)
     # the loop reads plain floats and bools (the same values: numpy's scalars compute in the
     # same IEEE doubles, ** 2 included, which both take from the C library's pow); the filter's
     # arrays are built once where they do not change (the update neither keeps nor alters R or H)
-    imu_ok = np.isfinite(f_corr).tolist()
+    imu_ok = np.isfinite(f_meas).tolist()
     wheel_ok = np.isfinite(v_wheel).tolist()
     gnss_ok = np.isfinite(gnss_at).tolist()
-    still_l, f_l, vw_l, aw_l, gnss_l = still.tolist(), f_corr.tolist(), v_wheel.tolist(), a_wheel.tolist(), gnss_at.tolist()
-    # the rows of H by measurement: the IMU (its two linearised entries filled in each step),
-    # the speed (wheels, GNSS, zero velocity) and the acceleration (zero)
-    rows_of = {"f": [0.0, 0.0, 1.0, 0.0], "v": [1.0, 0.0, 0.0, 0.0], "a": [0.0, 1.0, 0.0, 0.0]}
+    still_l, f_l, vw_l, aw_l, gnss_l = still.tolist(), f_meas.tolist(), v_wheel.tolist(), a_wheel.tolist(), gnss_at.tolist()
+    r_l = r_meas.tolist()
+    # the rows of H by measurement: the IMU (c + b), the speed (wheels, GNSS, zero velocity) and
+    # the acceleration (zero)
+    rows_of = {"f": [0.0, 1.0, 1.0, 0.0], "v": [1.0, 0.0, 0.0, 0.0], "a": [0.0, 1.0, 0.0, 0.0]}
     H_sets: dict[str, np.ndarray] = {}  # H of each set of measurements a step can have ("f", "fva", "fv", ...)
     R_fixed: dict[tuple[float, ...], np.ndarray] = {}  # diag(rs) of the measurement sets without GNSS
     # filterpy assigns new arrays to x and P at every predict and update (never in place): the
     # states of the steps are kept as they are and stacked once
     x_steps: list[np.ndarray] = []
     P_steps: list[np.ndarray] = []
+    # the transition from step k - 1 to k, linearised at the filtered state of k - 1:
+    # u += dt c / (h (1 + lam)); F x leaves out the remainder dt c lam / (h (1 + lam)^2), added to
+    # the prediction (offsets[k]) and taken out of the states the smoother sees (its F x is the
+    # prediction then)
+    Fs = np.repeat(np.eye(4)[None], n, axis=0)
+    offsets = np.zeros(n)
+    c_in = _smoothed(f_meas - b0, max(int(round(COUPLING_SMOOTHING_S / dt)), 1)).tolist()
     for k in range(n):
         if k:
+            _, c_f, _, lam_f = kf.x.ravel().tolist()
+            c_lin = c_in[k - 1]
+            if c_lin != c_lin:  # NaN: no reading there
+                c_lin = c_f
+            g = 1.0 / (h_a * (1.0 + lam_f))
+            F = Fs[k]
+            F[0, 1] = dt * g
+            F[0, 3] = -dt * g * c_lin / (1.0 + lam_f)
+            offsets[k] = dt * g * c_lin * lam_f / (1.0 + lam_f)
+            kf.F = F
             if q_step[k] > 0.0:
                 Q_k = Q.copy()
                 Q_k[0, 0] += q_step[k]
                 kf.predict(Q=Q_k)
             else:
                 kf.predict()
-        # this step's measurements, judged on the prediction, then one (stacked) update; the
-        # IMU's linearised at the prediction: z - h(x_p) + H x_p = H x
-        v_pred, a_pred, _, lam_pred = kf.x.ravel().tolist()
+            kf.x[0, 0] += offsets[k]
+        # this step's measurements, judged on the prediction, then one (stacked) update
+        v_pred, c_pred, _, lam_pred = kf.x.ravel().tolist()
+        a_pred = c_pred / (h_a * (1.0 + lam_pred))
         p_vv = kf.P.item(0)
         kinds, zs, rs = "", [], []
         if imu_ok[k]:
             kinds = "f"
-            zs.append(f_l[k] + h_a * lam_pred * a_pred)
-            rs.append(r_imu)
+            zs.append(f_l[k])
+            rs.append(r_l[k])
         gnss = False
         if still_l[k]:
             kinds += "va"
@@ -680,11 +769,15 @@ def estimate_speed(grid: Grid, vehicle: Vehicle, calib: slice, settings: SpeedSe
             # a wheel changing faster than the car (locking, spinning up): let in with its
             # variance inflated, gated the same
             if wheel_ok[k]:
-                r = r_wheel * inflation if abs(aw_l[k] - a_pred) > margin else r_wheel
+                # (the wheels' timing against the IMU's known within wheel_timing_std_s: a speed
+                # error of a times that while the car decelerates)
+                r_k = r_wheel + r_timing * a_pred * a_pred
+                fast = abs(aw_l[k] - a_pred) > margin
+                r = r_k * inflation if fast else r_k
                 if (vw_l[k] - v_pred) ** 2 <= gate2 * (p_vv + r):
                     kinds += "v"
                     zs.append(vw_l[k]), rs.append(r)
-                    used[k] = r == r_wheel
+                    used[k] = not fast
             # GNSS measures v itself, u / (1 + rho): on the wheels' scale with the radius's
             # uncertainty added
             if gnss_ok[k]:
@@ -698,9 +791,6 @@ def estimate_speed(grid: Grid, vehicle: Vehicle, calib: slice, settings: SpeedSe
             H = H_sets.get(kinds)
             if H is None:
                 H = H_sets[kinds] = np.array([rows_of[c] for c in kinds])
-            if imu_ok[k]:
-                H[0, 1] = h_a * (1.0 + lam_pred)
-                H[0, 3] = h_a * a_pred
             if gnss:
                 R = np.diag(rs)
             else:
@@ -717,30 +807,42 @@ def estimate_speed(grid: Grid, vehicle: Vehicle, calib: slice, settings: SpeedSe
         P_steps.append(kf.P)
     xs = np.array(x_steps).reshape(n, 4)
     Ps = np.array(P_steps)
-    # filterpy's RTS smoother, the filter's method form: the filter's F at every step and its Q
-    # with the steps' variance (the same computation as filterpy.kalman.rts_smoother with them),
-    # its inverse through the hook
-    Qs = np.repeat(Q[None], n, axis=0)  # Qs[k]: from step k to k + 1
-    Qs[:-1, 0, 0] += q_step[1:]
-    xsm, Psm, _, _ = kf.rts_smoother(xs, Ps, Qs=Qs, inv=inv)
+    # filterpy's RTS smoother, the filter's method form: the filter's F and Q (with the steps'
+    # variance) of every step (Fs[k], Qs[k]: from step k - 1 to k, as filterpy indexes them),
+    # on the states less the predictions' accumulated remainders, so that its F x is the
+    # filter's prediction; its inverse through the hook
+    Qs = np.repeat(Q[None], n, axis=0)
+    Qs[1:, 0, 0] += q_step[1:]
+    shift = np.cumsum(offsets)
+    xs[:, 0] -= shift
+    xsm, Psm, _, _ = kf.rts_smoother(xs, Ps, Fs=Fs, Qs=Qs, inv=inv)
+    xsm[:, 0] += shift
     lam, lam_var = float(xsm[-1, 3]), float(max(Psm[-1, 3, 3], 0.0))
     s_vertical = vertical_scale(grid, calib, vehicle.sensors.imu_accel.bias, _gravity_x(grid, v_wheel, calib, dt, fits))
     w, x1, P1 = scale_hypotheses(lam, lam_var, s_vertical, settings)
     s_imu, s_var, rho, rho_var = _mixture_moments(w, x1, P1)  # = split_scale(...)
+    # the acceleration on the wheels' scale, alpha = c / (h (1 + lam)), its variance to first
+    # order (c and lam with their covariance)
+    u, c_imu, bias, lam_k = xsm[:, 0], xsm[:, 1], xsm[:, 2], xsm[:, 3]
+    g = 1.0 / (h_a * (1.0 + lam_k))
+    alpha = c_imu * g
+    d_lam = -alpha / (1.0 + lam_k)
+    alpha_var = np.maximum(g**2 * Psm[:, 1, 1] + 2.0 * g * d_lam * Psm[:, 1, 3] + d_lam**2 * Psm[:, 3, 3], 0.0)
     # the scales off: the states on the wheels' scale, divided by 1 + rho
     scale = 1.0 / (1.0 + float(x1[1]))
-    u, alpha, bias = xsm[:, 0], xsm[:, 1], xsm[:, 2]
     v_mps, a_mps2 = u * scale, alpha * scale
     v_var = scale**2 * (np.maximum(Psm[:, 0, 0], 0.0) + P1[1, 1] * (u * scale) ** 2)
-    a_var = scale**2 * (np.maximum(Psm[:, 1, 1], 0.0) + P1[1, 1] * (alpha * scale) ** 2)
+    a_var = scale**2 * (alpha_var + P1[1, 1] * (alpha * scale) ** 2)
     if w < 1.0 and lam_var > 0.0:
         # the calibration nominal: the states given lam = 0, what a filter without the ratio
         # gives (for the linear model, exactly: the smoothed cross-covariances with lam), and
         # the mixture of the two with the weights of scale_hypotheses
         # (with the radius' variance of the scaled hypothesis, as in _mixture_moments)
-        c = Psm[:, :3, 3]
-        x0 = xsm[:, :3] - c * (lam / lam_var)
-        var0 = np.maximum(np.diagonal(Psm, axis1=1, axis2=2)[:, :3] - c**2 / lam_var, 0.0)
+        cov = Psm[:, :3, 3]
+        x0 = xsm[:, :3] - cov * (lam / lam_var)
+        var0 = np.maximum(np.diagonal(Psm, axis1=1, axis2=2)[:, :3] - cov**2 / lam_var, 0.0)
+        x0[:, 1] /= h_a  # lam = 0: alpha = c / h
+        var0[:, 1] /= h_a**2
         var0[:, :2] += P1[1, 1] * x0[:, :2] ** 2
         w0 = 1.0 - w
         v_var = w0 * var0[:, 0] + w * v_var + w0 * w * (x0[:, 0] - v_mps) ** 2
