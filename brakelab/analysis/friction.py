@@ -45,6 +45,11 @@ MIN_SPEED_MPS = 3.0  # slip is ill-defined slower than this
 MU_NOISE = 0.02  # friction-used noise floor (pressure, loads) [-]
 SLIP_STD = 0.005  # slip uncertainty (speed estimate, transient slip model) [-]
 ALPHA_WEIGHT = 0.2  # share of the inertia term I alpha taken as its uncertainty [-]
+# the line pressures' timing against the wheel speeds', beyond what the vehicle file declares
+# (an undeclared latency of one topic, sample timing): while the pressure ramps the brake torque
+# of eq. 2.10 is off by dT/dt times this against the wheel's slip and spin-down (10 ms of wheel
+# speeds late against the pressures read the peak 12 % high on the independent bench) [s]
+TIMING_STD_S = 0.005
 HELD_MARGIN = 2  # samples dropped either side of a held wheel (the derivative's half window)
 PRIOR = Curve(1.2, 25.0, 0.5)  # a road tyre on dry asphalt (Burckhardt), as the prior mean
 PRIOR_STD = (1.0, 15.0, 0.5)
@@ -99,13 +104,20 @@ def _peak_with_std(x: np.ndarray, P: np.ndarray) -> tuple[float, float, float]:
     return s_pk, mu_pk, float(math.sqrt(max(J @ P @ J, 0.0)))
 
 
-def _variance(wheels: WheelEstimate, vehicle: Vehicle) -> np.ndarray:
+def _variance(wheels: WheelEstimate, vehicle: Vehicle, timing_std_s: float = 0.0, dt_s: float = 0.005) -> np.ndarray:
     """(n, 4) variance of the friction used: the noise floor plus a share of the inertia term
-    I alpha / (r Fz); a force from the vehicle balance (held wheel) gets 1.5 x the floor."""
+    I alpha / (r Fz) and the brake torque's change over the pressures' timing against the wheel
+    speeds' (``timing_std_s`` x dT/dt / (r Fz), on the grid step ``dt_s``); a force from the
+    vehicle balance (held wheel) gets 1.5 x the floor."""
     radii = np.array([vehicle.wheels.rolling_radius_front_m] * 2 + [vehicle.wheels.rolling_radius_rear_m] * 2)
     inertia = np.array([vehicle.wheels.spin_inertia_front_kgm2] * 2 + [rear_wheel_inertia(vehicle)] * 2)
-    inertia_term = np.abs(inertia * np.nan_to_num(wheels.alpha_radps2)) / radii / np.maximum(wheels.fz_n, 1.0)
+    fz = np.maximum(wheels.fz_n, 1.0)
+    inertia_term = np.abs(inertia * np.nan_to_num(wheels.alpha_radps2)) / radii / fz
     var = MU_NOISE**2 + (ALPHA_WEIGHT * inertia_term) ** 2
+    torque = np.nan_to_num(wheels.brake_torque_nm)
+    if len(torque) > 1 and timing_std_s > 0:
+        timing_term = timing_std_s * np.abs(np.gradient(torque, dt_s, axis=0)) / radii / fz
+        var = var + timing_term**2
     return np.where(wheels.fx_from_torque, var, (1.5 * MU_NOISE) ** 2)
 
 
@@ -179,10 +191,14 @@ def _curve(x: np.ndarray, slip: np.ndarray) -> np.ndarray:
     return c1 * (1.0 - np.exp(-c2 * slip)) - c3 * slip
 
 
-def estimate_friction(wheels: WheelEstimate, v_mps: np.ndarray, vehicle: Vehicle) -> FrictionEstimate:
+def estimate_friction(wheels: WheelEstimate, v_mps: np.ndarray, vehicle: Vehicle, *, timing_std_s: float = TIMING_STD_S,
+                      dt_s: float = 0.005) -> FrictionEstimate:
     """Iterated Kalman filter over the curve parameters; peak mu with its std and the
-    observability flag."""
-    mu_nom, var_all = nominal_friction(wheels.mu_used, wheels.fz_n, vehicle), _variance(wheels, vehicle)  # (once)
+    observability flag. ``timing_std_s``: the pressures' timing against the wheel speeds beyond
+    the declared latencies (0 for a log whose timing is exact by construction, a simulator's);
+    ``dt_s`` the grid step."""
+    mu_nom = nominal_friction(wheels.mu_used, wheels.fz_n, vehicle)  # (once)
+    var_all = _variance(wheels, vehicle, timing_std_s, dt_s)
     k_idx, slip, mu, var, rolling = _samples(wheels, v_mps, mu_nom, var_all, with_rolling=True)
     used_max, used_std = _largest_used(mu_nom, wheels, v_mps, var_all)
     bound, bound_std = car_friction_bound(wheels, v_mps, vehicle)

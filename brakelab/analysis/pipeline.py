@@ -21,7 +21,7 @@ from brakelab.analysis.estimation import (SPEED_GRID_CHANNELS, WHEEL_SPEEDS, WHE
                                           estimate_speed, pitch_corrected_specific_force, resample, standstill_mask,
                                           wheel_reference_speed)
 from brakelab.analysis.events import BrakingEvent, EventSettings, find_events
-from brakelab.analysis.friction import PRIOR, FrictionEstimate, estimate_friction
+from brakelab.analysis.friction import PRIOR, TIMING_STD_S, FrictionEstimate, estimate_friction
 from brakelab.analysis.integrity import event_damage, strictly_increasing
 from brakelab.analysis.pack_current import MIN_REST_S, CurrentOffset, declared_offset, offset_from_signals
 from brakelab.analysis.metrics import (METRIC_NAMES, EventWindow, MetricSet, abs_metrics, energy_metrics,
@@ -281,7 +281,9 @@ def quasi_static_loads(log: LogData | None) -> bool:
     by brakelab's simulator, whose metadata records the scenario it ran. Its body pitches (the IMU
     sees it) but the pitch moves no load, so the pitching moment of :func:`~brakelab.analysis.
     wheels.axle_loads` would put load where the simulator has none. Any other log is of a real
-    car (or another model of one), whose loads follow the body's pitch."""
+    car (or another model of one), whose loads follow the body's pitch. A simulator's log also has
+    exact sensor timing (the simulator declares every latency it applies): its friction fit takes no
+    undeclared timing between the pressures and the wheel speeds (friction.TIMING_STD_S)."""
     return log is not None and log.source == "brakelab" and "scenario" in (log.metadata or {})
 
 
@@ -340,7 +342,8 @@ def analyse_event(signals: dict[str, Signal], ev: BrakingEvent, vehicle: Vehicle
     if has_wheels:
         wh = wheel_estimate(wgrid, west, vehicle, PRIOR, pitch_loads=not quasi_static_loads(log))
         if has_pressure:
-            fr = estimate_friction(wh, west.v_mps, vehicle)
+            fr = estimate_friction(wh, west.v_mps, vehicle, dt_s=wgrid.dt_s,
+                                   timing_std_s=0.0 if quasi_static_loads(log) else TIMING_STD_S)
     ms = MetricSet()
     mot = motion_metrics(window, est, vehicle, ms)
     friction_metrics(window, fr, mot["mfdd"], has_pressure, vehicle, ms)
