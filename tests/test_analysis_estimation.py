@@ -325,3 +325,44 @@ def test_resample_shares_time_bases_only_between_equal_sample_times():
             assert grid.channels[name].tobytes() == alone.tobytes(), name
         assert np.isnan(grid.channels["brake_pressure_front_pa"]).any()  # the dropout's mask was applied ...
         assert not np.isnan(grid.channels["brake_pressure_rear_pa"]).any()  # ... to its own channel only
+
+
+def test_an_imu_dropout_is_bridged_not_made_up():
+    """A cubic across a dropout made up the reading inside it (through a deceleration that ends
+    in the gap); the grid leaves it NaN, and the filter bridges it with the line across the gap,
+    whose variance carries where in the gap a step may fall: (m dt J)^2 / 12 for the integral."""
+    from brakelab.analysis.estimation import _bridge_gaps
+
+    t = np.arange(0.0, 1.0, 0.005)
+    f = np.where(t < 0.52, -9.0, 0.0)  # the standstill's step, inside the gap below
+    keep = (t < 0.5) | (t >= 0.56)
+    g = resample({"accel_x_mps2": Signal(t[keep], f[keep]), "wheel_speed_fl_radps": Signal(t[keep], f[keep])},
+                 0.0, 0.995, 200.0)
+    ax, wheel = g.get("accel_x_mps2"), g.get("wheel_speed_fl_radps")
+    inside = (g.t_s > 0.497) & (g.t_s < 0.557)
+    assert np.isnan(ax[inside]).all() and np.isfinite(ax[~inside]).all()
+    assert np.isfinite(wheel[inside]).sum() == 4  # (the wheels' PCHIP bridges 2.5 periods as before)
+    z, r = _bridge_gaps(ax, 0.05**2)
+    m = int(inside.sum())
+    assert np.allclose(z[inside], np.linspace(-9.0, 0.0, m + 2)[1:-1])
+    assert np.allclose(r[inside], 0.05**2 + 81.0 * m / 12.0)
+    assert np.allclose(r[~inside], 0.05**2)
+    # the integral's variance over the gap: m independent points of that variance, dt^2 m r
+    assert 0.005**2 * m * (r[inside][0] - 0.05**2) == pytest.approx((m * 0.005 * 9.0) ** 2 / 12.0)
+
+
+def test_a_dropout_mid_stop_puts_no_bump_into_the_deceleration():
+    """A 50 ms IMU dropout in the middle of a stop read with a 3 % scale error: bridged by the
+    line across it, the deceleration stays flat through the gap (main, with a cubic across the
+    gap's edges and the acceleration a free random walk of 400 m/s^3 inside it: a bump of
+    0.80 m/s^2, where the smoother put part of the wheels' mismatch; the bench's 40 km/h corner:
+    -12 m/s^2 for a true -7.35)."""
+    sig = signals(seed=5)
+    a = sig["accel_x_mps2"]
+    keep = (a.t_s < 2.8) | (a.t_s >= 2.85)
+    sig["accel_x_mps2"] = Signal(a.t_s[keep], a.values[keep] * 0.97)
+    sig["pitch_rate_radps"] = Signal(sig["pitch_rate_radps"].t_s[keep], sig["pitch_rate_radps"].values[keep])
+    est, v, _, inside = run(sig)
+    near = (est.t_s > 2.78) & (est.t_s < 2.87)
+    assert np.max(np.abs(est.a_mps2[near] + D)) < 0.4
+    assert np.max(np.abs(est.v_mps - v)[inside]) < 0.3  # (the scale split's, as without the gap)

@@ -121,3 +121,21 @@ def test_the_lower_bound_is_the_whole_cars_friction():
     truth_total = wh.total_ground_force_n.max() / (4 * 600.0 * load_factor(600.0, VEH.tyre.nominal_load_n,
                                                                             VEH.tyre.load_sensitivity))
     assert fr.mu_peak == pytest.approx(truth_total, rel=0.01)  # ... the bound the car's
+
+
+def test_the_pressures_timing_weighs_the_samples_where_the_torque_ramps():
+    """The friction used of eq. 2.10 is off by dT/dt times the pressures' timing against the
+    wheel speeds: the samples of the ramp weigh less (their variance larger), steady ones as
+    before; without a timing uncertainty (a simulator's log) the variance is the old one."""
+    from brakelab.analysis.friction import _variance
+
+    slip = np.linspace(0.0, 0.3, 200)
+    w = wheels_from(slip, "fs_dry", 0.0, seed=1)
+    torque = np.zeros((200, 4))
+    torque[50:70] = np.linspace(0.0, 600.0, 20)[:, None]  # a 0.1 s ramp to 600 N m at 200 Hz
+    torque[70:] = 600.0
+    w.brake_torque_nm = torque
+    base, timed = _variance(w, VEH), _variance(w, VEH, 0.005, 0.005)
+    assert np.array_equal(base, _variance(w, VEH, 0.0, 0.005))
+    assert (timed[55:65] > 4 * base[55:65]).all()
+    assert np.allclose(timed[:45], base[:45]) and np.allclose(timed[80:], base[80:])
