@@ -815,7 +815,7 @@ def estimate_speed(grid: Grid, vehicle: Vehicle, calib: slice, settings: SpeedSe
     Qs[1:, 0, 0] += q_step[1:]
     shift = np.cumsum(offsets)
     xs[:, 0] -= shift
-    xsm, Psm, _, _ = kf.rts_smoother(xs, Ps, Fs=Fs, Qs=Qs, inv=inv)
+    xsm, Psm, _, _ = kf.rts_smoother(xs, Ps, Fs=list(Fs), Qs=list(Qs), inv=inv)  # (lists: faster to index)
     xsm[:, 0] += shift
     lam, lam_var = float(xsm[-1, 3]), float(max(Psm[-1, 3, 3], 0.0))
     s_vertical = vertical_scale(grid, calib, vehicle.sensors.imu_accel.bias, _gravity_x(grid, v_wheel, calib, dt, fits))
