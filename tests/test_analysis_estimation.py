@@ -356,7 +356,7 @@ def test_a_dropout_mid_stop_puts_no_bump_into_the_deceleration():
     line across it, the deceleration stays flat through the gap (main, with a cubic across the
     gap's edges and the acceleration a free random walk of 400 m/s^3 inside it: a bump of
     0.80 m/s^2, where the smoother put part of the wheels' mismatch; the bench's 40 km/h corner:
-    -12 m/s^2 for a true -7.35)."""
+    -9.9 m/s^2 for a true -7.35)."""
     sig = signals(seed=5)
     a = sig["accel_x_mps2"]
     keep = (a.t_s < 2.8) | (a.t_s >= 2.85)

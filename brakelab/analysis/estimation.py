@@ -600,9 +600,9 @@ def _bridge_gaps(f: np.ndarray, r_imu: float) -> tuple[np.ndarray, np.ndarray]:
     (the standstill), and where in the gap the step falls the samples do not say: the integral
     across the gap is then uncertain by ``(m dt J)^2 / 12``, which m independent points of that
     variance carry. (Without them the filter's acceleration, a random walk of 400 m/s^3, is free
-    within the gap: a 45 ms dropout in the middle of a stop let the smoother put 0.05 m/s of the
-    wheels' mismatch there, and one over the standstill's step all of it, leaving the IMU's scale
-    ratio unseen.) NaN before the first sample and after the last."""
+    within the gap: a dropout in the middle of a stop let the smoother put its share of the
+    wheels' mismatch there, -9.9 m/s^2 for a true -7.35 on the bench's 40 km/h corner, and one
+    over the standstill's step all of it, leaving the IMU's scale ratio unseen.) NaN before the first sample and after the last."""
     n = len(f)
     z = f.copy()
     r = np.full(n, r_imu)

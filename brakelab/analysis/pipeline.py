@@ -250,7 +250,8 @@ def _end_of_event(ev: BrakingEvent, est: SpeedEstimate, k_start: int, still: np.
     The standstill is where the estimated speed falls to STANDSTILL_MPS, at the latest where
     the zero-velocity detection (``still``: every wheel stopped, the IMU quiet) begins. Its
     uncertainty: the speed's std there over the deceleration before it, and the grid's sample
-    period (the stop falls anywhere between two samples)."""
+    period (the stop falls anywhere between two samples), and an IMU dropout the standstill falls
+    in (the gap's span / sqrt 12)."""
     t, v = est.t_s, est.v_mps
     dt = float(t[1] - t[0]) if len(t) > 1 else 0.0
     below = np.flatnonzero(v[k_start:] <= STANDSTILL_MPS)
@@ -272,8 +273,19 @@ def _end_of_event(ev: BrakingEvent, est: SpeedEstimate, k_start: int, still: np.
         return k_rel, float(t[k_rel]), False, dt / math.sqrt(12.0)
     k0 = max(k - int(round(0.05 / dt)) if dt else k, k_start)
     decel = max(float(-np.mean(est.a_mps2[k0:k + 1])), 1.0)
-    std = math.sqrt((float(est.v_std_mps[k]) / decel) ** 2 + dt**2 / 12.0)
-    return k, float(t_stop), True, std
+    var = (float(est.v_std_mps[k]) / decel) ** 2 + dt**2 / 12.0
+    # a standstill inside an IMU dropout: the step falls anywhere in the gap (the filter's line
+    # across it puts the crossing in its middle), so the instant is known to the gap / sqrt 12
+    f = est.f_corr_mps2
+    if not (np.isfinite(f[k]) and np.isfinite(f[max(k - 1, 0)])):
+        lo = k if not np.isfinite(f[k]) else k - 1
+        hi = lo
+        while lo > 0 and not np.isfinite(f[lo - 1]):
+            lo -= 1
+        while hi + 1 < len(f) and not np.isfinite(f[hi + 1]):
+            hi += 1
+        var += ((hi - lo + 2) * dt) ** 2 / 12.0
+    return k, float(t_stop), True, math.sqrt(var)
 
 
 def quasi_static_loads(log: LogData | None) -> bool:
