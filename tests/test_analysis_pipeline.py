@@ -142,3 +142,34 @@ def test_random_channel_loss_and_truncation_never_raise(regen_log):
         for ev in result.events:
             assert all(v is not None or ev.unavailable.get(k) for k, v in ev.metrics.items()), \
                 [k for k, v in ev.metrics.items() if v is None and not ev.unavailable.get(k)]
+
+
+def test_a_standstill_inside_an_imu_dropout_carries_the_gap_in_its_instant():
+    """The speed filter bridges an IMU dropout with the line across it, which puts the crossing of
+    a standstill inside the gap in its middle: the instant's std holds the gap's span / sqrt 12."""
+    from types import SimpleNamespace
+
+    from brakelab.analysis.estimation import SpeedEstimate
+    from brakelab.analysis.pipeline import _end_of_event
+
+    t = np.arange(0.0, 2.0, 0.005)
+    v = np.maximum(10.0 - 10.0 * t, 0.0)
+    f = np.where(v > 0, -10.0, 0.0)
+    n = t.size
+
+    def est(f_corr):
+        return SpeedEstimate(t_s=t, v_mps=v, a_mps2=np.where(v > 0, -10.0, 0.0), bias_mps2=np.zeros(n),
+                             v_std_mps=np.full(n, 0.01), a_std_mps2=np.full(n, 0.05), f_corr_mps2=f_corr,
+                             v_wheel_mps=np.full(n, np.nan), wheel_used=np.zeros(n, bool),
+                             standstill=np.zeros(n, bool), imu_gain=1.0)
+
+    ev = SimpleNamespace(t_release_s=1.9)
+    still = np.zeros(n, bool)
+    _, t_stop, stopped, std = _end_of_event(ev, est(f), 0, still)
+    assert stopped and t_stop == pytest.approx(0.999, abs=0.002)
+    assert std < 0.003
+    gap = f.copy()
+    gap[(t > 0.97) & (t < 1.03)] = np.nan  # a 60 ms dropout over the standstill
+    _, t_gap, _, std_gap = _end_of_event(ev, est(gap), 0, still)
+    assert t_gap == t_stop
+    assert std_gap == pytest.approx(np.hypot(std, 0.065 / np.sqrt(12.0)), rel=0.1)
