@@ -21,7 +21,7 @@ from brakelab.analysis.estimation import (SPEED_GRID_CHANNELS, WHEEL_SPEEDS, WHE
                                           estimate_speed, pitch_corrected_specific_force, resample, standstill_mask,
                                           wheel_reference_speed)
 from brakelab.analysis.events import BrakingEvent, EventSettings, find_events
-from brakelab.analysis.friction import PRIOR, FrictionEstimate, estimate_friction
+from brakelab.analysis.friction import PRIOR, TIMING_STD_S, FrictionEstimate, estimate_friction
 from brakelab.analysis.integrity import event_damage, strictly_increasing
 from brakelab.analysis.pack_current import MIN_REST_S, CurrentOffset, declared_offset, offset_from_signals
 from brakelab.analysis.metrics import (METRIC_NAMES, EventWindow, MetricSet, abs_metrics, energy_metrics,
@@ -250,7 +250,8 @@ def _end_of_event(ev: BrakingEvent, est: SpeedEstimate, k_start: int, still: np.
     The standstill is where the estimated speed falls to STANDSTILL_MPS, at the latest where
     the zero-velocity detection (``still``: every wheel stopped, the IMU quiet) begins. Its
     uncertainty: the speed's std there over the deceleration before it, and the grid's sample
-    period (the stop falls anywhere between two samples)."""
+    period (the stop falls anywhere between two samples), and an IMU dropout the standstill falls
+    in (the gap's span / sqrt 12)."""
     t, v = est.t_s, est.v_mps
     dt = float(t[1] - t[0]) if len(t) > 1 else 0.0
     below = np.flatnonzero(v[k_start:] <= STANDSTILL_MPS)
@@ -272,8 +273,19 @@ def _end_of_event(ev: BrakingEvent, est: SpeedEstimate, k_start: int, still: np.
         return k_rel, float(t[k_rel]), False, dt / math.sqrt(12.0)
     k0 = max(k - int(round(0.05 / dt)) if dt else k, k_start)
     decel = max(float(-np.mean(est.a_mps2[k0:k + 1])), 1.0)
-    std = math.sqrt((float(est.v_std_mps[k]) / decel) ** 2 + dt**2 / 12.0)
-    return k, float(t_stop), True, std
+    var = (float(est.v_std_mps[k]) / decel) ** 2 + dt**2 / 12.0
+    # a standstill inside an IMU dropout: the step falls anywhere in the gap (the filter's line
+    # across it puts the crossing in its middle), so the instant is known to the gap / sqrt 12
+    f = est.f_corr_mps2
+    if not (np.isfinite(f[k]) and np.isfinite(f[max(k - 1, 0)])):
+        lo = k if not np.isfinite(f[k]) else k - 1
+        hi = lo
+        while lo > 0 and not np.isfinite(f[lo - 1]):
+            lo -= 1
+        while hi + 1 < len(f) and not np.isfinite(f[hi + 1]):
+            hi += 1
+        var += ((hi - lo + 2) * dt) ** 2 / 12.0
+    return k, float(t_stop), True, math.sqrt(var)
 
 
 def quasi_static_loads(log: LogData | None) -> bool:
@@ -281,7 +293,9 @@ def quasi_static_loads(log: LogData | None) -> bool:
     by brakelab's simulator, whose metadata records the scenario it ran. Its body pitches (the IMU
     sees it) but the pitch moves no load, so the pitching moment of :func:`~brakelab.analysis.
     wheels.axle_loads` would put load where the simulator has none. Any other log is of a real
-    car (or another model of one), whose loads follow the body's pitch."""
+    car (or another model of one), whose loads follow the body's pitch. A simulator's log also has
+    exact sensor timing (the simulator declares every latency it applies): its friction fit takes no
+    undeclared timing between the pressures and the wheel speeds (friction.TIMING_STD_S)."""
     return log is not None and log.source == "brakelab" and "scenario" in (log.metadata or {})
 
 
@@ -340,7 +354,8 @@ def analyse_event(signals: dict[str, Signal], ev: BrakingEvent, vehicle: Vehicle
     if has_wheels:
         wh = wheel_estimate(wgrid, west, vehicle, PRIOR, pitch_loads=not quasi_static_loads(log))
         if has_pressure:
-            fr = estimate_friction(wh, west.v_mps, vehicle)
+            fr = estimate_friction(wh, west.v_mps, vehicle, dt_s=wgrid.dt_s,
+                                   timing_std_s=0.0 if quasi_static_loads(log) else TIMING_STD_S)
     ms = MetricSet()
     mot = motion_metrics(window, est, vehicle, ms)
     friction_metrics(window, fr, mot["mfdd"], has_pressure, vehicle, ms)
