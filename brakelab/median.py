@@ -22,6 +22,8 @@ def median(a, axis: int | None = None):
         axis = 0
         if x.dtype.char == "d" and x.size > 1:
             return _median_of_doubles(x)
+        if x.dtype == np.int64 and x.size > 1:
+            return _median_of_int64(x)
     n = x.shape[axis]
     if n == 0:
         return np.median(x, axis=axis)  # numpy's own empty-slice warning and NaN
@@ -54,6 +56,18 @@ def _median_of_doubles(x: np.ndarray) -> np.float64:
         mid = np.add.reduce(part[half - 1:half + 1]) / 2
     last = part[-1]
     return last if last != last else mid  # NaN sorts last: the median is NaN
+
+
+def _median_of_int64(x: np.ndarray) -> np.float64:
+    """:func:`median` of a 1-D int64 array of two or more values (the log reader's intervals
+    between log times [ns] and steps of sequence numbers): the general path's partition, and
+    the mean of the middle value(s) as ``np.mean`` takes it of integers, summed in float64 by
+    ``np.add.reduce`` and divided by their count; no NaN to look for."""
+    n = x.size
+    half = n // 2
+    if n % 2:
+        return np.add.reduce(np.partition(x, half)[half:half + 1], dtype=np.float64) / 1
+    return np.add.reduce(np.partition(x, [half - 1, half])[half - 1:half + 1], dtype=np.float64) / 2
 
 
 def nanmedian(a) -> float:

@@ -732,6 +732,10 @@ def estimate_speed(grid: Grid, vehicle: Vehicle, calib: slice, settings: SpeedSe
     Fs = np.repeat(np.eye(4)[None], n, axis=0)
     offsets = np.zeros(n)
     c_in = _smoothed(f_meas - b0, max(int(round(COUPLING_SMOOTHING_S / dt)), 1)).tolist()
+    # the process noise of each step, made at once (the smoother takes them too): Qs[k], from step
+    # k - 1 to k, is Q with the step's variance added to its [0, 0], as the predict of step k takes it
+    Qs = np.repeat(Q[None], n, axis=0)
+    Qs[1:, 0, 0] += q_step[1:]
     for k in range(n):
         if k:
             _, c_f, _, lam_f = kf.x.ravel().tolist()
@@ -745,9 +749,7 @@ def estimate_speed(grid: Grid, vehicle: Vehicle, calib: slice, settings: SpeedSe
             offsets[k] = dt * g * c_lin * lam_f / (1.0 + lam_f)
             kf.F = F
             if q_step[k] > 0.0:
-                Q_k = Q.copy()
-                Q_k[0, 0] += q_step[k]
-                kf.predict(Q=Q_k)
+                kf.predict(Q=Qs[k])
             else:
                 kf.predict()
             kf.x[0, 0] += offsets[k]
@@ -811,8 +813,6 @@ def estimate_speed(grid: Grid, vehicle: Vehicle, calib: slice, settings: SpeedSe
     # variance) of every step (Fs[k], Qs[k]: from step k - 1 to k, as filterpy indexes them),
     # on the states less the predictions' accumulated remainders, so that its F x is the
     # filter's prediction; its inverse through the hook
-    Qs = np.repeat(Q[None], n, axis=0)
-    Qs[1:, 0, 0] += q_step[1:]
     shift = np.cumsum(offsets)
     xs[:, 0] -= shift
     xsm, Psm, _, _ = kf.rts_smoother(xs, Ps, Fs=list(Fs), Qs=list(Qs), inv=inv)  # (lists: faster to index)
