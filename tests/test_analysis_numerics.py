@@ -288,3 +288,32 @@ def test_loaded_kalman_filter_pickles():
     assert type(back) is kalman.KalmanFilter
     np.testing.assert_array_equal(back.x, kf.x)
     assert pickle.loads(pickle.dumps(kalman.rts_smoother)) is kalman.rts_smoother
+
+
+def test_loaded_filter_keeps_its_measurement_as_copy_deepcopy_does():
+    """The loaded kalman_filter.py's ``deepcopy`` (update's ``self.z = deepcopy(z)``) returns what
+    copy.deepcopy returns: a float itself, a copy of a numeric ndarray (same bits, shape, order,
+    not the same object), and anything else by copy.deepcopy (nested lists copied, object arrays
+    deep-copied)."""
+    import copy
+
+    from brakelab.analysis import kalman
+
+    deepcopy = kalman._kalman_filter.deepcopy
+    assert deepcopy is not copy.deepcopy
+    z = 3.25
+    assert deepcopy(z) is z is copy.deepcopy(z)
+    for a in (np.array([[1.5], [-2.0]]), np.arange(6.0).reshape(2, 3).T, np.array([1, 2], dtype=np.int64)):
+        ours, theirs = deepcopy(a), copy.deepcopy(a)
+        assert ours is not a and ours.tobytes() == theirs.tobytes() and ours.shape == theirs.shape
+        assert ours.flags.c_contiguous == theirs.flags.c_contiguous and ours.dtype == theirs.dtype
+    nested = [[1.0], [2.0]]
+    copied = deepcopy(nested)
+    assert copied == nested and copied is not nested and copied[0] is not nested[0]
+    objects = np.array([[1.0], None], dtype=object)
+    copied = deepcopy(objects)
+    assert copied[0] == [1.0] and copied[0] is not objects[0]
+    kf = kalman.KalmanFilter(dim_x=2, dim_z=2)
+    z = np.array([[1.0], [2.0]])
+    kf.update(z)
+    assert kf.z is not z and kf.z.tobytes() == z.tobytes()

@@ -808,14 +808,17 @@ def estimate_speed(grid: Grid, vehicle: Vehicle, calib: slice, settings: SpeedSe
         x_steps.append(kf.x)
         P_steps.append(kf.P)
     xs = np.array(x_steps).reshape(n, 4)
-    Ps = np.array(P_steps)
     # filterpy's RTS smoother, the filter's method form: the filter's F and Q (with the steps'
     # variance) of every step (Fs[k], Qs[k]: from step k - 1 to k, as filterpy indexes them),
     # on the states less the predictions' accumulated remainders, so that its F x is the
-    # filter's prediction; its inverse through the hook
+    # filter's prediction; its inverse through the hook. The covariances go in as the list of
+    # the filter's own arrays (one new array per step, none shared, none used after): the
+    # smoother's P[k] is then that array, not a view of a stacked one made for each use (the
+    # same 4 x 4 C-ordered products, the same bits), and it updates them in place; stacked once, smoothed
     shift = np.cumsum(offsets)
     xs[:, 0] -= shift
-    xsm, Psm, _, _ = kf.rts_smoother(xs, Ps, Fs=list(Fs), Qs=list(Qs), inv=inv)  # (lists: faster to index)
+    xsm, P_smoothed, _, _ = kf.rts_smoother(xs, P_steps, Fs=list(Fs), Qs=list(Qs), inv=inv)  # (lists: faster to index)
+    Psm = np.array(P_smoothed)
     xsm[:, 0] += shift
     lam, lam_var = float(xsm[-1, 3]), float(max(Psm[-1, 3, 3], 0.0))
     s_vertical = vertical_scale(grid, calib, vehicle.sensors.imu_accel.bias, _gravity_x(grid, v_wheel, calib, dt, fits))

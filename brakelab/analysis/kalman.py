@@ -25,7 +25,11 @@ dispatch that ``numpy.dot`` wraps it in (a Python call per product, for arrays t
 ndarrays; the filter's are ndarrays: the same function computes the same product). The filter
 and the smoother take some 11,000 products of small matrices a campaign run, which that dispatch
 made a tenth slower (issue 13). That is a numpy internal (``numpy.dot._implementation``): checked
-at import against ``numpy.dot``, else ``numpy.dot`` itself.
+at import against ``numpy.dot``, else ``numpy.dot`` itself. Likewise its ``deepcopy`` (``from copy
+import deepcopy``, which ``update`` calls once to keep the measurement as ``self.z``) returns at
+once what ``copy.deepcopy`` returns for the measurements the filters give (a float: itself; an
+ndarray of numbers: the array's own ``__deepcopy__``, a copy), without ``copy.deepcopy``'s generic
+dispatch and memo (a tenth of an update); anything else goes to ``copy.deepcopy``.
 
 The code that runs is filterpy's, so the results are filterpy's exactly (``tests/test_analysis_numerics.py`` compares them with a normally
 imported ``filterpy.kalman.KalmanFilter``, and checks that importing the analysis leaves scipy
@@ -35,6 +39,7 @@ out of ``sys.modules``).
 from __future__ import annotations
 
 import builtins
+import copy
 import importlib
 import importlib.util
 from pathlib import Path
@@ -108,6 +113,18 @@ def _undispatched_dot() -> Callable[..., Any]:
     return np.dot
 
 
+def _measurement_deepcopy(x: Any, memo: dict | None = None) -> Any:
+    """``copy.deepcopy(x, memo)``: the same object for a float (atomic to ``copy``) and for an
+    ndarray without Python objects in it (a copy by its ``__deepcopy__``, which for such an array
+    uses no memo), without the generic dispatch; anything else by ``copy.deepcopy`` itself."""
+    cls = type(x)
+    if cls is float:
+        return x
+    if cls is np.ndarray and not x.dtype.hasobject:
+        return x.__deepcopy__({} if memo is None else memo)
+    return copy.deepcopy(x, memo)
+
+
 def _load() -> tuple[ModuleType, ModuleType]:
     root = _filterpy_dir()
     helpers = _exec_file(root / "common" / "helpers.py", "brakelab.analysis._filterpy_helpers", {})
@@ -116,6 +133,7 @@ def _load() -> tuple[ModuleType, ModuleType]:
     kalman_filter = _exec_file(root / "kalman" / "kalman_filter.py", "brakelab.analysis._filterpy_kalman_filter",
                                {"filterpy.common": common, "filterpy.stats": stats})
     kalman_filter.dot = _undispatched_dot()  # the module's ``from numpy import dot``
+    kalman_filter.deepcopy = _measurement_deepcopy  # the module's ``from copy import deepcopy``
     linalg = _namespace("scipy.linalg", block_diag=numerics.block_diag, expm=_deferred("scipy.linalg", "expm"))
     discretization = _exec_file(root / "common" / "discretization.py", "brakelab.analysis._filterpy_discretization",
                                 {"scipy.linalg": linalg})
