@@ -619,7 +619,7 @@ class _Collector:
             if target.latency_s:
                 t_s = t_s - target.latency_s
             values = target.v.array()
-            if np.any(np.diff(t_s) < 0):
+            if (t_s[1:] < t_s[:-1]).any():  # (np.diff(t_s) < 0 element for element, without its wrappers)
                 order = np.argsort(t_s, kind="stable")
                 t_s, values = t_s[order], values[order]
             t_s, values = _drop_repeats(t_s, values)
@@ -702,7 +702,7 @@ def _channel_damage(stats: _TopicStats, origin: int) -> list[Damage]:
     if stats.times is None or stats.times._n < 2:
         return []
     times, seqs = stats.times.array(), stats.seqs.array()
-    if np.all(times[1:] > times[:-1]):  # in strict log-time order (as written): no duplicate, none out of order
+    if (times[1:] > times[:-1]).all():  # in strict log-time order (as written): no duplicate, none out of order
         t, q = times, seqs
         dup_sorted = None
         stats.duplicates = stats.out_of_order = 0
@@ -732,15 +732,16 @@ def _channel_damage(stats: _TopicStats, origin: int) -> list[Damage]:
         t, q = t[~dup_sorted], q[~dup_sorted]
     if len(t) < 3:
         return out
-    dt = np.diff(t)
+    dt = t[1:] - t[:-1]  # (np.diff's own computation, without its wrapper; as dq below)
     positive = dt[dt > 0]
     if positive.size < 2:
         return out
     period = float(median(positive))
     jitter = float(median(np.abs(positive - period)))
     limit = GAP_PERIODS * period + JITTER_MADS * jitter
-    dq = np.diff(q)
-    by_sequence = bool(median(dq) == 1 and np.mean(dq == 1) >= 0.5)
+    dq = q[1:] - q[:-1]
+    # (np.mean(dq == 1) >= 0.5: a count against half the size, exactly, for any size below 2**52)
+    by_sequence = bool(median(dq) == 1 and 2 * np.count_nonzero(dq == 1) >= dq.size)
     if by_sequence:
         skipped = dq > 1
         gap = skipped & (dt > limit)
