@@ -312,6 +312,17 @@ def test_message_chain_matches_the_record_loop():
             assert got is None, trial
 
 
+def test_sparse_flatnonzero_is_flatnonzero():
+    """The chain's scan for opcode bytes (by 8-byte words) finds np.flatnonzero's indices, in its
+    order and dtype, for any length (a partial last word) and density."""
+    rng = np.random.default_rng(7)
+    for n in [*range(0, 33), 1001, 4096, 262_177]:
+        for density in (0.0, 0.002, 0.2, 1.0):
+            mask = rng.random(n) < density
+            got, expected = lr._sparse_flatnonzero(mask), np.flatnonzero(mask)
+            assert got.dtype == expected.dtype and got.tolist() == expected.tolist(), (n, density)
+
+
 def test_batched_json_decoding_is_chunk_by_chunk_decoding():
     rng = random.Random(2)
     pieces = [b'{"a":1}', b'{"a":[{}', b'{}]}', b'{"b":"', b'"}', b'{}', b'{"c":"}{"}', b"[1]", b"{", b"}",

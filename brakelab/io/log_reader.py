@@ -110,6 +110,19 @@ _FAST_CHUNKS = True  # chunks of message records only: located all at once (test
 _CHAIN_ROUNDS = 8  # candidate record starts dropped in at most this many rounds, else the loop reads the chunk
 
 
+def _sparse_flatnonzero(mask: np.ndarray) -> np.ndarray:
+    """``np.flatnonzero(mask)`` of a long 1-D bool array that is mostly False (a chunk's bytes equal
+    to an opcode): the 8-byte words holding a True found first, then the Trues within those words
+    only (the same indices in the same order; a quarter of the time on a chunk's 260 kB)."""
+    whole = mask.size - mask.size % 8
+    words = np.flatnonzero(mask[:whole].view(np.uint64))
+    inside = np.flatnonzero(mask[:whole].reshape(-1, 8)[words])
+    found = words[inside >> 3] * 8 + (inside & 7)
+    if whole == mask.size:
+        return found
+    return np.concatenate((found, np.flatnonzero(mask[whole:]) + whole))
+
+
 def _message_chain(data: bytes) -> tuple[np.ndarray, np.ndarray] | None:
     """Where the records of a chunk start and end (byte offsets), when they are all well-formed
     message records (what brakelab's writer puts in a chunk); None otherwise (another record
@@ -126,7 +139,7 @@ def _message_chain(data: bytes) -> tuple[np.ndarray, np.ndarray] | None:
     end = len(data)
     if end < _MESSAGE_RECORD_BYTES or data[0] != 5:
         return None
-    candidates = np.flatnonzero(np.frombuffer(data, np.uint8, end - _MESSAGE_RECORD_BYTES + 1) == 5)
+    candidates = _sparse_flatnonzero(np.frombuffer(data, np.uint8, end - _MESSAGE_RECORD_BYTES + 1) == 5)
     lengths = np.ndarray((end - 8,), "<u8", data, 1, (1,))[candidates]  # the u64 after each opcode
     nxt = candidates + 9 + np.minimum(lengths, end).astype(np.int64)
     n = candidates.size
