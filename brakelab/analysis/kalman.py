@@ -172,7 +172,7 @@ def _lapack_inv() -> Callable[[np.ndarray], np.ndarray] | None:
         if type(a) is np.ndarray and a.ndim == 2 and a.dtype.char == "d" and a.shape[0] == a.shape[1] > 0:
             token = set_state(state)
             try:
-                return gufunc(a, signature="d->d")
+                return gufunc(a)  # (a float64 array: numpy's "d->d" loop, which numpy.linalg.inv names)
             finally:
                 reset_state(token)
         return np.linalg.inv(a)

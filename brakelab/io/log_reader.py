@@ -442,13 +442,26 @@ def _truth_targets() -> list[_Target]:
     ]
 
 
-def _mapping_targets(mapping: Mapping) -> list[_Target]:
+def _target_specs(mapping: Mapping) -> list[dict[str, Any]]:
+    """What each :class:`_Target` of ``mapping`` is made from (its field paths parsed)."""
     return [
-        _Target(key=name, topic=s.topic, path=s.path, time=s.time, unit=unit, scale=scale, offset=offset,
-                latency_s=s.latency_s)
+        dict(key=name, topic=s.topic, path=s.path, time=s.time, unit=unit, scale=scale, offset=offset,
+             latency_s=s.latency_s)
         for name, s in mapping.quantities.items()
         for unit, scale, offset in [s.linear()]  # a numeric unit folded into scale and offset
     ]
+
+
+@functools.cache
+def _builtin_target_specs() -> tuple[dict[str, Any], ...]:
+    """:func:`_target_specs` of the built-in mapping (frozen, made once), parsed once: every
+    brakelab log is read with it."""
+    return tuple(_target_specs(_builtin_mapping()))
+
+
+def _mapping_targets(mapping: Mapping) -> list[_Target]:
+    specs = _builtin_target_specs() if mapping is _builtin_mapping() else _target_specs(mapping)
+    return [_Target(**spec) for spec in specs]
 
 
 class _Collector:
