@@ -930,8 +930,14 @@ class _FileReader:
         groups = []
         clean = _DEFER_CHUNKS and int(log_times.max()) <= _MAX_LOG_TIME_NS
         braced = None
-        for cid in ([int(channels[0])] if single else np.flatnonzero(np.bincount(channels)).tolist()):
-            which = slice(None) if single else np.flatnonzero(channels == cid)
+        if single or not channels.size:
+            spans = [(int(channels[0]), slice(None))] if single else []
+        else:  # each channel's messages in file order (a stable sort by channel), the channels by id
+            order = np.argsort(channels, kind="stable")
+            ordered = channels[order]
+            cuts = [0, *(np.flatnonzero(ordered[1:] != ordered[:-1]) + 1).tolist(), len(order)]
+            spans = [(cid, order[lo:hi]) for cid, lo, hi in zip(ordered[cuts[:-1]].tolist(), cuts[:-1], cuts[1:])]
+        for cid, which in spans:
             p = pending.get(cid)
             groups.append((cid, which, p))
             if clean and p is not None and p.payloads is not None:
