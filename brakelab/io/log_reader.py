@@ -110,6 +110,19 @@ _FAST_CHUNKS = True  # chunks of message records only: located all at once (test
 _CHAIN_ROUNDS = 8  # candidate record starts dropped in at most this many rounds, else the loop reads the chunk
 
 
+def _sparse_flatnonzero(mask: np.ndarray) -> np.ndarray:
+    """``np.flatnonzero(mask)`` of a long 1-D bool array that is mostly False (a chunk's bytes equal
+    to an opcode): the 8-byte words holding a True found first, then the Trues within those words
+    only (the same indices in the same order; a quarter of the time on a chunk's 260 kB)."""
+    whole = mask.size - mask.size % 8
+    words = np.flatnonzero(mask[:whole].view(np.uint64))
+    inside = np.flatnonzero(mask[:whole].reshape(-1, 8)[words])
+    found = words[inside >> 3] * 8 + (inside & 7)
+    if whole == mask.size:
+        return found
+    return np.concatenate((found, np.flatnonzero(mask[whole:]) + whole))
+
+
 def _message_chain(data: bytes) -> tuple[np.ndarray, np.ndarray] | None:
     """Where the records of a chunk start and end (byte offsets), when they are all well-formed
     message records (what brakelab's writer puts in a chunk); None otherwise (another record
@@ -126,7 +139,7 @@ def _message_chain(data: bytes) -> tuple[np.ndarray, np.ndarray] | None:
     end = len(data)
     if end < _MESSAGE_RECORD_BYTES or data[0] != 5:
         return None
-    candidates = np.flatnonzero(np.frombuffer(data, np.uint8, end - _MESSAGE_RECORD_BYTES + 1) == 5)
+    candidates = _sparse_flatnonzero(np.frombuffer(data, np.uint8, end - _MESSAGE_RECORD_BYTES + 1) == 5)
     lengths = np.ndarray((end - 8,), "<u8", data, 1, (1,))[candidates]  # the u64 after each opcode
     nxt = candidates + 9 + np.minimum(lengths, end).astype(np.int64)
     n = candidates.size
@@ -429,13 +442,26 @@ def _truth_targets() -> list[_Target]:
     ]
 
 
-def _mapping_targets(mapping: Mapping) -> list[_Target]:
+def _target_specs(mapping: Mapping) -> list[dict[str, Any]]:
+    """What each :class:`_Target` of ``mapping`` is made from (its field paths parsed)."""
     return [
-        _Target(key=name, topic=s.topic, path=s.path, time=s.time, unit=unit, scale=scale, offset=offset,
-                latency_s=s.latency_s)
+        dict(key=name, topic=s.topic, path=s.path, time=s.time, unit=unit, scale=scale, offset=offset,
+             latency_s=s.latency_s)
         for name, s in mapping.quantities.items()
         for unit, scale, offset in [s.linear()]  # a numeric unit folded into scale and offset
     ]
+
+
+@functools.cache
+def _builtin_target_specs() -> tuple[dict[str, Any], ...]:
+    """:func:`_target_specs` of the built-in mapping (frozen, made once), parsed once: every
+    brakelab log is read with it."""
+    return tuple(_target_specs(_builtin_mapping()))
+
+
+def _mapping_targets(mapping: Mapping) -> list[_Target]:
+    specs = _builtin_target_specs() if mapping is _builtin_mapping() else _target_specs(mapping)
+    return [_Target(**spec) for spec in specs]
 
 
 class _Collector:
@@ -619,7 +645,7 @@ class _Collector:
             if target.latency_s:
                 t_s = t_s - target.latency_s
             values = target.v.array()
-            if np.any(np.diff(t_s) < 0):
+            if (t_s[1:] < t_s[:-1]).any():  # (np.diff(t_s) < 0 element for element, without its wrappers)
                 order = np.argsort(t_s, kind="stable")
                 t_s, values = t_s[order], values[order]
             t_s, values = _drop_repeats(t_s, values)
@@ -702,7 +728,7 @@ def _channel_damage(stats: _TopicStats, origin: int) -> list[Damage]:
     if stats.times is None or stats.times._n < 2:
         return []
     times, seqs = stats.times.array(), stats.seqs.array()
-    if np.all(times[1:] > times[:-1]):  # in strict log-time order (as written): no duplicate, none out of order
+    if (times[1:] > times[:-1]).all():  # in strict log-time order (as written): no duplicate, none out of order
         t, q = times, seqs
         dup_sorted = None
         stats.duplicates = stats.out_of_order = 0
@@ -732,15 +758,16 @@ def _channel_damage(stats: _TopicStats, origin: int) -> list[Damage]:
         t, q = t[~dup_sorted], q[~dup_sorted]
     if len(t) < 3:
         return out
-    dt = np.diff(t)
+    dt = t[1:] - t[:-1]  # (np.diff's own computation, without its wrapper; as dq below)
     positive = dt[dt > 0]
     if positive.size < 2:
         return out
     period = float(median(positive))
     jitter = float(median(np.abs(positive - period)))
     limit = GAP_PERIODS * period + JITTER_MADS * jitter
-    dq = np.diff(q)
-    by_sequence = bool(median(dq) == 1 and np.mean(dq == 1) >= 0.5)
+    dq = q[1:] - q[:-1]
+    # (np.mean(dq == 1) >= 0.5: a count against half the size, exactly, for any size below 2**52)
+    by_sequence = bool(median(dq) == 1 and 2 * np.count_nonzero(dq == 1) >= dq.size)
     if by_sequence:
         skipped = dq > 1
         gap = skipped & (dt > limit)
@@ -903,8 +930,14 @@ class _FileReader:
         groups = []
         clean = _DEFER_CHUNKS and int(log_times.max()) <= _MAX_LOG_TIME_NS
         braced = None
-        for cid in ([int(channels[0])] if single else np.flatnonzero(np.bincount(channels)).tolist()):
-            which = slice(None) if single else np.flatnonzero(channels == cid)
+        if single or not channels.size:
+            spans = [(int(channels[0]), slice(None))] if single else []
+        else:  # each channel's messages in file order (a stable sort by channel), the channels by id
+            order = np.argsort(channels, kind="stable")
+            ordered = channels[order]
+            cuts = [0, *(np.flatnonzero(ordered[1:] != ordered[:-1]) + 1).tolist(), len(order)]
+            spans = [(cid, order[lo:hi]) for cid, lo, hi in zip(ordered[cuts[:-1]].tolist(), cuts[:-1], cuts[1:])]
+        for cid, which in spans:
             p = pending.get(cid)
             groups.append((cid, which, p))
             if clean and p is not None and p.payloads is not None:
