@@ -253,3 +253,12 @@ def _child_memo_and_pixels():
     fig = Figure(figsize=(2, 1))
     fig.add_subplot().set_title("0.25 deceleration [m/s$^2$]")
     return size, plotting.render_rgba(fig)[2]
+
+
+def test_a_drawing_pool_has_at_most_max_drawers_processes():
+    from brakelab.report.drawers import MAX_DRAWERS
+
+    with drawing_pool(15) as pool:  # --jobs 16
+        assert pool._max_workers == MAX_DRAWERS  # (no process started: none is asked for)
+    with drawing_pool(1) as pool:
+        assert pool._max_workers == 1

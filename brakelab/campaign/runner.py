@@ -427,7 +427,7 @@ def _run_locked(plan: CampaignPlan, out: Path, executor: cf.Executor, window: in
                 # the local workers hold the simulator (numba) and would each load the report's
                 # plotting on top of it (issue 13: 1000 runs with --jobs 2 peaked at 967 MB of RSS
                 # with the workers drawing): they are closed, and the run views are drawn by
-                # N - 1 new processes without the simulator while this one makes the rest
+                # N - 1 new processes (at most drawers.MAX_DRAWERS) without the simulator while this one makes the rest
                 jobs = getattr(figures, "_max_workers", 2)
                 figures.shutdown(wait=True)
                 figures = drawers.enter_context(drawing_pool(jobs - 1)) if jobs > 1 else None

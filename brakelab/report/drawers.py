@@ -2,7 +2,7 @@
 
 At the end of ``brakelab run --jobs N`` the campaign's workers are closed (they hold the
 simulator, numba, and would load the plotting on top of it: 1000 runs with ``--jobs 2`` then
-peaked at 967 MB of RSS) and :func:`drawing_pool` starts N - 1 new ones that import only what
+peaked at 967 MB of RSS) and :func:`drawing_pool` starts N - 1 new ones (at most ``MAX_DRAWERS``) that import only what
 a run view needs: the log reader, the analysis and the plotting (no simulator, numba, pandas
 or CLI). The report hands them its run views (:func:`brakelab.report.views.drawn_run_view`)
 and draws those not started once it is done with the rest (see
@@ -25,6 +25,11 @@ from collections.abc import Iterator
 # reader, the analysis, the plotting; not the simulator
 DRAWER_MODULES = ("brakelab.report.views", "brakelab.report.runs", "brakelab.analysis.pipeline",
                   "brakelab.io.log_reader")
+
+
+# a report draws at most 20 run views, about 0.75 s each: a drawer more than this would draw one
+# or two, for its imports (about 1.2 s) and about 140 MB of memory each (--jobs 16: 2 GB)
+MAX_DRAWERS = 4
 
 
 def _drawer_init() -> None:
@@ -71,14 +76,16 @@ class _DrawerContext(multiprocessing.context.SpawnContext):
 
 @contextlib.contextmanager
 def drawing_pool(processes: int = 1) -> Iterator[cf.ProcessPoolExecutor]:
-    """``processes`` new processes to draw run views on (see the module doc).
+    """``processes`` new processes to draw run views on (see the module doc), at most
+    ``MAX_DRAWERS``.
 
     They start on the first call (:func:`start_workers`: when the report is to be made, so that
     their imports go on while it reads the runs' results); they are spawned, not forked: a
     fork would share, and count in its RSS, this process' simulator and campaign state, which
     a drawer never uses. On leaving (an error or Ctrl-C too) the calls not started are
     cancelled and the pool waits for those running (a run view: about a second)."""
-    pool = cf.ProcessPoolExecutor(max_workers=processes, mp_context=_DrawerContext(), initializer=_drawer_init)
+    pool = cf.ProcessPoolExecutor(max_workers=max(1, min(processes, MAX_DRAWERS)), mp_context=_DrawerContext(),
+                                  initializer=_drawer_init)
     try:
         yield pool
     finally:
