@@ -318,21 +318,17 @@ def _run_locked(plan: CampaignPlan, out: Path, executor: cf.Executor, window: in
     # workers without the client's disk write the logs they keep to a store they can reach themselves
     store_url = mirror.store.url if mirror is not None and return_logs and mirror.store.workers_can_reach else None
 
-    def task(run: RunSpec, keep: str = keep_logs, analysed: bool = analyse) -> RunTask:
+    def task(run: RunSpec | RunRef, keep: str = keep_logs, analysed: bool = analyse,
+             plan_index: int | None = None) -> RunTask:
+        """The task of ``run``; with ``plan_index`` (a RunRef) the worker builds the run itself."""
         entry = entries.by_id[run.id]
         meta = {key: entry[key] for key in ("id", "case", "parameters", "seed", "criteria")}
-        return RunTask(run.id, run.vehicle, run.scenario, run.seed, base, meta if analysed else None, keep,
-                       return_logs, store_url)
+        vehicle, scenario = (None, None) if plan_index is not None else (run.vehicle, run.scenario)
+        return RunTask(run.id, vehicle, scenario, run.seed, base, meta if analysed else None, keep,
+                       return_logs, store_url, plan_index=plan_index)
 
     # forked workers that hold this plan get each run's index in it, not its vehicle and scenario
     by_index = plan_in_workers(executor) is plan
-
-    def indexed_task(k: int) -> RunTask:
-        ref = plan.refs[k]
-        entry = entries.by_id[ref.id]
-        meta = {key: entry[key] for key in ("id", "case", "parameters", "seed", "criteria")}
-        return RunTask(ref.id, None, None, ref.seed, base, meta if analyse else None, keep_logs, return_logs,
-                       store_url, plan_index=k)
 
     def store(outcome: RunOutcome) -> None:
         """Write what the worker sent back (a log, its analysis) into the output directory."""
@@ -353,7 +349,7 @@ def _run_locked(plan: CampaignPlan, out: Path, executor: cf.Executor, window: in
         todo_runs = [k for k, ref in enumerate(plan.refs) if entries.by_id[ref.id]["status"] != "done"]
         if started is not None:
             started(len(todo_runs))
-        todo = (indexed_task(k) if by_index else task(plan.runs[k]) for k in todo_runs)
+        todo = (task(plan.refs[k], plan_index=k) if by_index else task(plan.runs[k]) for k in todo_runs)
         in_flight: dict[cf.Future, str] = {}  # submitted and not yet recorded
         stop: list[OSError] = []  # the output directory failed: submit no more
 
