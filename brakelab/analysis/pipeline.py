@@ -288,14 +288,16 @@ def _end_of_event(ev: BrakingEvent, est: SpeedEstimate, k_start: int, still: np.
     return k, float(t_stop), True, math.sqrt(var)
 
 
-def quasi_static_loads(log: LogData | None) -> bool:
-    """Whether the log's car moves load between its axles quasi-statically (eq. 2.13): a log made
-    by brakelab's simulator, whose metadata records the scenario it ran. Its body pitches (the IMU
-    sees it) but the pitch moves no load, so the pitching moment of :func:`~brakelab.analysis.
-    wheels.axle_loads` would put load where the simulator has none. Any other log is of a real
-    car (or another model of one), whose loads follow the body's pitch. A simulator's log also has
-    exact sensor timing (the simulator declares every latency it applies): its friction fit takes no
-    undeclared timing between the pressures and the wheel speeds (friction.TIMING_STD_S)."""
+def simulator_log(log: LogData | None) -> bool:
+    """Whether the log was made by brakelab's simulator (its metadata records the scenario it
+    ran). Two things the analysis assumes of any other log, a real car's or another model's, the
+    simulator declares otherwise:
+
+    - its loads move between the axles quasi-statically (eq. 2.13): its body pitches (the IMU
+      sees it) but the pitch moves no load, so the pitching moment of :func:`~brakelab.analysis.
+      wheels.axle_loads` would put load where the simulator has none;
+    - its sensor timing is exact (it declares every latency it applies): its friction fit takes
+      no undeclared timing between the pressures and the wheel speeds (friction.TIMING_STD_S)."""
     return log is not None and log.source == "brakelab" and "scenario" in (log.metadata or {})
 
 
@@ -352,10 +354,11 @@ def analyse_event(signals: dict[str, Signal], ev: BrakingEvent, vehicle: Vehicle
     wh: WheelEstimate | None = None
     fr: FrictionEstimate | None = None
     if has_wheels:
-        wh = wheel_estimate(wgrid, west, vehicle, PRIOR, pitch_loads=not quasi_static_loads(log))
+        simulated = simulator_log(log)
+        wh = wheel_estimate(wgrid, west, vehicle, PRIOR, pitch_loads=not simulated)
         if has_pressure:
             fr = estimate_friction(wh, west.v_mps, vehicle, dt_s=wgrid.dt_s,
-                                   timing_std_s=0.0 if quasi_static_loads(log) else TIMING_STD_S)
+                                   timing_std_s=0.0 if simulated else TIMING_STD_S)
     ms = MetricSet()
     mot = motion_metrics(window, est, vehicle, ms)
     friction_metrics(window, fr, mot["mfdd"], has_pressure, vehicle, ms)
