@@ -366,3 +366,14 @@ def test_a_dropout_mid_stop_puts_no_bump_into_the_deceleration():
     near = (est.t_s > 2.78) & (est.t_s < 2.87)
     assert np.max(np.abs(est.a_mps2[near] + D)) < 0.4
     assert np.max(np.abs(est.v_mps - v)[inside]) < 0.3  # (the scale split's, as without the gap)
+
+
+def test_the_couplings_moving_mean_is_nan_only_in_the_windows_that_hold_a_nan():
+    from brakelab.analysis.estimation import _smoothed
+
+    x = np.arange(20, dtype=float)
+    plain = _smoothed(x, 5)
+    x[0] = np.nan  # an IMU that starts after the grid: its first point NaN
+    got = _smoothed(x, 5)
+    assert np.isnan(got[:3]).all()  # the windows over index 0 (and the padded lead)
+    np.testing.assert_array_equal(got[3:], plain[3:])  # every other window as without the NaN

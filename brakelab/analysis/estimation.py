@@ -586,8 +586,12 @@ def _smoothed(x: np.ndarray, m: int) -> np.ndarray:
     over the samples there are)."""
     if m <= 1 or len(x) < m:
         return x.copy()
-    c = np.concatenate(([0.0], np.cumsum(x)))
+    bad = ~np.isfinite(x)
+    c = np.concatenate(([0.0], np.cumsum(np.where(bad, 0.0, x))))  # (a NaN summed in would end every later mean)
     mean = (c[m:] - c[:-m]) / m
+    if bad.any():
+        nb = np.concatenate(([0], np.cumsum(bad)))
+        mean[nb[m:] - nb[:-m] > 0] = np.nan
     lead = (m - 1) // 2
     return np.concatenate((np.full(lead, mean[0]), mean, np.full(m - 1 - lead, mean[-1])))
 
