@@ -7,10 +7,12 @@ static pitch gradient, and noise.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
-from brakelab.analysis.estimation import (Grid, SpeedSettings, align_latency, estimate_speed, resample,
+from brakelab.analysis.estimation import (Grid, SpeedSettings, split_scale, align_latency, estimate_speed, resample,
                                           standstill_mask)
 from brakelab.io.log_data import Signal
 from brakelab.io.vehicle_file import load_vehicle
@@ -248,6 +250,21 @@ def test_the_vertical_axis_tells_the_imu_scale_from_the_radius():
     assert abs(with_z.imu_scale - 0.03) < abs(plain.imu_scale - 0.03) - 0.008
     assert abs(with_z.radius_scale - rho_true) < abs(plain.radius_scale - rho_true) - 0.008
     assert abs(with_z.imu_scale - 0.03) < 3 * with_z.imu_scale_std
+
+
+def test_the_split_of_a_matrix_corner_leaves_less_than_1_percent_in_the_radius():
+    """The bench's corner IMU +3 %, radius -2 % (issue 9: its 60 km/h stop read the ratio at
+    0.835 % +- 0.099 % and the vertical axis at +3.136 %): priors that hold the matrix' ranges
+    (3 % and 2 %, taken as uniform) leave 0.8 % of the radius unexplained; the narrower 1.25 %
+    and 1 % left 1.1 %, which put the stopping distance 3.8 % high."""
+    rho_true = 1 / 0.98 - 1
+    s, _, rho, var_rho = split_scale(0.00835, 0.00099**2, 0.03136, SpeedSettings())
+    assert abs(rho - rho_true) < 0.010
+    assert abs(rho - rho_true) < 2.0 * math.sqrt(var_rho)
+    assert 0.015 < s < 0.03
+    _, _, rho_narrow, _ = split_scale(0.00835, 0.00099**2, 0.03136,
+                                      SpeedSettings(imu_scale_std=0.0125, radius_scale_std=0.01))
+    assert abs(rho_narrow - rho_true) > 0.010
 
 
 def test_a_ratio_the_imu_model_explains_moves_no_scale():

@@ -297,9 +297,10 @@ class SpeedSettings:
     # (v = omega r (1 + rho); tyre pressure, wear, load: +-2 %). Wheels and the IMU see only
     # their ratio (the wheels give v, the IMU its change, and a standstill ties the two): the
     # filter splits a mismatch between them in proportion to these variances, and their
-    # uncertainty stays in the speed's.
-    imu_scale_std: float = 0.0125
-    radius_scale_std: float = 0.01
+    # uncertainty stays in the speed's. Each is the std of its range taken as uniform (3 %/sqrt 3,
+    # 2 %/sqrt 3): the issue-9 matrix's everyday errors are anywhere inside those ranges
+    imu_scale_std: float = 0.0173
+    radius_scale_std: float = 0.0115
     # the IMU's vertical axis (when logged) reads g at rest, which gives its own scale error:
     # the longitudinal axis' is taken as the same within this (axis mismatch, vertical bias)
     imu_axis_scale_std: float = 0.008
