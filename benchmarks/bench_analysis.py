@@ -100,6 +100,10 @@ def speed(minutes: float, repeat: int, folder: Path) -> None:
         print(f"  read + analyse        {total * 1e3:9.1f} ms  = {total / t_bare:.2f} x the bare iteration (target <= 1.5)")
 
 
+def _ms(x) -> str:
+    return "-" if x is None else f"{1000.0 * x:+.1f}"
+
+
 def _pct(x) -> str:
     return "-" if x is None else f"{100 * x:+.2f}"
 
@@ -116,7 +120,7 @@ def accuracy(campaigns: list[str], folder: Path) -> None:
         veh = load_vehicle("fenice")
         runs = [(name, veh, Scenario(**values), 100 + k) for k, (name, values) in enumerate(BUILT_IN.items())]
     head = (f"{'run':34s} {'v RMSE':>7s} {'a RMSE':>7s} {'a moving':>8s} {'slip max':>8s} {'state p99':>9s} {'state max':>9s} {'SD err %':>8s} "
-            f"{'MFDD err %':>10s} {'mu est':>7s} {'mu true':>7s} {'mu err %':>8s} observable")
+            f"{'MFDD err %':>10s} {'mdec err %':>10s} {'react ms':>8s} {'mu est':>7s} {'mu true':>7s} {'mu err %':>8s} observable")
     print(head)
     print("-" * len(head))
     for name, veh, scenario, seed in runs:
@@ -131,7 +135,9 @@ def accuracy(campaigns: list[str], folder: Path) -> None:
         mu_err = _pct(c.get("mu_peak_rel_err")) if m.get("mu_observable") else "(bound)"
         print(f"{name:34s} {c['v_rmse_mps']:7.3f} {c['a_rmse_mps2']:7.3f} {c['a_rmse_moving_mps2']:8.3f} "
               f"{c['slip_max']:8.4f} {c['slip_state_p99']:9.4f} {c['slip_state_max']:9.3f} {_pct(c.get('stopping_distance_m_rel_err')):>8s} "
-              f"{_pct(c.get('mfdd_mps2_rel_err')):>10s} {'-' if mu is None else f'{mu:.3f}':>7s} "
+              f"{_pct(c.get('mfdd_mps2_rel_err')):>10s} {_pct(c.get('mean_decel_mps2_rel_err')):>10s} "
+              f"{_ms(c.get('reaction_time_s_err_s')):>8s} "
+              f"{'-' if mu is None else f'{mu:.3f}':>7s} "
               f"{c.get('mu_truth', float('nan')):7.3f} {mu_err:>8s} {m.get('mu_observable')}")
 
 

@@ -17,6 +17,7 @@ truth topics and the simulator's truth metrics of the log judge the result (issu
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from brakelab.analysis.pipeline import analyse_log, truth_comparison, validation_vehicle
@@ -66,6 +67,10 @@ def test_estimates_against_truth(analysed, name):
     assert c["slip_state_p99"] <= 0.02
     assert abs(c["stopping_distance_m_rel_err"]) <= 0.01
     assert abs(c["mfdd_mps2_rel_err"]) <= 0.02
+    # the truth's onset by the same definition as the estimate's (docs/metrics.md): with a fixed
+    # 1 m/s^2 the truth put the gentle wet demand's onset 168 ms late
+    assert abs(c["mean_decel_mps2_rel_err"]) <= 0.01
+    assert abs(c["reaction_time_s_err_s"]) <= 0.010  # issue 9: 10 ms (plus half the EBS period: 0 here)
     if CASES[name][1] == "peak":
         assert m["mu_observable"] is True, analysis.events[0].notes
         assert abs(c["mu_peak_rel_err"]) <= 0.05
@@ -122,3 +127,21 @@ def test_imu_and_gnss_without_wheel_speeds(tmp_path):
     assert c["a_rmse_mps2"] <= 0.15
     assert abs(c["stopping_distance_m_rel_err"]) <= 0.01
     assert analysis.events[0].metrics["mu_peak_est"] is None  # no wheels: no slip, no friction
+
+
+def test_the_truths_onset_is_the_metrics_definition():
+    """The simulator's truth dates the deceleration onset by the analysis' definition
+    (docs/metrics.md, `reaction_time_s`): the same constants, and on a ramp from a coast-down
+    (0.9 m/s^2) to 10.9 m/s^2 the level 0.9 + 0.1 x 10 (not a fixed 1 m/s^2, which the
+    coast-down nearly meets)."""
+    from brakelab.analysis import metrics as analysis_metrics
+    from brakelab.simulation import truth_metrics
+
+    for name in ("ONSET_RISE_MPS2", "ONSET_NOISE_SIGMAS", "ONSET_PEAK_FRACTION", "ONSET_BASE_S"):
+        assert getattr(truth_metrics, name) == getattr(analysis_metrics, name), name
+    t = np.arange(0.0, 2.0, 0.001)
+    decel = 0.9 + np.clip((t - 1.0) / 0.5, 0.0, 1.0) * 10.0
+    k0 = int(np.searchsorted(t, 1.0))
+    assert truth_metrics.onset_level(t, decel, k0, len(t) - 1) == pytest.approx(1.9)
+    onset = k0 + int(np.flatnonzero(decel[k0:] > truth_metrics.onset_level(t, decel, k0, len(t) - 1))[0])
+    assert t[onset] == pytest.approx(1.05, abs=0.0015)

@@ -466,7 +466,8 @@ def truth_comparison(result: AnalysisResult, log: LogData) -> list[dict[str, flo
     (V - omega r)/max(V, Vlow) of the true speeds (``slip_max``, ``slip_p99``, ``slip_rms``) and
     of the tyre's transient slip state against the truth's (``slip_state_max``,
     ``slip_state_p99``); and, for a log whose metadata holds the simulator's truth metrics (its
-    first braking), the relative errors of stopping distance, MFDD and (when observable) peak mu.
+    first braking), the relative errors of stopping distance, MFDD, time to stop, mean
+    deceleration and (when observable) peak mu, and the reaction time's error [s].
 
     The truth is interpolated at the grids' times: log it at the simulator's step
     (``sensors.truth_rate_hz`` 1000) for a comparison that interpolates nothing (the speed grid
@@ -512,9 +513,11 @@ def truth_comparison(result: AnalysisResult, log: LogData) -> list[dict[str, flo
                             f"{prefix}_max": float(np.max(e)) if e.size else None,
                             f"{prefix}_rms": float(np.sqrt(np.mean(e**2))) if e.size else None})
         if k == 0 and isinstance(truth_metrics, dict):
-            for name in ("stopping_distance_m", "mfdd_mps2", "time_to_stop_s", "initial_speed_kmh"):
+            for name in ("stopping_distance_m", "mfdd_mps2", "time_to_stop_s", "initial_speed_kmh", "mean_decel_mps2"):
                 a, b = ev.metrics.get(name), truth_metrics.get(name)
                 row[f"{name}_rel_err"] = (a / b - 1.0) if a is not None and b else None
+            a, b = ev.metrics.get("reaction_time_s"), truth_metrics.get("reaction_time_s")
+            row["reaction_time_s_err_s"] = (a - b) if a is not None and b is not None else None
         mu_t = log.truth.get("/truth/vehicle.mu_surface_peak")
         if mu_t is not None and len(mu_t) and ev.metrics.get("mu_peak_est") is not None:
             truth_mu = float(np.interp(ev.event.t_start_s, mu_t.t_s, mu_t.values))

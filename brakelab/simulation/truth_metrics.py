@@ -10,7 +10,15 @@ from brakelab.physics.closed_form import mfdd
 from brakelab.units import kelvin_to_celsius, mps_to_kmh
 
 LOCK_MIN_DURATION = 0.02  # a wheel counts as locked (physics.abs_cycle.wheel_locked) for at least this long [s]
-ONSET_DECEL = 1.0        # deceleration onset: first time -a exceeds this [m/s^2]
+# deceleration onset, by the definition of docs/metrics.md (`reaction_time_s`) that the analysis
+# applies to its estimate (brakelab.analysis.metrics; a test holds the two equal): the first
+# time the deceleration rises above its level before the actuation (the median over
+# ONSET_BASE_S) by the largest of ONSET_PEAK_FRACTION of the rise to the braking's peak,
+# ONSET_NOISE_SIGMAS of its std before the actuation and ONSET_RISE_MPS2 [m/s^2]
+ONSET_RISE_MPS2 = 0.3
+ONSET_NOISE_SIGMAS = 5.0
+ONSET_PEAK_FRACTION = 0.1
+ONSET_BASE_S = 0.3
 
 # Where the energy given up in a braking goes: (metric suffix, label). The sources are the kinetic
 # energy of the car and the spin of its wheels and motor rotors given up, the motors' drive work
@@ -44,6 +52,15 @@ def _lockups(t, omega, radii, v):
     return out
 
 
+def onset_level(t: np.ndarray, decel: np.ndarray, k0: int, k1: int) -> float:
+    """The deceleration onset's level [m/s^2] of a braking from index k0 (actuation) to k1."""
+    pre = decel[max(int(np.searchsorted(t, t[k0] - ONSET_BASE_S)), 0):k0]
+    base = float(np.median(pre)) if pre.size else float(decel[k0])
+    noise = float(np.std(pre)) if pre.size > 2 else 0.0
+    peak = float(np.max(decel[k0:k1 + 1]))
+    return base + max(ONSET_RISE_MPS2, ONSET_NOISE_SIGMAS * noise, ONSET_PEAK_FRACTION * (peak - base))
+
+
 def _braking_window_metrics(t, ch, k0, k1, mass_kg):
     """Metrics of one braking from index k0 (actuation) to k1 (stop or release)."""
     v = ch["v_mps"]
@@ -53,7 +70,7 @@ def _braking_window_metrics(t, ch, k0, k1, mass_kg):
     v0 = float(v[k0])
     m["initial_speed_kmh"] = mps_to_kmh(v0)
     m["final_speed_kmh"] = mps_to_kmh(float(v[k1]))
-    onset = _first(-a[k0:k1 + 1] > ONSET_DECEL)
+    onset = _first(-a[k0:k1 + 1] > onset_level(t, -a, k0, k1))
     m["stopping_distance_m"] = float(x[k1] - x[k0])
     m["time_to_stop_s"] = float(t[k1] - t[k0])
     if onset is not None:

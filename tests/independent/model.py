@@ -502,7 +502,14 @@ def simulate_case(case: CaseSpec, dt_s: float = DT_S, record_every: int = RECORD
 # ---------------------------------------------------------------------------------------------
 # truth metrics
 
-ONSET_RISE_MPS2 = 1.0  # deceleration onset: the deceleration rises this much above its value at the trigger
+# deceleration onset, as docs/metrics.md defines it (`reaction_time_s`): the first time the
+# deceleration rises above its level before the trigger (the median over ONSET_BASE_S) by the
+# largest of ONSET_PEAK_FRACTION of the rise to the event's peak, ONSET_NOISE_SIGMAS of its
+# std before the trigger, and ONSET_RISE_MPS2
+ONSET_RISE_MPS2 = 0.3
+ONSET_NOISE_SIGMAS = 5.0
+ONSET_PEAK_FRACTION = 0.1
+ONSET_BASE_S = 0.3
 
 
 def _cross_time(t: np.ndarray, y: np.ndarray, level: float, k_from: int) -> float | None:
@@ -532,7 +539,13 @@ def truth_metrics(run: Run) -> dict:
     decel = -a
     d_trig = float(np.interp(t_trig, t, decel))
     m: dict = {"trigger_s": t_trig, "initial_speed_kmh": v_trig * 3.6, "decel_at_trigger_mps2": d_trig}
-    onset = _cross_time(t, decel, d_trig + ONSET_RISE_MPS2, k0)
+    pre = decel[(t >= t_trig - ONSET_BASE_S) & (t < t_trig)]
+    base = float(np.median(pre)) if pre.size else d_trig
+    noise = float(np.std(pre)) if pre.size > 2 else 0.0
+    t_stop_or_end = run.standstill_s if run.standstill_s is not None else float(t[-1])
+    peak = float(np.max(decel[(t >= t_trig) & (t <= t_stop_or_end)]))
+    level = base + max(ONSET_RISE_MPS2, ONSET_NOISE_SIGMAS * noise, ONSET_PEAK_FRACTION * (peak - base))
+    onset = _cross_time(t, decel, level, k0)
     m["decel_onset_s"] = onset
     m["reaction_time_s"] = None if onset is None else onset - t_trig
     m["stopped"] = run.standstill_s is not None
