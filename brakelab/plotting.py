@@ -11,12 +11,21 @@ from __future__ import annotations
 
 import gc
 import io
+import math
+import contextlib
 import os
 from contextlib import contextmanager
 
 import matplotlib
+import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg, RendererAgg
+from matplotlib.backends.backend_agg import get_hinting_flag as _hinting_flag
 from matplotlib.figure import Figure
+
+try:
+    from matplotlib.ft2font import RenderMode
+except ImportError:  # pragma: no cover - matplotlib < 3.10 draws text without it (and without the glyph memo)
+    RenderMode = None
 
 # Readable in print: large enough type, thick lines, dashes that survive greyscale.
 STYLE = {
@@ -167,12 +176,84 @@ class _MemoRenderer(RendererAgg):
             return font
         return _MemoFont(font, (font_prop.get_size_in_points(), self.dpi))
 
+    def _draw_text_glyphs_and_boxes(self, gc, x, y, angle, glyphs, boxes):
+        """matplotlib's own drawing of glyphs, with each glyph's bitmap kept (see
+        :func:`_glyph_bitmap`) instead of rasterised again; the boxes (mathtext's rules) are
+        matplotlib's."""
+        if angle not in _ROTATIONS:
+            _ROTATIONS[angle] = math.cos(math.radians(angle)), math.sin(math.radians(angle))
+        cos, sin = _ROTATIONS[angle]
+        flags = _hinting_flag()
+        mode = RenderMode.NORMAL if gc.get_antialiased() else RenderMode.MONO
+        height = self.height
+        draw = self._renderer.draw_text_image
+        last: dict = {}  # font -> (size, matrix, position) of its last glyph: the state matplotlib leaves it in
+        for font, size, glyph_index, slant, extend, dx, dy in glyphs:  # dy is upwards
+            matrix = _matrix(cos, sin, slant, extend)
+            position = (round(0x40 * (x + dx * cos - dy * sin)),
+                        round(0x40 * (height - y + dx * sin + dy * cos)))  # FreeType's y is upwards
+            buffer, left, top = _glyph_bitmap(font, size, self.dpi, glyph_index, flags, mode, matrix, position)
+            last[font] = size, matrix, position
+            draw(buffer, left, int(height) - top + buffer.shape[0], 0, gc)  # y downwards, the bitmap's bottom
+        for font, (size, matrix, position) in last.items():
+            font.set_size(size, self.dpi)
+            font._set_transform(matrix, list(position))
+        if boxes:
+            super()._draw_text_glyphs_and_boxes(gc, x, y, angle, (), boxes)
+
     def get_text_width_height_descent(self, s, prop, ismath):
         if ismath:  # mathtext and TeX keep their own caches
             return super().get_text_width_height_descent(s, prop, ismath)
         key = (s, _prop_key(prop), self.dpi, _rc_text_key())
         return _remember(_metrics_memo, key, lambda: super(_MemoRenderer, self).get_text_width_height_descent(
             s, prop, ismath))
+
+
+# --- glyph bitmaps kept from one text to the next ------------------------------------------------
+# matplotlib (3.11) rasterises every glyph of every text at every draw (FreeType, 0.1 ms a glyph;
+# some 3000 glyphs a run view). A glyph's bitmap depends on the font face, size, dpi, hinting,
+# render mode, rotation, and the pen position only through its fraction of a pixel (1/64 px
+# steps): a whole pixel more moves the bitmap by that pixel and changes none of its values. The
+# bitmaps are kept here, per process, keyed by all of these, the position as its whole pixels'
+# remainder; FreeType draws the same bytes. Font files are named by path, not held: a forked child
+# may keep them.
+_GLYPH_MEMO_MAX = 50000  # entries (some 10-20 MB when full); cleared when full
+_glyph_memo: dict = {}
+_ROTATIONS: dict = {}  # angle -> (cos, sin)
+_MATRICES: dict = {}  # (cos, sin, slant, extend) -> FreeType's 16.16 transform, as matplotlib computes it
+
+
+def _matrix(cos: float, sin: float, slant: float, extend: float):
+    key = cos, sin, slant, extend
+    try:
+        return _MATRICES[key]
+    except KeyError:
+        m = (0x10000 * np.array([[cos, -sin], [sin, cos]]) @ [[extend, extend * slant], [0, 1]]).round().astype(int)
+        _MATRICES[key] = m
+        return m
+
+
+def _glyph_bitmap(font, size, dpi, glyph_index, flags, mode, matrix, position):
+    """(bitmap, left, top) of the glyph with its pen at ``position`` [1/64 px, FreeType's y
+    upwards], as ``font._render_glyph`` draws it (a MONO bitmap scaled to 0-255 as matplotlib
+    does): rasterised once per fraction of a pixel and kept."""
+    px, py = position
+    key = (font.fname, font.face_index, size, dpi, glyph_index, flags, mode, _rc_text_key(),
+           matrix.tobytes(), px & 0x3F, py & 0x3F)
+    try:
+        buffer, left, top = _glyph_memo[key]
+    except KeyError:
+        font.set_size(size, dpi)
+        font._set_transform(matrix, [px, py])
+        bitmap = font._render_glyph(glyph_index, flags, mode)
+        buffer = np.array(bitmap.buffer)  # its own copy
+        if mode == RenderMode.MONO:
+            buffer *= 0xFF
+        left, top = bitmap.left - (px >> 6), bitmap.top - (py >> 6)
+        if len(_glyph_memo) >= _GLYPH_MEMO_MAX:
+            _glyph_memo.clear()
+        _glyph_memo[key] = buffer, left, top
+    return buffer, left + (px >> 6), top + (py >> 6)
 
 
 def _prop_key(prop) -> tuple:
@@ -202,7 +283,7 @@ def render_rgba(fig: Figure) -> tuple[int, int, bytes]:
     pixels without the PNG encoding (for a caller that encodes the image itself)."""
     _canvas(fig)
     buf = io.BytesIO()
-    with style():
+    with style(), _laid_out_once(fig):
         fig.savefig(buf, format="rgba", dpi=PNG_DPI)
     data = buf.getvalue()
     # matplotlib truncates its own size in pixels (inches x dpi), which may lie an ulp either side
@@ -225,6 +306,31 @@ def render(fig: Figure, fmt: str) -> bytes:
         raise ValueError(f"unsupported figure format {fmt!r}")
     _canvas(fig)
     buf = io.BytesIO()
-    with style():
+    with style(), _laid_out_once(fig) if fmt == "png" else contextlib.nullcontext():
         fig.savefig(buf, format=fmt, dpi=PNG_DPI, metadata=_METADATA[fmt], **_EXTRA[fmt])
     return buf.getvalue()
+
+
+@contextmanager
+def _laid_out_once(fig: Figure):
+    """Context in which ``fig``, if it has a layout engine, is laid out (at :data:`PNG_DPI`, by
+    the Agg renderer it is drawn with) and then drawn without one: drawn once. (Saving a figure
+    with a layout engine draws it twice, the first time with nothing rendered, only for its
+    engine to lay it out: a third of the time of a figure with one axes. The layout and the pixels
+    are the same.) The engine is the figure's again on leaving."""
+    engine = fig.get_layout_engine()
+    if engine is None:
+        yield
+        return
+    dpi = fig.dpi
+    fig.dpi = PNG_DPI  # as savefig sets it for the layout's draw
+    try:
+        engine.execute(fig)
+    finally:
+        fig.dpi = dpi
+    with matplotlib.rc_context({"figure.autolayout": False, "figure.constrained_layout.use": False}):
+        fig.set_layout_engine(None)  # (None is the rc's default engine)
+    try:
+        yield
+    finally:
+        fig.set_layout_engine(engine)

@@ -82,3 +82,58 @@ def test_text_layouts_kept_across_figures_are_matplotlibs(monkeypatch, warm):
     with style():
         fig.savefig(buf, format="rgba", dpi=plotting.PNG_DPI)
     assert plotting.render_rgba(_text_figure())[2] == buf.getvalue()
+
+
+def _plain_agg_rgba(fig) -> bytes:
+    """The figure drawn as matplotlib draws it: a plain Agg canvas (no memo), savefig's own
+    layout (two draws for a figure with a layout engine)."""
+    import io
+
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    FigureCanvasAgg(fig)
+    buf = io.BytesIO()
+    with style():
+        fig.savefig(buf, format="rgba", dpi=plotting.PNG_DPI)
+    return buf.getvalue()
+
+
+def _glyph_figure(shift: float, layout: bool = True):
+    """Text of every kind the report draws (horizontal, rotated, mathtext, not antialiased, in
+    a legend), at positions that move by ``shift`` [in]: the same glyphs at other whole and
+    fractional pixels."""
+    with style():
+        fig = new_figure(4.0 + shift, 3.0, constrained=layout)
+        ax = fig.add_subplot()
+        ax.plot([0.0, 1.0 + shift], [0.0, 2.5], label="wheel x r FL")
+        ax.set_ylabel("deceleration [m/s$^2$]")
+        ax.set_xlabel("time from log start [s]")
+        for k in range(4):
+            ax.text(0.05 + 0.013 * k + shift / 7, 0.2 + 0.17 * k, "event 0 0.25", transform=ax.transAxes,
+                    antialiased=k != 2, rotation=(0, 90, 30, 0)[k], fontsize=6.5 + k)
+        ax.set_title("Friction against slip", loc="left")
+        ax.legend(loc="lower right")
+        if not layout:
+            fig.subplots_adjust(left=0.2, bottom=0.2)
+    return fig
+
+
+@pytest.mark.parametrize("layout", [True, False])
+def test_kept_glyph_bitmaps_and_one_layout_draw_matplotlibs_pixels(monkeypatch, layout):
+    monkeypatch.setattr(plotting, "_glyph_memo", {})
+    shifts = (0.0, 0.37, 1.0 / plotting.PNG_DPI, 0.0)  # the last: the same figure with a warm memo
+    got = [plotting.render_rgba(_glyph_figure(s, layout)) for s in shifts]
+    assert plotting._glyph_memo
+    for shift, (_w, _h, rgba) in zip(shifts, got):
+        assert rgba == _plain_agg_rgba(_glyph_figure(shift, layout)), shift
+    assert got[0] == got[-1]
+
+
+def test_a_figure_drawn_once_keeps_its_layout_engine():
+    fig = _glyph_figure(0.0)
+    engine = fig.get_layout_engine()
+    first = report_png(fig)
+    assert fig.get_layout_engine() is engine
+    assert report_png(fig) == first
+    assert plotting.render(fig, "png")[:8] == b"\x89PNG\r\n\x1a\n"
+    assert fig.get_layout_engine() is engine
