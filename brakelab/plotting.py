@@ -21,6 +21,7 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg, RendererAgg
 from matplotlib.backends.backend_agg import get_hinting_flag as _hinting_flag
 from matplotlib.figure import Figure
+from matplotlib.font_manager import fontManager, get_font
 
 try:
     from matplotlib.ft2font import RenderMode
@@ -201,6 +202,12 @@ class _MemoRenderer(RendererAgg):
         if boxes:
             super()._draw_text_glyphs_and_boxes(gc, x, y, angle, (), boxes)
 
+    def _get_font_height_metrics(self, prop):
+        """(ascent, descent, line gap) [px] of the font, which matplotlib's text layout reads
+        from the font's tables at each layout of each text (0.1 ms); kept, computed as
+        :meth:`matplotlib.text.Text._get_layout` does without this method."""
+        return _remember(_metrics_memo, ("height", _prop_key(prop), self.dpi), lambda: _font_height_metrics(prop, self.dpi))
+
     def get_text_width_height_descent(self, s, prop, ismath):
         if ismath:  # mathtext and TeX keep their own caches
             return super().get_text_width_height_descent(s, prop, ismath)
@@ -254,6 +261,23 @@ def _glyph_bitmap(font, size, dpi, glyph_index, flags, mode, matrix, position):
             _glyph_memo.clear()
         _glyph_memo[key] = buffer, left, top
     return buffer, left + (px >> 6), top + (py >> 6)
+
+
+def _font_height_metrics(prop, dpi: float) -> tuple:
+    # matplotlib.text.Text._get_layout (3.11)'s own computation, the same operations
+    font = get_font(fontManager._find_fonts_by_props(prop))
+    for table_name, linegap_key, ascent_key, descent_key in (
+        ("OS/2", "sTypoLineGap", "sTypoAscender", "sTypoDescender"),
+        ("hhea", "lineGap", "ascent", "descent"),
+    ):
+        table = font.get_sfnt_table(table_name)
+        if table is None:
+            continue
+        fontsize = prop.get_size_in_points()
+        units_per_em = font.get_sfnt_table("head")["unitsPerEm"]
+        scale = 1 / units_per_em * fontsize * dpi / 72
+        return table[ascent_key] * scale, -table[descent_key] * scale, table[linegap_key] * scale
+    return None, None, None
 
 
 def _prop_key(prop) -> tuple:

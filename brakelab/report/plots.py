@@ -193,6 +193,8 @@ def _run_axes(reuse: bool):
         ax.set_title(head, fontsize=9, loc="left")
         ax.set_ylabel(ylabel)
     axes[-1].set_xlabel("time from log start [s]")
+    for ax in axes[:-1]:  # no x label above the last panel: none to place (at each draw, from the tick labels)
+        ax.xaxis.set_label_coords(0.5, 0.0)
     if reuse:
         _reusable.axes = fig, axes
     return fig, axes
