@@ -21,7 +21,10 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg, RendererAgg
 from matplotlib.backends.backend_agg import get_hinting_flag as _hinting_flag
 from matplotlib.figure import Figure
+from matplotlib.colors import to_rgba
 from matplotlib.font_manager import fontManager, get_font
+from matplotlib.legend import Legend
+from matplotlib.lines import Line2D
 
 try:
     from matplotlib.ft2font import RenderMode
@@ -284,6 +287,97 @@ def _prop_key(prop) -> tuple:
     # what FontProperties.__hash__ hashes, as a value (a hash alone could collide)
     return (tuple(prop.get_family()), prop.get_slant(), prop.get_variant(), prop.get_weight(),
             prop.get_stretch(), prop.get_size_in_points(), prop.get_file(), prop.get_math_fontfamily())
+
+
+# --- legends whose pixels are kept -------------------------------------------------------------
+# A run view's eight legends (40 entries) are the same from one run to the next, at the same place
+# of a figure laid out the same, on the figure's plain background, and their layout (offset boxes,
+# text extents) is a third of the time of the figure's draw. A :class:`KeptLegend` drawn where one
+# with the same entries, style and place was drawn on the same background writes that one's pixels.
+_LEGEND_MEMO_MAX = 256
+_legend_memo: dict = {}
+_LEGEND_MARGIN_PX = 3  # around the legend's extent: antialiasing, line caps; left plain, or nothing is kept
+
+
+class KeptLegend(Legend):
+    """A :class:`matplotlib.legend.Legend` (no frame, shadow nor title, lines as handles, a fixed
+    place: not ``loc="best"``) whose pixels are kept: drawn again with the same entries, style,
+    place and renderer (size, dpi) on a region of the same plain colour, it writes the pixels it
+    drew the first time, the same bytes. Anything else (another kind of legend, a region that
+    was not plain, a draw that reached the edge of the kept region, a draw that renders nothing)
+    is matplotlib's draw. Make it with :func:`kept_legend`."""
+
+    def draw(self, renderer):
+        key = self._pixels_key(renderer)
+        if key is None:
+            return super().draw(renderer)
+        buf = np.asarray(renderer.buffer_rgba())
+        kept = _legend_memo.get(key)
+        if kept is not None:
+            (r0, r1, c0, c1), background, pixels = kept
+            region = buf[r0:r1, c0:c1]
+            if (region == background).all():
+                region[...] = pixels
+                self.stale = False
+                return
+        bbox = self._legend_box.get_window_extent(renderer)
+        m = _LEGEND_MARGIN_PX
+        height, width = buf.shape[:2]
+        r0, r1 = max(0, math.floor(height - bbox.y1) - m), min(height, math.ceil(height - bbox.y0) + m)
+        c0, c1 = max(0, math.floor(bbox.x0) - m), min(width, math.ceil(bbox.x1) + m)
+        region = buf[r0:r1, c0:c1]
+        background = region[0, 0].copy() if region.size else None
+        plain = background is not None and bool((region == background).all())
+        super().draw(renderer)
+        if not plain or r1 - r0 <= 2 * m or c1 - c0 <= 2 * m:
+            return
+        inner = region[m:-m, m:-m]
+        edge_plain = (region == background).all(axis=2)
+        edge_plain[m:-m, m:-m] = True
+        if not edge_plain.all() or (inner == background).all():  # drawn to the edge, or nothing drawn
+            return
+        if len(_legend_memo) >= _LEGEND_MEMO_MAX:
+            _legend_memo.clear()
+        _legend_memo[key] = (r0, r1, c0, c1), background, region.copy()
+
+    def _pixels_key(self, renderer):
+        """What the legend's pixels depend on, or None when it is not a legend kept."""
+        if (not isinstance(renderer, _MemoRenderer) or "draw_text" in vars(renderer)  # a draw without rendering
+                or renderer._filter_renderers or not self.get_visible() or self._loc == 0 or self.shadow
+                or self.get_frame_on() or self.get_title().get_text() or self._mode is not None):
+            return None
+        lines = []
+        for h in self.legend_handles:
+            if type(h) is not Line2D or h.get_path_effects() or h.get_sketch_params() is not None:
+                return None
+            lines.append(_line_key(h))
+        if any(t.get_path_effects() for t in self.texts):
+            return None
+        texts = [(t.get_text(), to_rgba(t.get_color(), t.get_alpha()), _prop_key(t.get_fontproperties()),
+                  t.get_visible(), t.get_antialiased(), t.get_ha(), t.get_va(), t.get_rotation(), t.get_usetex())
+                 for t in self.texts]
+        layout = (self._ncols, self._fontsize, self.borderpad, self.labelspacing, self.handlelength,
+                  self.handleheight, self.handletextpad, self.borderaxespad, self.columnspacing, self.markerscale,
+                  self.numpoints, self._alignment, self._loc, self.get_bbox_to_anchor().bounds,
+                  self.get_alpha(), self.get_zorder())
+        return (renderer.dpi, renderer.width, renderer.height, _rc_text_key(), tuple(lines), tuple(texts), layout)
+
+
+def _line_key(h: Line2D) -> tuple:
+    return (to_rgba(h.get_color(), h.get_alpha()), h.get_linewidth(), h.get_linestyle(), str(h._dash_pattern),
+            h.get_marker(), h.get_markersize(), to_rgba(h.get_markerfacecolor()), to_rgba(h.get_markeredgecolor()),
+            h.get_markeredgewidth(), h.get_drawstyle(), h.get_antialiased(), h.get_solid_capstyle(),
+            h.get_dash_capstyle(), h.get_solid_joinstyle(), h.get_dash_joinstyle(), h.get_visible(),
+            tuple(np.asarray(h.get_xdata(), dtype=float)), tuple(np.asarray(h.get_ydata(), dtype=float)))
+
+
+def kept_legend(ax, **kwargs) -> Legend:
+    """``ax.legend(**kwargs)`` of the axes' labelled artists, as a :class:`KeptLegend`."""
+    handles, labels = ax.get_legend_handles_labels()
+    legend = KeptLegend(ax, handles, labels, **kwargs)
+    ax.legend_ = legend  # as Axes.legend does
+    legend._remove_method = ax._remove_legend
+    return legend
 
 
 class _Canvas(FigureCanvasAgg):

@@ -137,3 +137,44 @@ def test_a_figure_drawn_once_keeps_its_layout_engine():
     assert report_png(fig) == first
     assert plotting.render(fig, "png")[:8] == b"\x89PNG\r\n\x1a\n"
     assert fig.get_layout_engine() is engine
+
+
+def _legend_figure(labels, colour: str = "C0", inside: bool = False, under: bool = False):
+    with style():
+        fig = new_figure(4.0, 2.0, constrained=False)
+        fig.subplots_adjust(left=0.1, right=0.6)
+        ax = fig.add_subplot()
+        for k, label in enumerate(labels):
+            ax.plot([0.0, 1.0], [k, k + 1.0], label=label, color=colour, lw=1.0 + k, ls=("-", "--", ":")[k % 3])
+        if under:  # drawn before the legend, where it goes
+            ax.text(1.04, 0.93, "under", transform=ax.transAxes, clip_on=False, zorder=1)
+        place = {"loc": "upper right"} if inside else {"loc": "upper left", "bbox_to_anchor": (1.01, 1.0)}
+        plotting.kept_legend(ax, fontsize=6.5, **place)
+    return fig
+
+
+def test_kept_legends_draw_matplotlibs_pixels(monkeypatch):
+    """A legend drawn again from its kept pixels only where the same legend was drawn, at the same
+    place on the same plain background; every figure as matplotlib draws it."""
+    from matplotlib.legend import Legend
+
+    monkeypatch.setattr(plotting, "_legend_memo", {})
+    drawn = []
+    draw = Legend.draw
+    monkeypatch.setattr(Legend, "draw", lambda self, renderer: drawn.append(self) or draw(self, renderer))
+    cases = [
+        (["estimate", "truth"], "C0", False),
+        (["estimate", "truth"], "C0", False),  # the same: from the kept pixels
+        (["estimate", "truht"], "C0", False),  # another label
+        (["estimate", "truth"], "C1", False),  # another colour
+        (["estimate", "truth", "GNSS"], "C0", False),  # another entry
+        (["estimate", "truth"], "C0", True),  # on the grid and the lines: not plain, never kept
+        (["estimate", "truth"], "C0", True),
+        (["estimate", "truth"], "C0", False, True),  # a kept legend, on something else drawn there first
+    ]
+    for k, (labels, colour, *where) in enumerate(cases):
+        before = len(drawn)
+        got = plotting.render_rgba(_legend_figure(labels, colour, *where))[2]
+        assert (len(drawn) > before) == (k != 1), k  # matplotlib's draw, but for the repeated legend
+        assert got == _plain_agg_rgba(_legend_figure(labels, colour, *where)), k
+    assert len(plotting._legend_memo) == 4

@@ -14,7 +14,7 @@ from matplotlib import axis as maxis
 from matplotlib.figure import Figure
 from matplotlib.patches import Rectangle
 
-from brakelab.plotting import COLOURS, DASHES, WHEEL_COLOURS, new_figure, style
+from brakelab.plotting import COLOURS, DASHES, WHEEL_COLOURS, kept_legend, new_figure, style
 from brakelab.report.stats import GroupStats
 
 WHEELS = ("fl", "fr", "rl", "rr")
@@ -153,7 +153,8 @@ def run_figure(s: RunSeries, title: str, reuse: bool = False) -> Figure:
                 for wheel, t0, t1 in s.lockups:
                     _vspan(ax, t0, t1, 0.93, 1.0, color=WHEEL_COLOURS[wheel], lw=0)
             if lines:
-                ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=6.5, ncols=2 if len(lines) > 6 else 1)
+                kept_legend(ax, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=6.5,
+                            ncols=2 if len(lines) > 6 else 1)
         for t0, _t1, label in s.spans if len(s.spans) <= MAX_SPAN_LABELS else ():
             axes[0].annotate(label, (t0, 1.0), xycoords=("data", "axes fraction"), fontsize=7, va="bottom", ha="left")
         if s.lockups:
