@@ -82,3 +82,99 @@ def test_text_layouts_kept_across_figures_are_matplotlibs(monkeypatch, warm):
     with style():
         fig.savefig(buf, format="rgba", dpi=plotting.PNG_DPI)
     assert plotting.render_rgba(_text_figure())[2] == buf.getvalue()
+
+
+def _plain_agg_rgba(fig) -> bytes:
+    """The figure drawn as matplotlib draws it: a plain Agg canvas (no memo), savefig's own
+    layout (two draws for a figure with a layout engine)."""
+    import io
+
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    FigureCanvasAgg(fig)
+    buf = io.BytesIO()
+    with style():
+        fig.savefig(buf, format="rgba", dpi=plotting.PNG_DPI)
+    return buf.getvalue()
+
+
+def _glyph_figure(shift: float, layout: bool = True):
+    """Text of every kind the report draws (horizontal, rotated, mathtext, not antialiased, in
+    a legend), at positions that move by ``shift`` [in]: the same glyphs at other whole and
+    fractional pixels."""
+    with style():
+        fig = new_figure(4.0 + shift, 3.0, constrained=layout)
+        ax = fig.add_subplot()
+        ax.plot([0.0, 1.0 + shift], [0.0, 2.5], label="wheel x r FL")
+        ax.set_ylabel("deceleration [m/s$^2$]")
+        ax.set_xlabel("time from log start [s]")
+        for k in range(4):
+            ax.text(0.05 + 0.013 * k + shift / 7, 0.2 + 0.17 * k, "event 0 0.25", transform=ax.transAxes,
+                    antialiased=k != 2, rotation=(0, 90, 30, 0)[k], fontsize=6.5 + k)
+        ax.set_title("Friction against slip", loc="left")
+        ax.legend(loc="lower right")
+        if not layout:
+            fig.subplots_adjust(left=0.2, bottom=0.2)
+    return fig
+
+
+@pytest.mark.parametrize("layout", [True, False])
+def test_kept_glyph_bitmaps_and_one_layout_draw_matplotlibs_pixels(monkeypatch, layout):
+    monkeypatch.setattr(plotting, "_glyph_memo", {})
+    shifts = (0.0, 0.37, 1.0 / plotting.PNG_DPI, 0.0)  # the last: the same figure with a warm memo
+    got = [plotting.render_rgba(_glyph_figure(s, layout)) for s in shifts]
+    assert plotting._glyph_memo
+    for shift, (_w, _h, rgba) in zip(shifts, got):
+        assert rgba == _plain_agg_rgba(_glyph_figure(shift, layout)), shift
+    assert got[0] == got[-1]
+
+
+def test_a_figure_drawn_once_keeps_its_layout_engine():
+    fig = _glyph_figure(0.0)
+    engine = fig.get_layout_engine()
+    first = report_png(fig)
+    assert fig.get_layout_engine() is engine
+    assert report_png(fig) == first
+    assert plotting.render(fig, "png")[:8] == b"\x89PNG\r\n\x1a\n"
+    assert fig.get_layout_engine() is engine
+
+
+def _legend_figure(labels, colour: str = "C0", inside: bool = False, under: bool = False):
+    with style():
+        fig = new_figure(4.0, 2.0, constrained=False)
+        fig.subplots_adjust(left=0.1, right=0.6)
+        ax = fig.add_subplot()
+        for k, label in enumerate(labels):
+            ax.plot([0.0, 1.0], [k, k + 1.0], label=label, color=colour, lw=1.0 + k, ls=("-", "--", ":")[k % 3])
+        if under:  # drawn before the legend, where it goes
+            ax.text(1.04, 0.93, "under", transform=ax.transAxes, clip_on=False, zorder=1)
+        place = {"loc": "upper right"} if inside else {"loc": "upper left", "bbox_to_anchor": (1.01, 1.0)}
+        plotting.kept_legend(ax, fontsize=6.5, **place)
+    return fig
+
+
+def test_kept_legends_draw_matplotlibs_pixels(monkeypatch):
+    """A legend drawn again from its kept pixels only where the same legend was drawn, at the same
+    place on the same plain background; every figure as matplotlib draws it."""
+    from matplotlib.legend import Legend
+
+    monkeypatch.setattr(plotting, "_legend_memo", {})
+    drawn = []
+    draw = Legend.draw
+    monkeypatch.setattr(Legend, "draw", lambda self, renderer: drawn.append(self) or draw(self, renderer))
+    cases = [
+        (["estimate", "truth"], "C0", False),
+        (["estimate", "truth"], "C0", False),  # the same: from the kept pixels
+        (["estimate", "truht"], "C0", False),  # another label
+        (["estimate", "truth"], "C1", False),  # another colour
+        (["estimate", "truth", "GNSS"], "C0", False),  # another entry
+        (["estimate", "truth"], "C0", True),  # on the grid and the lines: not plain, never kept
+        (["estimate", "truth"], "C0", True),
+        (["estimate", "truth"], "C0", False, True),  # a kept legend, on something else drawn there first
+    ]
+    for k, (labels, colour, *where) in enumerate(cases):
+        before = len(drawn)
+        got = plotting.render_rgba(_legend_figure(labels, colour, *where))[2]
+        assert (len(drawn) > before) == (k != 1), k  # matplotlib's draw, but for the repeated legend
+        assert got == _plain_agg_rgba(_legend_figure(labels, colour, *where)), k
+    assert len(plotting._legend_memo) == 4
