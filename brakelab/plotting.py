@@ -31,6 +31,14 @@ try:
 except ImportError:  # pragma: no cover - matplotlib < 3.10 draws text without it (and without the glyph memo)
     RenderMode = None
 
+# The kept glyph bitmaps, font metrics and legend pixels below reproduce private parts of
+# matplotlib's Agg drawing (``RendererAgg._draw_text_glyphs_and_boxes``, ``FT2Font._render_glyph``,
+# ``Text._get_layout``'s font metrics), checked pixel for pixel against a plain Agg canvas on
+# matplotlib 3.11 (tests/test_report_figure_reuse.py). On any other version matplotlib draws
+# everything itself: the same pictures, without the memos' saving.
+MEMO_DRAWING = (tuple(int(p) for p in matplotlib.__version__.split(".")[:2] if p.isdigit()) == (3, 11)
+                and RenderMode is not None)
+
 # Readable in print: large enough type, thick lines, dashes that survive greyscale.
 STYLE = {
     "font.size": 9.0,
@@ -342,7 +350,7 @@ class KeptLegend(Legend):
 
     def _pixels_key(self, renderer):
         """What the legend's pixels depend on, or None when it is not a legend kept."""
-        if (not isinstance(renderer, _MemoRenderer) or "draw_text" in vars(renderer)  # a draw without rendering
+        if (not MEMO_DRAWING or not isinstance(renderer, _MemoRenderer) or "draw_text" in vars(renderer)  # a draw without rendering
                 or renderer._filter_renderers or not self.get_visible() or self._loc == 0 or self.shadow
                 or self.get_frame_on() or self.get_title().get_text() or self._mode is not None):
             return None
@@ -378,6 +386,10 @@ def kept_legend(ax, **kwargs) -> Legend:
     ax.legend_ = legend  # as Axes.legend does
     legend._remove_method = ax._remove_legend
     return legend
+
+
+if not MEMO_DRAWING:  # matplotlib's own text drawing and layout metrics (see MEMO_DRAWING)
+    del _MemoRenderer._draw_text_glyphs_and_boxes, _MemoRenderer._get_font_height_metrics
 
 
 class _Canvas(FigureCanvasAgg):

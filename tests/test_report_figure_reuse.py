@@ -178,3 +178,32 @@ def test_kept_legends_draw_matplotlibs_pixels(monkeypatch):
         assert (len(drawn) > before) == (k != 1), k  # matplotlib's draw, but for the repeated legend
         assert got == _plain_agg_rgba(_legend_figure(labels, colour, *where)), k
     assert len(plotting._legend_memo) == 4
+
+
+def test_another_matplotlib_draws_without_the_memos():
+    """The memos reproduce private parts of matplotlib 3.11's Agg drawing: on another version
+    (here one that says it is 3.12) matplotlib draws everything itself, and a run view still
+    renders."""
+    import subprocess
+    import sys
+
+    code = (
+        "import matplotlib; matplotlib.__version__ = '3.12.0'\n"
+        "import brakelab.plotting as p\n"
+        "assert not p.MEMO_DRAWING\n"
+        "assert '_draw_text_glyphs_and_boxes' not in vars(p._MemoRenderer)\n"
+        "fig = p.new_figure(4.0, 3.0); ax = fig.add_subplot(); ax.plot([0, 1], [0, 1], label='a')\n"
+        "p.kept_legend(ax, loc='upper left'); fig.suptitle('t')\n"
+        "png = p.render(fig, 'png'); assert png[:8] == b'\\x89PNG\\r\\n\\x1a\\n'\n"
+        "print('ok')\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0 and out.stdout.strip() == "ok", out.stderr
+
+
+def test_matplotlib_of_this_machine_draws_with_the_memos():
+    import matplotlib
+
+    import brakelab.plotting as p
+
+    assert p.MEMO_DRAWING == matplotlib.__version__.startswith("3.11.")
