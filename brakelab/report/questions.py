@@ -801,6 +801,9 @@ def _rule_check(ans: Answer, spec: ReportSpec, results: CampaignResults, loaded:
 # --- overlays ---------------------------------------------------------------------------------
 
 
+OVERLAY_LABEL_2COL = 48  # characters of a run label that two legend columns hold in the overlay's 7.4 in
+
+
 def overlay_figure(loaded: list[RunData], max_runs: int = 12) -> Iterator[tuple[str, str, Figure]]:
     """Speed against distance and deceleration against time of several runs, aligned on the
     trigger (start of each run's first braking event), from the analysis' estimates."""
@@ -815,8 +818,12 @@ def overlay_traces_figure(traces: list[Any], max_runs: int = 12) -> Iterator[tup
     picked = [tr for tr in traces if tr is not None][:max_runs]
     if len(picked) < 2:
         return
+    # the legend below the panels: two columns of labels up to OVERLAY_LABEL_2COL characters
+    # (a run's label holds its case and swept parameters), else one, the figure taller by its rows
+    ncols = 2 if max(len(tr.label) for tr in picked) <= OVERLAY_LABEL_2COL else 1
+    rows = -(-len(picked) // ncols)
     with style():
-        fig = new_figure(7.4, 6.4)
+        fig = new_figure(7.4, 5.6 + 0.16 * rows)
         ax_v, ax_a = fig.subplots(2, 1)
         for k, tr in enumerate(picked):
             t, v, a = tr.t_s, tr.v_mps, tr.decel_mps2
@@ -833,7 +840,7 @@ def overlay_traces_figure(traces: list[Any], max_runs: int = 12) -> Iterator[tup
         ax_a.set_xlabel("time from the trigger [s]")
         ax_a.set_ylabel("deceleration [m/s$^2$]")
         ax_a.set_title("Deceleration against time", fontsize=9, loc="left")
-        fig.legend(*ax_v.get_legend_handles_labels(), loc="outside lower center", ncols=2, fontsize=6.5)
+        fig.legend(*ax_v.get_legend_handles_labels(), loc="outside lower center", ncols=ncols, fontsize=6.5)
         fig.suptitle("Runs overlaid, aligned on the trigger")
     yield (f"Overlay of {len(picked)} runs (the runs drawn in the run views), aligned on the start of each run's "
            "first braking event and drawn to its end: estimated speed against distance, and estimated deceleration "
