@@ -28,7 +28,7 @@ logged at ``t`` holds the quantity at ``t - latency``.
 from __future__ import annotations
 
 import math
-from collections.abc import Collection
+from collections.abc import Callable, Collection
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -491,6 +491,40 @@ def _small_inverse(s: np.ndarray) -> np.ndarray:
     return inv(s)
 
 
+def _smoother_inverse(Fs: np.ndarray, P_steps: list[np.ndarray], Qs: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
+    """The ``inv`` for filterpy's ``rts_smoother(xs, P_steps, Fs, Qs)``: :data:`inv`'s result,
+    the inverses of the matrices the smoother will ask for made in one call (issue 13: a call
+    per 4 x 4 matrix costs five times the matrix's share of one call on all).
+
+    The smoother inverts ``Pp[k] = F[k+1] P[k] F[k+1]' + Q[k+1]`` for k = n-2 down to 0, with
+    ``P[k]`` still the filter's (it updates ``P[k]`` after). Those are made here at once
+    (numpy's matmul, stacked) and inverted at once (numpy.linalg.inv of the stack: LAPACK's
+    ``gesv`` on each matrix, the same as one at a time). Each call then gives the inverse made
+    of the very matrix it is handed, byte for byte, and inverts any other itself (a stacked
+    product that rounds otherwise than the smoother's ``dot``, a call out of the expected
+    order): the result is :data:`inv`'s in every case."""
+    n = len(P_steps)
+    if n < 2:
+        return inv
+    try:
+        pp = np.matmul(np.matmul(Fs[1:], np.array(P_steps[:-1])), Fs[1:].transpose(0, 2, 1)) + Qs[1:]
+        inverses = np.linalg.inv(pp)
+    except (np.linalg.LinAlgError, ValueError, FloatingPointError):
+        return inv  # (a singular matrix: the smoother's own call raises at it, as before)
+    expected = [m.tobytes() for m in pp]
+    inverses = list(inverses)
+    order = iter(range(n - 2, -1, -1))
+
+    def smoother_inv(a: np.ndarray) -> np.ndarray:
+        k = next(order, -1)
+        if k >= 0 and type(a) is np.ndarray and a.dtype.char == "d" and a.tobytes() == expected[k] \
+                and a.shape == (4, 4):
+            return inverses[k]
+        return inv(a)
+
+    return smoother_inv
+
+
 def vertical_scale(grid: Grid, calib: slice, bias_mps2: float = 0.0, gravity_x_mps2: float = 0.0) -> float | None:
     """The IMU's scale error seen in gravity: cruising at a steady speed, the specific force in
     the car's x-z plane is gravity alone, whatever the grade and the mounting pitch, so
@@ -822,7 +856,8 @@ def estimate_speed(grid: Grid, vehicle: Vehicle, calib: slice, settings: SpeedSe
     # same 4 x 4 C-ordered products, the same bits), and it updates them in place; stacked once, smoothed
     shift = np.cumsum(offsets)
     xs[:, 0] -= shift
-    xsm, P_smoothed, _, _ = kf.rts_smoother(xs, P_steps, Fs=list(Fs), Qs=list(Qs), inv=inv)  # (lists: faster to index)
+    xsm, P_smoothed, _, _ = kf.rts_smoother(xs, P_steps, Fs=list(Fs), Qs=list(Qs),  # (lists: faster to index)
+                                            inv=_smoother_inverse(Fs, P_steps, Qs))
     Psm = np.array(P_smoothed)
     xsm[:, 0] += shift
     lam, lam_var = float(xsm[-1, 3]), float(max(Psm[-1, 3, 3], 0.0))
