@@ -491,6 +491,17 @@ def _small_inverse(s: np.ndarray) -> np.ndarray:
     return inv(s)
 
 
+def _diagonal(values: list[float]) -> np.ndarray:
+    """``np.diag(values)`` of a short list of floats (the same float64 matrix), without its
+    generic work: the one-measurement case a nested list."""
+    m = len(values)
+    if m == 1:
+        return np.array([[float(values[0])]])
+    out = np.zeros((m, m))
+    out.reshape(-1)[::m + 1] = values
+    return out
+
+
 def _smoother_inverse(Fs: np.ndarray, P_steps: list[np.ndarray], Qs: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
     """The ``inv`` for filterpy's ``rts_smoother(xs, P_steps, Fs, Qs)``: :data:`inv`'s result,
     the inverses of the matrices the smoother will ask for made in one call (issue 13: a call
@@ -769,7 +780,9 @@ def estimate_speed(grid: Grid, vehicle: Vehicle, calib: slice, settings: SpeedSe
     # the prediction (offsets[k]) and taken out of the states the smoother sees (its F x is the
     # prediction then)
     Fs = np.repeat(np.eye(4)[None], n, axis=0)
-    offsets = np.zeros(n)
+    F_list = list(Fs)  # the steps' F, views of Fs (made once: the predicts and the smoother take them)
+    F_flat = Fs.reshape(-1)  # a view of Fs: F[k][0, j] is F_flat[16 k + j]
+    offsets = [0.0] * n
     c_in = _smoothed(f_meas - b0, max(int(round(COUPLING_SMOOTHING_S / dt)), 1)).tolist()
     # the process noise of each step, made at once (the smoother takes them too): Qs[k], from step
     # k - 1 to k, is Q with the step's variance added to its [0, 0], as the predict of step k takes it
@@ -782,18 +795,21 @@ def estimate_speed(grid: Grid, vehicle: Vehicle, calib: slice, settings: SpeedSe
             if c_lin != c_lin:  # NaN: no reading there
                 c_lin = c_f
             g = 1.0 / (h_a * (1.0 + lam_f))
-            F = Fs[k]
-            F[0, 1] = dt * g
-            F[0, 3] = -dt * g * c_lin / (1.0 + lam_f)
-            offsets[k] = dt * g * c_lin * lam_f / (1.0 + lam_f)
-            kf.F = F
+            F_flat[16 * k + 1] = dt * g
+            F_flat[16 * k + 3] = -dt * g * c_lin / (1.0 + lam_f)
+            off = offsets[k] = dt * g * c_lin * lam_f / (1.0 + lam_f)
+            kf.F = F_list[k]
             if q_step[k] > 0.0:
                 kf.predict(Q=Qs[k])
             else:
                 kf.predict()
-            kf.x[0, 0] += offsets[k]
+            # the prediction's speed plus the remainder (the float sum numpy's += makes), in place
+            v_pred, c_pred, _, lam_pred = kf.x.ravel().tolist()
+            v_pred += off
+            kf.x[0, 0] = v_pred
+        else:
+            v_pred, c_pred, _, lam_pred = kf.x.ravel().tolist()
         # this step's measurements, judged on the prediction, then one (stacked) update
-        v_pred, c_pred, _, lam_pred = kf.x.ravel().tolist()
         a_pred = c_pred / (h_a * (1.0 + lam_pred))
         p_vv = kf.P.item(0)
         kinds, zs, rs = "", [], []
@@ -833,12 +849,12 @@ def estimate_speed(grid: Grid, vehicle: Vehicle, calib: slice, settings: SpeedSe
             if H is None:
                 H = H_sets[kinds] = np.array([rows_of[c] for c in kinds])
             if gnss:
-                R = np.diag(rs)
+                R = _diagonal(rs)
             else:
                 key = tuple(rs)
                 R = R_fixed.get(key)
                 if R is None:
-                    R = R_fixed[key] = np.diag(rs)
+                    R = R_fixed[key] = _diagonal(rs)
             # one measurement: z a float (filterpy's z - H x is then the same (1, 1) array). R as
             # the filter's own (update(z, None, H) takes self.R as it is, where a given R is first
             # tested with numpy.isscalar); H given, so z is not reshaped
@@ -854,9 +870,9 @@ def estimate_speed(grid: Grid, vehicle: Vehicle, calib: slice, settings: SpeedSe
     # the filter's own arrays (one new array per step, none shared, none used after): the
     # smoother's P[k] is then that array, not a view of a stacked one made for each use (the
     # same 4 x 4 C-ordered products, the same bits), and it updates them in place; stacked once, smoothed
-    shift = np.cumsum(offsets)
+    shift = np.cumsum(np.array(offsets))
     xs[:, 0] -= shift
-    xsm, P_smoothed, _, _ = kf.rts_smoother(xs, P_steps, Fs=list(Fs), Qs=list(Qs),  # (lists: faster to index)
+    xsm, P_smoothed, _, _ = kf.rts_smoother(xs, P_steps, Fs=F_list, Qs=list(Qs),  # (lists: faster to index)
                                             inv=_smoother_inverse(Fs, P_steps, Qs))
     Psm = np.array(P_smoothed)
     xsm[:, 0] += shift

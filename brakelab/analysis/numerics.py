@@ -165,18 +165,25 @@ def _solve_tridiagonal(lower: np.ndarray, diag: np.ndarray, upper: np.ndarray, r
     """Thomas algorithm: ``lower[i] x[i-1] + diag[i] x[i] + upper[i] x[i+1] = rhs[i]``."""
     n = diag.size
     lo, di, up, r = lower.tolist(), diag.tolist(), upper.tolist(), rhs.tolist()
-    cp = [0.0] * n
-    dp = [0.0] * n
-    cp[0] = up[0] / di[0]
-    dp[0] = r[0] / di[0]
-    for i in range(1, n):
-        m = di[i] - lo[i] * cp[i - 1]
-        cp[i] = up[i] / m if i < n - 1 else 0.0
-        dp[i] = (r[i] - lo[i] * dp[i - 1]) / m
-    out = [0.0] * n
-    out[-1] = dp[-1]
-    for i in range(n - 2, -1, -1):
-        out[i] = dp[i] - cp[i] * out[i + 1]
+    # (the recurrences on the previous values held in locals: the same operations in the same order)
+    c = up[0] / di[0]
+    d = r[0] / di[0]
+    cp, dp = [c], [d]
+    for lo_i, di_i, up_i, r_i in zip(lo[1:n - 1], di[1:n - 1], up[1:n - 1], r[1:n - 1]):
+        m = di_i - lo_i * c
+        c = up_i / m
+        d = (r_i - lo_i * d) / m
+        cp.append(c)
+        dp.append(d)
+    if n == 1:
+        return np.array([d])
+    m = di[-1] - lo[-1] * c  # the last row: no upper neighbour
+    d = (r[-1] - lo[-1] * d) / m
+    out = [d]
+    for c_i, d_i in zip(reversed(cp), reversed(dp)):  # (rows n - 2 .. 0)
+        d = d_i - c_i * d
+        out.append(d)
+    out.reverse()
     return np.array(out)
 
 
