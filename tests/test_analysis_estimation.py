@@ -138,6 +138,59 @@ def test_small_inverse_matches_numpy():
         np.testing.assert_allclose(_small_inverse(s), np.linalg.inv(s), rtol=1e-12, atol=1e-14)
 
 
+def _smoother_case(n: int, seed: int):
+    """A filter run's inputs to filterpy's smoother: states, covariances (a list of 4 x 4 SPD
+    arrays) and the steps' F (identity plus the coupling entries) and Q."""
+    rng = np.random.default_rng(seed)
+    xs = rng.normal(size=(n, 4))
+    P = []
+    for _ in range(n):
+        a = rng.normal(size=(4, 4))
+        P.append(a @ a.T + 0.1 * np.eye(4))
+    Fs = np.repeat(np.eye(4)[None], n, axis=0)
+    Fs[:, 0, 1] = rng.uniform(0.004, 0.006, n)
+    Fs[:, 0, 3] = rng.normal(scale=0.05, size=n)
+    Qs = np.repeat(np.diag([1e-4, 2.0, 1e-6, 1e-14])[None], n, axis=0)
+    return xs, P, Fs, Qs
+
+
+def test_smoother_inverse_gives_the_smoothers_own_result(monkeypatch):
+    """The smoother with the inverses made at once gives, byte for byte, what it gives with
+    kalman.inv called at each step (numpy.linalg.inv's bits), and every step takes a made one."""
+    import brakelab.analysis.estimation as estimation
+    from brakelab.analysis.kalman import KalmanFilter, inv
+
+    kf = KalmanFilter(dim_x=4, dim_z=1)
+    for n, seed in ((2, 1), (5, 2), (300, 3)):
+        xs, P, Fs, Qs = _smoother_case(n, seed)
+        ref = kf.rts_smoother(xs, [p.copy() for p in P], Fs=list(Fs), Qs=list(Qs), inv=inv)
+        P_in = [p.copy() for p in P]
+        hook = estimation._smoother_inverse(Fs, P_in, Qs)
+        asked = []
+        monkeypatch.setattr(estimation, "inv", lambda a: asked.append(a) or inv(a))  # a step not made at once
+        got = kf.rts_smoother(xs, P_in, Fs=list(Fs), Qs=list(Qs), inv=hook)
+        monkeypatch.undo()
+        assert asked == []
+        for r, g in zip(ref, got):
+            assert np.asarray(r).tobytes() == np.asarray(g).tobytes()
+
+
+def test_smoother_inverse_inverts_what_it_did_not_expect():
+    """A matrix other than the one expected (or a call beyond the expected ones) is inverted as
+    it is; a singular stack leaves every inversion to kalman.inv (which raises at it)."""
+    from brakelab.analysis.estimation import _smoother_inverse
+    from brakelab.analysis.kalman import inv
+
+    xs, P, Fs, Qs = _smoother_case(4, 5)
+    hook = _smoother_inverse(Fs, P, Qs)
+    other = P[0] + np.eye(4)
+    assert hook(other).tobytes() == np.linalg.inv(other).tobytes()
+    for _ in range(5):  # past the expected calls
+        assert hook(other).tobytes() == np.linalg.inv(other).tobytes()
+    singular = [np.zeros((4, 4)) for _ in P]
+    assert _smoother_inverse(np.zeros_like(Fs), singular, np.zeros_like(Qs)) is inv
+
+
 def test_grid_phase_follows_the_samples():
     from brakelab.analysis.pipeline import grid_phase, phased_start
 

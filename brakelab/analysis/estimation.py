@@ -518,8 +518,9 @@ def _smoother_inverse(Fs: np.ndarray, P_steps: list[np.ndarray], Qs: np.ndarray)
     if n < 2:
         return inv
     try:
-        pp = np.matmul(np.matmul(Fs[1:], np.array(P_steps[:-1])), Fs[1:].transpose(0, 2, 1)) + Qs[1:]
-        inverses = np.linalg.inv(pp)
+        with np.errstate(all="ignore"):  # (warnings are the smoother's own products' to give, as before)
+            pp = np.matmul(np.matmul(Fs[1:], np.array(P_steps[:-1])), Fs[1:].transpose(0, 2, 1)) + Qs[1:]
+            inverses = np.linalg.inv(pp)
     except (np.linalg.LinAlgError, ValueError, FloatingPointError):
         return inv  # (a singular matrix: the smoother's own call raises at it, as before)
     expected = [m.tobytes() for m in pp]
@@ -528,8 +529,8 @@ def _smoother_inverse(Fs: np.ndarray, P_steps: list[np.ndarray], Qs: np.ndarray)
 
     def smoother_inv(a: np.ndarray) -> np.ndarray:
         k = next(order, -1)
-        if k >= 0 and type(a) is np.ndarray and a.dtype.char == "d" and a.tobytes() == expected[k] \
-                and a.shape == (4, 4):
+        if k >= 0 and type(a) is np.ndarray and a.shape == (4, 4) and a.dtype.char == "d" \
+                and a.tobytes() == expected[k]:
             return inverses[k]
         return inv(a)
 
