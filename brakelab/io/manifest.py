@@ -24,6 +24,7 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+import orjson
 from mcap.exceptions import McapError
 from mcap.reader import make_reader
 
@@ -121,10 +122,10 @@ def read_analysis(out_dir: str | Path, run_id: str, *, log_sha256: str | None, c
     another brakelab version, from another log (sha256) or for other criteria, or unreadable.
     Without the keys of :data:`MANIFEST_RESULT_KEYS`: the caller takes them from the manifest."""
     path = os.path.join(out_dir, ANALYSIS_DIR, f"{run_id}.json")  # analysis_relpath; a report reads thousands
-    try:
-        with open(path, "rb") as stream:
-            record = json.loads(stream.read())
-    except (OSError, ValueError):
+    try:  # orjson: the same values as json.loads for what analysis_record writes, in a third of the time; it
+        with open(path, "rb") as stream:  # refuses NaN/Infinity, which analysis_record never writes (stale: None)
+            record = orjson.loads(stream.read())
+    except (OSError, ValueError):  # orjson.JSONDecodeError is a ValueError
         return None
     if not isinstance(record, dict) or record.get("format") != ANALYSIS_FORMAT:
         return None

@@ -37,9 +37,17 @@ class _Open(BaseModel):
     model_config = ConfigDict(extra="allow", frozen=True)
 
 
+# a path every check below lets through as it is: '/'-separated names of letters, digits and
+# '_.-', none starting with '.' (so no '..', no drive, no root); matched first (a report checks
+# the log path of every run kept, pathlib's parse costs 10 us a path)
+_PLAIN_RELATIVE = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]*(?:/[A-Za-z0-9_][A-Za-z0-9_.-]*)*")
+
+
 def _relative_path(value: str | None) -> str | None:
     if value is None:
         return None
+    if type(value) is str and _PLAIN_RELATIVE.fullmatch(value):
+        return value
     if not value or "\x00" in value:
         raise ValueError("a path must be non-empty text")
     if PurePosixPath(value).is_absolute() or PureWindowsPath(value).is_absolute() or PureWindowsPath(value).drive:
@@ -112,9 +120,10 @@ def _resolved(path: str) -> str:
     return resolved
 
 
-def _inside(out_dir: str | Path, relative: str) -> str | None:
-    """``out_dir / relative`` when it resolves (symbolic links followed) inside ``out_dir``."""
-    base = _resolved(os.fspath(out_dir))
+def _inside(out_dir: str | Path, relative: str, base: str | None = None) -> str | None:
+    """``out_dir / relative`` when it resolves (symbolic links followed) inside ``out_dir``
+    (``base``: ``out_dir`` resolved already, by :func:`resolved_dir`)."""
+    base = base if base is not None else _resolved(os.fspath(out_dir))
     path = _resolved(os.path.join(base, relative))
     return path if path == base or path.startswith(base if base.endswith(os.sep) else base + os.sep) else None
 
@@ -127,6 +136,7 @@ def check_manifest(data: Any, path: str | Path) -> dict[str, Any]:
     except ValidationError as err:
         raise_for_validation(err, Manifest, file=label)
     out_dir = Path(path).parent
+    base = resolved_dir(out_dir)
     seen: dict[str, int] = {}
     for i, run in enumerate(data["runs"]):
         if run["id"] in seen:
@@ -134,25 +144,31 @@ def check_manifest(data: Any, path: str | Path) -> dict[str, Any]:
                                      field=f"runs.{i}.id")
         seen[run["id"]] = i
         log = run.get("log")
-        if log is not None and _inside(out_dir, log) is None:
+        if log is not None and _inside(out_dir, log, base) is None:
             raise BrakelabInputError("the log path resolves outside the campaign directory", file=label,
                                      field=f"runs.{i}.log", found=log)
     for i, rel in enumerate(data.get("outputs") or []):
-        if _inside(out_dir, rel) is None:
+        if _inside(out_dir, rel, base) is None:
             raise BrakelabInputError("the output path resolves outside the campaign directory", file=label,
                                      field=f"outputs.{i}", found=rel)
     return data
 
 
-def run_log_path(out_dir: str | Path, log: str) -> Path:
+def resolved_dir(out_dir: str | Path) -> str:
+    """``out_dir`` resolved (symbolic links followed), as :func:`run_log_path` takes it to check
+    many runs' logs against it."""
+    return _resolved(os.fspath(out_dir))
+
+
+def run_log_path(out_dir: str | Path, log: str, base: str | None = None) -> Path:
     """The file of a run's ``log`` (relative to ``out_dir``); BrakelabInputError when the path is
     absolute or resolves outside ``out_dir`` (also for an entry that did not come through
-    :func:`check_manifest`)."""
+    :func:`check_manifest`). ``base``: :func:`resolved_dir` of ``out_dir``, when known."""
     try:
         _relative_path(log)
     except ValueError as exc:
         raise BrakelabInputError(str(exc), field="log", found=log) from None
-    path = _inside(Path(out_dir), log)
+    path = _inside(out_dir, log, base)
     if path is None:
         raise BrakelabInputError("the log path resolves outside the campaign directory", field="log", found=log)
     return Path(out_dir) / log

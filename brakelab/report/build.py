@@ -12,6 +12,8 @@ baseline and the options, so the same inputs give the same bytes.
 from __future__ import annotations
 
 import concurrent.futures as cf
+import contextlib
+import gc
 import os
 import threading
 from collections.abc import Callable, Iterable, Iterator
@@ -22,6 +24,7 @@ from brakelab import __version__
 from brakelab.campaign.executors import InProcessExecutor
 from brakelab.errors import BrakelabInputError, did_you_mean
 from brakelab.io.manifest import MANIFEST_NAME, read_manifest
+from brakelab.io.manifest_check import resolved_dir
 from brakelab.report import runs as run_data
 from brakelab.report import questions, views
 from brakelab.report.runs import RunData
@@ -306,19 +309,55 @@ def _forks(pool: cf.ProcessPoolExecutor) -> bool:
     return context is not None and context.get_start_method() == "fork"
 
 
-def load_runs(out: Path, entries: list[dict], executor: cf.Executor,
-              progress: Callable[[int], None] | None = None) -> list[run_data.RunData]:
-    """Every manifest entry as RunData, in order: from the cached results in this process; the
-    runs without valid ones are read and analysed on ``executor`` (and cached)."""
+class _AutomaticGcOff:
+    """Automatic garbage collection off in this context (restored after), and back on in its
+    :meth:`resumed` contexts (for work that makes garbage: analysing or simulating runs here).
+    Loading 10,000 runs' cached results makes some 3 million objects, none in a cycle: each
+    automatic full collection traversed every one made so far (7 of them while loading), and
+    the answer's and the tables' allocations triggered more over the whole results. Here they
+    are traversed once, by the full collection at the end. The figures collect their own
+    garbage meanwhile (:func:`brakelab.plotting.figure_garbage`)."""
+
+    def __enter__(self) -> "_AutomaticGcOff":
+        self.enabled = gc.isenabled()
+        gc.disable()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self.enabled:  # one full collection: what was made here is left in the oldest generation, where
+            gc.collect()  # automatic collections seldom traverse it (left in the youngest, the next ones would)
+            gc.enable()
+
+    @contextlib.contextmanager
+    def resumed(self) -> Iterator[None]:
+        if self.enabled:
+            gc.enable()
+        try:
+            yield
+        finally:
+            gc.disable()
+
+
+def _cached_runs(out: Path, entries: list[dict],
+                 progress: Callable[[int], None] | None = None) -> tuple[list[run_data.RunData | None], list[int]]:
+    """Every manifest entry from its cached results (None without valid ones), and the indices
+    of those without."""
     loaded: list[run_data.RunData | None] = []
     missing: list[int] = []
+    base = resolved_dir(out)  # once, not once a run
     for k, entry in enumerate(entries):
-        data = run_data.cached_run(out, entry)
+        data = run_data.cached_run(out, entry, base=base)
         loaded.append(data)
         if data is None:
             missing.append(k)
         elif progress is not None and k % 50 == 0:
             progress(k + 1 - len(missing))
+    return loaded, missing
+
+
+def _analyse_missing(out: Path, entries: list[dict], loaded: list[run_data.RunData | None], missing: list[int],
+                     executor: cf.Executor, progress: Callable[[int], None] | None = None) -> list[run_data.RunData]:
+    """``loaded`` with the runs of ``missing`` read and analysed on ``executor`` (and cached)."""
     futures = [executor.submit(run_data.load_run, out, entries[k]) for k in missing]
     for n, (k, future) in enumerate(zip(missing, futures)):
         loaded[k] = future.result()
@@ -327,6 +366,15 @@ def load_runs(out: Path, entries: list[dict], executor: cf.Executor,
     if progress is not None:
         progress(len(entries))
     return loaded  # type: ignore[return-value]
+
+
+def load_runs(out: Path, entries: list[dict], executor: cf.Executor,
+              progress: Callable[[int], None] | None = None) -> list[run_data.RunData]:
+    """Every manifest entry as RunData, in order: from the cached results in this process; the
+    runs without valid ones are read and analysed on ``executor`` (and cached)."""
+    with _AutomaticGcOff():
+        loaded, missing = _cached_runs(out, entries, progress)
+    return _analyse_missing(out, entries, loaded, missing, executor, progress)
 
 
 def write_report(
@@ -364,23 +412,28 @@ def write_report(
     base = read_baseline(baseline) if isinstance(baseline, (str, Path)) else baseline
     tell = progress or (lambda phase, done, total: None)
     entries = manifest.get("runs", [])
-    loaded = load_runs(out, entries, executor, lambda done: tell("results", done, len(entries)))
-    results = CampaignResults(
-        campaign=manifest.get("campaign", {}), brakelab_version=__version__, runs=[d.result for d in loaded]
-    )
-    comparison = compare(results, base, tolerances) if base is not None else None
-    if regenerate is not None and "html" in fmts:  # the logs of the runs to draw, when not kept
-        selected = dict(_select_views(results, runs)[0])
-        wanted = [e for e in entries if e.get("id") in selected and e.get("status") == "done" and not e.get("log")]
-        fresh = {e["id"]: e for e in (regenerate(wanted) if wanted else [])}
-        for k, d in enumerate(loaded):
-            if d.result.id in fresh:
-                d.result.log = fresh[d.result.id].get("log")
-                loaded[k] = run_data.RunData.lazy(d.result, out, fresh[d.result.id])
-    files, md = compose_report(results, loaded, comparison, fmts, runs, executor, progress, stream=True)
-    tell("files", 0, len(files))
-    written = write_files(out / REPORT_DIR, files, overwrite=True)
-    tell("files", len(files), len(files))
+    with _AutomaticGcOff() as automatic_gc:
+        tell_loaded = lambda done: tell("results", done, len(entries))  # noqa: E731
+        loaded, missing = _cached_runs(out, entries, tell_loaded)
+        with automatic_gc.resumed():
+            loaded = _analyse_missing(out, entries, loaded, missing, executor, tell_loaded)
+        results = CampaignResults(
+            campaign=manifest.get("campaign", {}), brakelab_version=__version__, runs=[d.result for d in loaded]
+        )
+        comparison = compare(results, base, tolerances) if base is not None else None
+        if regenerate is not None and "html" in fmts:  # the logs of the runs to draw, when not kept
+            selected = dict(_select_views(results, runs)[0])
+            wanted = [e for e in entries if e.get("id") in selected and e.get("status") == "done" and not e.get("log")]
+            with automatic_gc.resumed():
+                fresh = {e["id"]: e for e in (regenerate(wanted) if wanted else [])}
+            for k, d in enumerate(loaded):
+                if d.result.id in fresh:
+                    d.result.log = fresh[d.result.id].get("log")
+                    loaded[k] = run_data.RunData.lazy(d.result, out, fresh[d.result.id])
+        files, md = compose_report(results, loaded, comparison, fmts, runs, executor, progress, stream=True)
+        tell("files", 0, len(files))
+        written = write_files(out / REPORT_DIR, files, overwrite=True)
+        tell("files", len(files), len(files))
     if summary_path:
         with open(summary_path, "a", encoding="utf-8") as stream:
             stream.write(md + "\n")

@@ -133,9 +133,10 @@ def cache_record(entry: dict[str, Any], result: RunResult) -> bytes:
     return analysis_record(result.to_json(), key["log_sha256"], key["criteria"], key["version"])
 
 
-def cached_run(out_dir: Path, entry: dict[str, Any]) -> RunData | None:
+def cached_run(out_dir: Path, entry: dict[str, Any], *, base: str | None = None) -> RunData | None:
     """A manifest entry from its cached results, or None when there are none valid (see the
-    module doc); the log, when kept, is read only if a view asks for it."""
+    module doc); the log, when kept, is read only if a view asks for it. ``base``: ``out_dir``
+    resolved (:func:`brakelab.io.manifest_check.resolved_dir`), for a report of many runs."""
     if entry.get("status") != "done" or not entry.get("log_sha256"):
         return None
     out_dir = Path(out_dir)
@@ -146,7 +147,7 @@ def cached_run(out_dir: Path, entry: dict[str, Any]) -> RunData | None:
     kept = bool(entry.get("log"))
     if kept:
         try:
-            path = run_log_path(out_dir, str(entry["log"]))
+            path = run_log_path(out_dir, str(entry["log"]), base)
         except BrakelabInputError:  # the full load says why
             return None
         if not path.is_file() or file_sha256(path) != entry["log_sha256"]:
