@@ -24,7 +24,8 @@ import sys
 import time
 from pathlib import Path
 
-CLI = "from brakelab.cli.main import app; app()"
+CLI = "import sys; checkout = sys.argv.pop(1); import brakelab; from brakelab.cli.main import app; "
+CHECK = ("assert brakelab.__file__.startswith(checkout), (brakelab.__file__, checkout); app()")
 HTML = r"""
 import sys, time, gc
 from pathlib import Path
@@ -59,8 +60,10 @@ def digests(report: Path) -> dict[str, str]:
 def run(checkout: Path, out: Path) -> tuple[float, float, float]:
     env = {**os.environ, "PYTHONPATH": str(checkout)}
     t0 = time.perf_counter()
-    proc = subprocess.Popen([sys.executable, "-c", CLI, "report", str(out), "--jobs", "1", "--format",
-                             "json,csv,junit,md"], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    # -P and cwd /: the checkout comes from PYTHONPATH only (with -c, the current directory would come first)
+    proc = subprocess.Popen([sys.executable, "-P", "-c", CLI + CHECK, str(checkout), "report", str(out), "--jobs", "1",
+                             "--format", "json,csv,junit,md"], env=env, cwd="/", stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE)
     _, status, usage = os.wait4(proc.pid, 0)
     wall = time.perf_counter() - t0
     err = proc.stderr.read().decode(errors="replace") if proc.stderr else ""
@@ -102,8 +105,8 @@ def main() -> None:
     if args.html:
         for name in ("old", "new"):
             env = {**os.environ, "PYTHONPATH": str(getattr(args, name).resolve())}
-            cpu = subprocess.run([sys.executable, "-c", HTML, str(args.out), str(args.rounds)], env=env, check=True,
-                                 capture_output=True, text=True).stdout.strip()
+            cpu = subprocess.run([sys.executable, "-P", "-c", HTML, str(args.out), str(args.rounds)], env=env, cwd="/",
+                                 check=True, capture_output=True, text=True).stdout.strip()
             print(f"{name}: report.html text (no figure), CPU best of {args.rounds}: {float(cpu):.3f} s")
 
 

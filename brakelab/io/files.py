@@ -55,19 +55,34 @@ def write_files(out_dir: str | Path, files: Mapping[str, bytes | Iterable[bytes]
     return targets
 
 
+class _GFormats(dict):
+    """digits -> the %-format of a float at that many significant digits ("%.10g")."""
+
+    def __missing__(self, digits: int) -> str:
+        self[digits] = spec = f"%.{digits}g"
+        return spec
+
+
+_G_FORMATS = _GFormats()
+
+
 def plain(obj: Any, digits: int = 10) -> Any:
     """JSON-ready copy: numpy scalars to Python, floats at ``digits`` significant digits, NaN/inf to None."""
     kind = type(obj)  # the common plain types first (a report of 10,000 runs passes millions of values)
     if kind is str or kind is bool or kind is int or obj is None:
         return obj
+    # "%.10g" % x: the same text as f"{x:.10g}" (the same CPython conversion), without
+    # building the format spec each time: about a third faster
     if kind is float:
-        return float(f"{obj:.{digits}g}") if math.isfinite(obj) else None
+        return float(_G_FORMATS[digits] % obj) if math.isfinite(obj) else None
     if kind is dict:  # the values of a metrics dict are mostly plain floats: converted here, not by a call each
         out = {}
+        spec = _G_FORMATS[digits]
+        isfinite = math.isfinite
         for k, v in obj.items():
             t = type(v)
             if t is float:
-                v = float(f"{v:.{digits}g}") if math.isfinite(v) else None
+                v = float(spec % v) if isfinite(v) else None
             elif not (t is str or t is bool or t is int or v is None):
                 v = plain(v, digits)
             out[k if type(k) is str else str(k)] = v
@@ -82,5 +97,5 @@ def plain(obj: Any, digits: int = 10) -> Any:
         return int(obj)
     if isinstance(obj, (float, np.floating)):
         x = float(obj)
-        return float(f"{x:.{digits}g}") if math.isfinite(x) else None
+        return float(_G_FORMATS[digits] % x) if math.isfinite(x) else None
     return obj

@@ -55,24 +55,28 @@ def event_ranges(events: list[int]) -> str:
 
 
 def _run_cases(suite: ET.Element, classname: str, run: RunResult) -> None:
+    if not run.in_error and not run.verdicts:  # no test case
+        return
+    label = run.label()  # once a run (it formats every parameter)
     if run.in_error:
-        case = _testcase(suite, classname, f"{run.label()}: run")
+        case = _testcase(suite, classname, f"{label}: run")
         what = "simulation" if run.status != "done" else "log"
         err = ET.SubElement(
-            case, "error", {"type": f"{what} error", "message": f"{run.label()} is in error: {run.error or run.status}"}
+            case, "error", {"type": f"{what} error", "message": f"{label} is in error: {run.error or run.status}"}
         )
-        err.text = f"run {run.id}: {run.label()}\n{run.error or run.status}"
+        err.text = f"run {run.id}: {label}\n{run.error or run.status}"
         if run.status != "done" or not run.verdicts:
             return
     for group in criterion_groups(run):
         first = group[0]
         source = f" ({first.source})" if first.source else ""
-        case = _testcase(suite, classname, f"{run.label()}: {first.metric} {first.limit_text}")
+        limit = first.limit_text
+        case = _testcase(suite, classname, f"{label}: {first.metric} {limit}")
         bad = [v for v in group if not v.passed]
         if not bad:
             shown = "; ".join(f"{v.value_text} ({v.status})" for v in group[:3]) + (" ..." if len(group) > 3 else "")
             ET.SubElement(case, "system-out").text = (
-                f"run {run.id}: measured {shown}, limit {first.limit_text}{source}"
+                f"run {run.id}: measured {shown}, limit {limit}{source}"
             )
             continue
         w = worst(bad)
@@ -82,15 +86,15 @@ def _run_cases(suite: ET.Element, classname: str, run: RunResult) -> None:
             head = f"{first.metric} {'/'.join(kinds)} in {len(bad)} of {len(group)} braking events ({events}); worst {w.value_text}"
         else:
             head = f"{first.metric} = {w.value_text}: {w.status_text}"
-        message = f"{head}, limit {first.limit_text}{source}"
+        message = f"{head}, limit {limit}{source}"
         if len(group) > 1 and w.reason:
             message += f"; {w.reason}"
         kind = "criterion" if kinds == ["fail"] else "+".join(kinds)
         fail = ET.SubElement(case, "failure", {"type": kind, "message": message})
         lines = [
-            f"run {run.id}: {run.label()}",
+            f"run {run.id}: {label}",
             f"metric: {first.metric}",
-            f"limit: {first.limit_text}",
+            f"limit: {limit}",
             f"source: {first.source or 'campaign criterion'}",
         ]
         for v in bad[:MAX_LISTED_EVENTS]:

@@ -125,9 +125,14 @@ def surface_mu(name: str | None) -> float | None:
     return float(tyre.burckhardt_peak(s.c1, s.c2, s.c3)[1])
 
 
+_DERIVED = frozenset({"efficiency_peak", "efficiency_mfdd", "energy_regen_kj"})
+
+
 def quantity(run: RunResult, name: str) -> Any:
     """A metric of the run, or a report quantity (:data:`REPORT_QUANTITIES`) derived from them."""
     m = run.metrics
+    if name not in _DERIVED:  # a metric (the Monte Carlo view asks 10,000 runs for several)
+        return m.get(name)
     if name in ("efficiency_peak", "efficiency_mfdd"):
         mu = surface_mu(run.scenario.get("surface") or run.parameters.get("surface"))
         d = m.get("peak_decel_mps2" if name == "efficiency_peak" else "mfdd_mps2")

@@ -162,24 +162,27 @@ class RunResult:
         return f"{self.case} ({inner})"
 
     def to_json(self) -> dict[str, Any]:
-        return plain(
-            {
-                "id": self.id,
-                "case": self.case,
-                "parameters": self.parameters,
-                "seed": self.seed,
-                "status": self.status,
-                "error": self.error,
-                "log": self.log,
-                "log_sha256": self.log_sha256,
-                "scenario": self.scenario,
-                "passed": self.passed,
-                "metrics": self.metrics,
-                "events": self.events,
-                "verdicts": [v._fields() for v in self.verdicts],  # plain() once, with the rest
-                "warnings": self.warnings,
-            }
-        )
+        """The run as plain JSON values (each field through :func:`plain`). The run-level
+        metrics, when they are the first event's dict itself (:meth:`from_json` shares them),
+        are converted once: the two keys then hold the same dict (the same values)."""
+        events = plain(self.events)
+        shared = bool(self.events) and self.metrics is self.events[0] and type(events) is list
+        return {
+            "id": plain(self.id),
+            "case": plain(self.case),
+            "parameters": plain(self.parameters),
+            "seed": plain(self.seed),
+            "status": plain(self.status),
+            "error": plain(self.error),
+            "log": plain(self.log),
+            "log_sha256": plain(self.log_sha256),
+            "scenario": plain(self.scenario),
+            "passed": self.passed,
+            "metrics": events[0] if shared else plain(self.metrics),
+            "events": events,
+            "verdicts": plain([v._fields() for v in self.verdicts]),
+            "warnings": plain(self.warnings),
+        }
 
     @classmethod
     def from_json(cls, data: dict[str, Any]) -> "RunResult":
@@ -354,8 +357,20 @@ def results_csv(results: CampaignResults) -> bytes:
         for i, event in enumerate(run.events or [{}]):
             verdicts = {v.metric: v for v in run.verdicts if v.event in (None, i)}
             cells = [c for m in judged for c in ((verdicts[m].status, verdicts[m].reason) if m in verdicts else ("", ""))]
-            writer.writerow(base + [i if run.events else ""] + cells + [_csv(event.get(m)) for m in metrics])
+            writer.writerow(base + [i if run.events else ""] + cells + _csv_cells(map(event.get, metrics)))
     return buf.getvalue().encode()
+
+
+_CSV_G = f"%.{DIGITS}g"  # "%.10g" % x is f"{x:.10g}" (files.plain)
+
+
+def _csv_cells(values: Iterator[Any]) -> list[str]:
+    """:func:`_csv` of each value (a row of 10,000 runs' metrics: mostly floats, converted here)."""
+    isfinite = math.isfinite
+    out = []
+    for value in values:
+        out.append(str(float(_CSV_G % value)) if type(value) is float and isfinite(value) else _csv(value))
+    return out
 
 
 def _csv(value: Any) -> str:
@@ -363,7 +378,7 @@ def _csv(value: Any) -> str:
     if kind is str:
         return value
     if kind is float and math.isfinite(value):
-        return str(float(f"{value:.{DIGITS}g}"))  # what plain() gives, written
+        return str(float(_CSV_G % value))  # what plain() gives, written
     value = plain(value)
     if value is None:
         return ""
