@@ -189,10 +189,11 @@ class RunResult:
         """The run from its JSON, held compactly: metric names interned (shared by every run)
         and the run-level metrics shared with the first event's when they are the same, so
         that a report of 10,000 runs holds each name once and each value once."""
-        events = [_compact(e) for e in data.get("events") or []]
-        metrics = _compact(data.get("metrics") or {})
-        if events and events[0] == metrics:
-            metrics = events[0]  # the same values (the analysis copies the first event's)
+        raw = data.get("events") or []
+        events = [_compact(e) for e in raw]
+        metrics = data.get("metrics") or {}
+        # the same values as the first event's (the analysis copies them): that dict, shared
+        metrics = events[0] if events and metrics == raw[0] else _compact(metrics)
         return cls(
             id=data["id"],
             case=data["case"],
