@@ -219,3 +219,25 @@ def test_runs_all_draws_every_run_and_a_missing_log_is_an_error(quick, tmp_path)
     assert outcome.exit_code == 1
     with pytest.raises(BrakelabInputError, match="unknown report format"):
         write_report(copy, formats="pdf")
+
+
+def test_the_report_leaves_the_garbage_collector_as_it_found_it(quick, tmp_path):
+    """write_report turns automatic collection off while it works (brakelab.report.build):
+    on again after, also when the analysis results are missing and analysed here, and still
+    off after when the caller had it off."""
+    import gc
+
+    out, _ = quick
+    first = _files(out)
+    copy = tmp_path / "again"
+    shutil.copytree(out, copy, ignore=shutil.ignore_patterns("report", "analysis"))  # every run analysed again
+    assert gc.isenabled()
+    write_report(copy)
+    assert gc.isenabled()
+    assert _files(copy) == first
+    gc.disable()
+    try:
+        write_report(copy, formats="json")
+        assert not gc.isenabled()
+    finally:
+        gc.enable()

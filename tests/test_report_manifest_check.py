@@ -16,7 +16,7 @@ from typer.testing import CliRunner
 from brakelab.cli.main import app
 from brakelab.errors import BrakelabInputError
 from brakelab.io.manifest import read_manifest
-from brakelab.io.manifest_check import run_log_path
+from brakelab.io.manifest_check import resolved_dir, run_log_path
 from brakelab.report.runs import load_run
 
 runner = CliRunner()
@@ -184,3 +184,45 @@ def test_the_log_path_check_answers_as_pathlib_did(tmp_path):
                 found = f"RuntimeError: {exc}"
             assert found == _pathlib_inside(base, relative), (base, relative)
     assert _inside(Path("/"), "etc/passwd") is not None
+    for relative in cases:  # with DIR resolved once (a report of many runs), the same answers
+        try:
+            once: bool | str = _inside(out, relative, resolved_dir(out)) is not None
+        except RuntimeError as exc:
+            once = f"RuntimeError: {exc}"
+        assert once == _pathlib_inside(out, relative), relative
+
+
+def _full_relative_check(value: str) -> bool:
+    """The checks of ``_relative_path`` without its regular-expression shortcut."""
+    from pathlib import PurePosixPath, PureWindowsPath
+
+    if not value or "\x00" in value:
+        return False
+    if PurePosixPath(value).is_absolute() or PureWindowsPath(value).is_absolute() or PureWindowsPath(value).drive:
+        return False
+    return ".." not in PurePosixPath(value.replace("\\", "/")).parts
+
+
+def test_the_plain_relative_path_shortcut_lets_through_only_what_the_full_check_does():
+    import random
+
+    from brakelab.io.manifest_check import _PLAIN_RELATIVE, _relative_path
+
+    rng = random.Random(5)
+    alphabet = "a_-./\\:Z9 \x00"
+    hits = 0
+    for _ in range(50000):
+        value = "".join(rng.choice(alphabet) for _ in range(rng.randint(0, 9)))
+        if _PLAIN_RELATIVE.fullmatch(value):
+            hits += 1
+            assert _full_relative_check(value), value
+        try:
+            ok = _relative_path(value) == value
+        except ValueError:
+            ok = False
+        assert ok == _full_relative_check(value), value
+    assert hits > 1000  # the shortcut was taken
+    for value in ("runs/a.mcap", "report/results.json", "a..b/c.mcap"):
+        assert _PLAIN_RELATIVE.fullmatch(value) and _relative_path(value) == value
+    for value in ("..", "runs/../x", "./runs/a.mcap", "/etc/passwd", "C:x", "runs//a.mcap", ".hidden/x"):
+        assert not _PLAIN_RELATIVE.fullmatch(value)

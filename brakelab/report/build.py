@@ -330,6 +330,7 @@ class _AutomaticGcOff:
 
     @contextlib.contextmanager
     def resumed(self) -> Iterator[None]:
+        """(Resuming costs a traversal of all made here: the first collection finds it young.)"""
         if self.enabled:
             gc.enable()
         try:
@@ -415,7 +416,7 @@ def write_report(
     with _AutomaticGcOff() as automatic_gc:
         tell_loaded = lambda done: tell("results", done, len(entries))  # noqa: E731
         loaded, missing = _cached_runs(out, entries, tell_loaded)
-        with automatic_gc.resumed():
+        with automatic_gc.resumed() if missing else contextlib.nullcontext():
             loaded = _analyse_missing(out, entries, loaded, missing, executor, tell_loaded)
         results = CampaignResults(
             campaign=manifest.get("campaign", {}), brakelab_version=__version__, runs=[d.result for d in loaded]
@@ -424,7 +425,7 @@ def write_report(
         if regenerate is not None and "html" in fmts:  # the logs of the runs to draw, when not kept
             selected = dict(_select_views(results, runs)[0])
             wanted = [e for e in entries if e.get("id") in selected and e.get("status") == "done" and not e.get("log")]
-            with automatic_gc.resumed():
+            with automatic_gc.resumed() if wanted else contextlib.nullcontext():
                 fresh = {e["id"]: e for e in (regenerate(wanted) if wanted else [])}
             for k, d in enumerate(loaded):
                 if d.result.id in fresh:
