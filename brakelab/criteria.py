@@ -20,6 +20,7 @@ In CI, ``fail`` and ``unavailable`` always fail; ``marginal`` fails unless the c
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -59,6 +60,7 @@ _SUFFIX_UNITS = (("_kmh", "km/h"), ("_mps2", "m/s^2"), ("_m", "m"), ("_s", "s"),
                  ("_a", "A"))
 
 
+@functools.lru_cache(maxsize=1024)  # a report asks it for every verdict of 10,000 runs, of a few names
 def metric_unit(name: str) -> str:
     """The unit of a metric (``stopping_distance_m`` -> ``m``; ``lockup_duration_s_fl`` -> ``s``);
     ``""`` for dimensionless ones (friction, ratios, counts, booleans). ``<metric>_std`` has the

@@ -133,12 +133,14 @@ def _run_cell(r: RunResult) -> tuple[str, str]:
 def _aggregate_case(runs: list[RunResult]) -> list[str]:
     """A case of many runs: one row per criterion (counts per status, P(fail) with the Wilson
     interval), then the failing runs (at most MAX_LISTED_RUNS)."""
-    crit = list(dict.fromkeys((v.metric, v.limit_text, v.source) for r in runs for v in r.verdicts))
+    keyed = [[((v.metric, v.limit_text, v.source), v) for v in r.verdicts] for r in runs]  # each key made once
+    crit = list(dict.fromkeys(key for kvs in keyed for key, _ in kvs))
     rows = []
     for m, lim, src in crit:
-        per_run = [[v for v in r.verdicts if (v.metric, v.limit_text, v.source) == (m, lim, src)] for r in runs]
+        per_run = [[v for key, v in kvs if key == (m, lim, src)] for kvs in keyed]
         judged = [vs for vs in per_run if vs]
-        counts = {s: sum(worst(vs).status == s for vs in judged) for s in ("pass", "fail", "marginal", "unavailable")}
+        worsts = [vs[0] if len(vs) == 1 else worst(vs) for vs in judged]  # the worst of one verdict: itself
+        counts = {s: sum(w.status == s for w in worsts) for s in ("pass", "fail", "marginal", "unavailable")}
         failed = sum(r.in_error or any(not v.passed for v in vs) for r, vs in zip(runs, per_run))
         n = len(runs)
         lo, hi = wilson_interval(failed, n)
