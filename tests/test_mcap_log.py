@@ -557,11 +557,11 @@ def test_monte_carlo_stop_reads_everywhere_and_stays_small():
     vehicle = vehicle.model_copy(update={"brakes": vehicle.brakes.model_copy(update={"pad_friction": 0.42})})
     run = simulate(vehicle, Scenario(manoeuvre="ebs", initial_speed_kmh=43.0, surface="wet"), seed=13)
     data = log_bytes(*log_contents(run, 13))
-    assert 200_000 < len(data) <= 258_000  # 253,816 bytes; 281,134 with the truth at 12 digits
+    assert 200_000 < len(data) <= 258_000  # 256,444 bytes (253,816 before a locked stop slid on); 281,134 with the truth at 12 digits
     reader = make_reader(io.BytesIO(data), validate_crcs=True)
     summary = reader.get_summary()
     everything = list(reader.iter_messages())
-    assert len(everything) == summary.statistics.message_count == 5472
+    assert len(everything) == summary.statistics.message_count == 5531  # 5472 before a locked stop slid on
     times = [m.log_time for _s, _c, m in everything]
     assert times == sorted(times)
     by_topic = {}

@@ -85,6 +85,16 @@ def initial_slope(c1: float, c2: float, c3: float) -> float:
 
 
 @njit(cache=True)
+def peak_slip(c1: float, c2: float, c3: float) -> float:
+    """Slip at the Burckhardt curve's peak, d mu/ds = 0: ln(c1 c2 / c3) / c2, within [0, 1] [-]."""
+    if c3 <= 0.0:
+        return 1.0
+    if c1 * c2 <= c3:
+        return 0.0
+    return min(math.log(c1 * c2 / c3) / c2, 1.0)
+
+
+@njit(cache=True)
 def load_factor(fz_n: float, nominal_load_n: float, sensitivity: float) -> float:
     """Load sensitivity of friction: 1 - k (Fz/Fz0 - 1), kept within [0.5, 1.5] [-]."""
     f = 1.0 - sensitivity * (fz_n / nominal_load_n - 1.0)

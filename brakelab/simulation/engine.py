@@ -30,7 +30,7 @@ from brakelab.physics.brakes import (brake_capacity, disc_temperature_step, lag_
 from brakelab.physics.load_transfer import axle_normal_loads, imu_specific_force, pitch_step
 from brakelab.physics.motion import drag_force, downforce, grade_force, regularised_sign, rolling_resistance
 from brakelab.physics.motor import electrical_power, motor_torque, regen_speed_factor, torque_envelope, wheel_torque
-from brakelab.physics.tyre import (initial_slope, load_factor, low_speed_damping, relaxation_length, slip_state_step,
+from brakelab.physics.tyre import (initial_slope, load_factor, low_speed_damping, peak_slip, relaxation_length, slip_state_step,
                                    tyre_force)
 from brakelab.simulation.params import (P_M_EFF, P_ABS_BW, P_ABS_MIN_V, P_ABS_ON, P_ABS_TARGET, P_ABS_REAPP, P_ABS_REAPP_RATE, P_ABS_REL, P_ABS_REL_RATE, P_AMBIENT,
                                         P_AREA, P_BALANCE, P_CAP_AH, P_CELL_CHG, P_CELL_VMAX, P_COOL0, P_COOL_DOWN,
@@ -507,6 +507,8 @@ def _run(s, p, bat, surf, prof, rec):
             k_x = initial_slope(c1, c2, c3) * lf * fz[i] / p[P_SIGMA0]
             c_d = 2.0 * p[P_TYRE_ZETA] * math.sqrt(k_x * mass / 4.0)
             damp = low_speed_damping(v, p[P_VLOW], c_d)
+            if abs(kap) > peak_slip(c1, c2, c3):
+                damp = 0.0  # a sliding patch: the carcass' damper carries no force (a locked wheel slides on)
             # the damper works on the carcass, not on a sliding patch: the total stays within the peak
             slip_v = abs(v - w * r)
             if damp > 0.0 and slip_v > 1e-9:
