@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import json
 import math
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -125,22 +125,29 @@ def surface_mu(name: str | None) -> float | None:
     return float(tyre.burckhardt_peak(s.c1, s.c2, s.c3)[1])
 
 
-_DERIVED = frozenset({"efficiency_peak", "efficiency_mfdd", "energy_regen_kj"})
+def _efficiency(run: RunResult, decel_metric: str) -> float | None:
+    mu = surface_mu(run.scenario.get("surface") or run.parameters.get("surface"))
+    d = run.metrics.get(decel_metric)
+    return float(d) / (mu * G_MPS2) if mu and _num(d) else None
+
+
+def _energy_regen_kj(run: RunResult) -> float | None:
+    e = run.metrics.get("energy_regen_j")
+    return float(e) * 1e-3 if _num(e) else None
+
+
+# the report quantities derived from metrics (the others of REPORT_QUANTITIES are metrics' names)
+_DERIVED: dict[str, Callable[[RunResult], Any]] = {
+    "efficiency_peak": lambda run: _efficiency(run, "peak_decel_mps2"),
+    "efficiency_mfdd": lambda run: _efficiency(run, "mfdd_mps2"),
+    "energy_regen_kj": _energy_regen_kj,
+}
 
 
 def quantity(run: RunResult, name: str) -> Any:
     """A metric of the run, or a report quantity (:data:`REPORT_QUANTITIES`) derived from them."""
-    m = run.metrics
-    if name not in _DERIVED:  # a metric (the Monte Carlo view asks 10,000 runs for several)
-        return m.get(name)
-    if name in ("efficiency_peak", "efficiency_mfdd"):
-        mu = surface_mu(run.scenario.get("surface") or run.parameters.get("surface"))
-        d = m.get("peak_decel_mps2" if name == "efficiency_peak" else "mfdd_mps2")
-        return float(d) / (mu * G_MPS2) if mu and _num(d) else None
-    if name == "energy_regen_kj":
-        e = m.get("energy_regen_j")
-        return float(e) * 1e-3 if _num(e) else None
-    return m.get(name)
+    derive = _DERIVED.get(name)
+    return run.metrics.get(name) if derive is None else derive(run)
 
 
 def _label(name: str) -> str:
