@@ -329,12 +329,12 @@ def test_series_keeps_the_overall_split_at_the_target():
 def test_a_locked_stop_slides_on_to_standstill(surface):
     """An EBS stop whose wheels lock slides at the locked friction to standstill. The tyre's
     low-speed damper (it keeps a held car still) acted on the sliding patch below Vlow and pulled
-    the last 0.5 m/s up to the peak friction: the dry stop ended at 17.5 m/s^2 for a sliding 14.9,
-    the wet at 10.7 for 7.5, and the truth's `peak_decel_mps2` read that."""
+    the last 1 m/s (from 0.97-0.98 m/s) up to the peak friction: the dry stop ended at 17.5
+    m/s^2 for a sliding 14.9, the wet at 10.7 for 7.5, and the truth's `peak_decel_mps2` read that."""
     result = simulate(load_vehicle("fenice"), Scenario(surface=surface, initial_speed_kmh=40.0), seed=1)
     v = np.asarray(result.channels["v_mps"])
     decel = -np.asarray(result.channels["a_mps2"])
     sliding = decel[int(np.flatnonzero(v <= 2.0)[0])]
-    tail = decel[(v > 0.1) & (v < 0.8) & (np.arange(v.size) > int(np.argmax(v <= 2.0)))]
+    tail = decel[(v > 0.1) & (v < 0.95) & (np.arange(v.size) > int(np.argmax(v <= 2.0)))]
     assert tail.size > 0
     assert np.max(tail) <= 1.01 * sliding
