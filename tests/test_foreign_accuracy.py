@@ -186,3 +186,23 @@ def test_the_road_grade_on_the_independent_model(tmp_path):
         mu[pct] = sc["mu"]["est"]
     assert mu[5.0] == pytest.approx(mu[0.0], rel=0.01)
     assert mu[-5.0] == pytest.approx(mu[0.0], rel=0.01)
+
+
+def test_topics_that_end_apart_after_the_stop_are_not_damage(tmp_path):
+    """A log's topics end at different times: their clocks and rates differ (the bench's clock
+    offsets put the IMU +12 ms and the wheels -8 ms off, so the wheels end 20 ms before the
+    IMU). On the 120 km/h coast-down every wheel locks, so only the speed filter finds the
+    standstill, and the window ran on to the end of the data: the wheels' earlier end made every
+    metric unavailable, "ends inside the event" (the full matrix's 4 logs without metrics). The
+    metrics use the data up to the standstill and the zero-velocity updates after it only."""
+    from independent import CASES, FAULTS
+
+    case = make_case(CASES["ebs120_coast_mu12"], FAULTS["clock_offset"], 1, tmp_path)
+    for fmt in ("brakelab", "ros2"):
+        r = score_case(case, fmt)
+        m = r["event"]
+        for name in ("stopping_distance_m", "time_to_stop_s", "mean_decel_mps2", "mfdd_mps2", "reaction_time_s",
+                     "stopped"):
+            assert m.get(name) is not None, (fmt, name)
+        assert abs(r["errors"]["stopping_distance_m"]) <= REL_TARGETS["stopping_distance_m"], (fmt, r["errors"])
+        assert abs(r["errors"]["mfdd_mps2"]) <= REL_TARGETS["mfdd_mps2"], (fmt, r["errors"])

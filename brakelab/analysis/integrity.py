@@ -113,7 +113,8 @@ def _shift(log: LogData, signals: dict[str, Signal], name: str, topic: str | Non
 
 def event_damage(log: LogData, signals: dict[str, Signal], ev: BrakingEvent, t_end_s: float, stopped: bool,
                  final_speed_kmh: float | None, post_window_s: float,
-                 metadata_reason: str | None = None, window_s: tuple[float, float] | None = None) -> EventDamage:
+                 metadata_reason: str | None = None, window_s: tuple[float, float] | None = None,
+                 standstill_kept_s: float | None = None) -> EventDamage:
     """The metrics of an event that the damage of its log makes unavailable, with the reasons.
 
     ``signals`` are those the analysis read (latency-aligned); the event spans
@@ -121,10 +122,15 @@ def event_damage(log: LogData, signals: dict[str, Signal], ev: BrakingEvent, t_e
     smoothed over ``window_s`` (default that span; the analysis keeps some standstill after the
     stop for the filter's zero-velocity updates: data missing there move the metrics too);
     ``metadata_reason`` says why the vehicle the analysis uses (from the log's metadata) cannot
-    be trusted, if it cannot."""
+    be trusted, if it cannot. ``standstill_kept_s``: when the car ``stopped``, how long after the
+    standstill the metrics use data (the filter's zero-velocity updates); beyond that, a channel
+    may end or have a gap without touching them (the topics of a log end at different times: their
+    clocks and rates differ)."""
     out = EventDamage()
     t0, t1 = window_s if window_s is not None else (ev.t_calib_start_s, t_end_s)
     t0, t1 = min(t0, ev.t_calib_start_s), max(t1, t_end_s)
+    if stopped and standstill_kept_s is not None:
+        t1 = min(t1, t_end_s + standstill_kept_s)
     span = (f"{_s(ev.t_calib_start_s)}-{_s(t_end_s)} s, cruise to {'standstill' if stopped else 'release'}"
             + (f", analysed to {_s(t1)} s" if t1 > t_end_s + 0.005 else ""))
     if metadata_reason:

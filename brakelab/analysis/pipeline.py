@@ -374,7 +374,8 @@ def analyse_event(signals: dict[str, Signal], ev: BrakingEvent, vehicle: Vehicle
         notes.append(f"friction: {fr.reason}")
     damage = event_damage(log, signals, ev, t_end, stopped, ms.values.get("final_speed_kmh"),
                           settings.post_window_s, metadata_reason,
-                          (float(grid.t_s[0]), float(grid.t_s[-1]))) if log else None
+                          (float(grid.t_s[0]), float(grid.t_s[-1])),
+                          standstill_kept_s=speed.still_min_s + ZUPT_KEPT_S) if log else None
     if damage is not None and damage.truncated:
         notes.append(next(r for r in damage.reasons if r.startswith("the log ends")))
     elif not stopped:
