@@ -22,7 +22,11 @@ independent bench (``tests/independent``: a second model of the car, sharing no 
 brakelab's simulator or estimator) makes each case of its matrix (cases x sensor faults), records
 it as a ROS 2 bag with a mapping and in brakelab's format, and brakelab's analysis is run on both.
 One row per analysed log, then the WORST CASE per quantity against the issue's targets with a
-PASS/MISS column and the case that is worst.
+PASS/MISS column and the case that is worst: over the whole matrix, then over the logs whose
+timing the log says (``independent.score.timing_known``: the others hold an undeclared latency or
+clock offset, or an EBS state below 20 Hz, and are judged against their uncertainty). The
+verdict row is split into verdicts pass/fail against the truth's and cautious ones (marginal
+with the truth within 3 std of the value, or unavailable).
 
     python benchmarks/bench_analysis.py [--minutes 10] [--repeat 3]
     python benchmarks/bench_analysis.py --accuracy [--campaign FILE ...]
@@ -173,12 +177,17 @@ def foreign(level: str, formats: tuple[str, ...], folder: Path, reuse: bool = Fa
     rows = score_matrix(level, folder, formats, reuse=reuse, on_row=show)
     print(f"({time.perf_counter() - t0:.0f} s)")
     print()
-    print(f"WORST CASE over {len(rows)} analysed logs ({len(runs)} cases x {', '.join(formats)})")
-    head = f"{'quantity':34s} {'target':34s} {'worst':>22s} {'result':6s} worst case"
-    print(head)
-    print("-" * len(head))
-    for w in worst_case(rows):
-        print(f"{w['quantity']:34s} {w['target']:34s} {w['worst']:>22s} {'PASS' if w['ok'] else 'MISS':6s} {w['where']}")
+    known = [r for r in rows if r.get("timing_known")]
+    for title, subset in ((f"WORST CASE over {len(rows)} analysed logs ({len(runs)} cases x {', '.join(formats)})", rows),
+                          (f"WORST CASE over the {len(known)} of them whose timing the log says (every latency declared, "
+                           "no clock offset between topics, EBS state at 20 Hz or faster)", known)):
+        print(title)
+        head = f"{'quantity':34s} {'target':34s} {'worst':>22s} {'result':6s} worst case"
+        print(head)
+        print("-" * len(head))
+        for w in worst_case(subset):
+            print(f"{w['quantity']:34s} {w['target']:34s} {w['worst']:>22s} {'PASS' if w['ok'] else 'MISS':6s} {w['where']}")
+        print()
     return rows
 
 

@@ -26,13 +26,13 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from independent import make_case, matrix  # noqa: E402
-from independent.score import (MU_BOUND_OVER, MU_REL_TARGET, MU_Z_MAX, MU_Z_P99, REL_TARGETS, score_case)  # noqa: E402
+from independent.score import (MU_BOUND_OVER, MU_REL_TARGET, MU_Z_MAX, MU_Z_P99, REL_TARGETS, SLOW_TRIGGER_HZ,  # noqa: E402
+                               UNDECLARED_TIMING, score_case, timing_known)
 
 from brakelab.criteria import KNOWN_METRICS  # noqa: E402
 
 # faults whose timing the log does not say: the analysis cannot undo them (see the module doc)
-UNKNOWN_TIMING = ("latency20ms", "latency_mixed", "clock_offset")
-SLOW_TRIGGER_HZ = 20.0  # an EBS state sampled slower than this: the trigger is known to +-1/(2 rate) only
+UNKNOWN_TIMING = UNDECLARED_TIMING
 ROS_TOO = ("nominal", "imu_scale+1.5%", "joint_order", "corner_scale+3%_bias+0.3_radius-2%", "dropouts")
 
 
@@ -49,7 +49,7 @@ def scored(tmp_path_factory):
 
 
 def _timing_known(faults) -> bool:
-    return faults.name not in UNKNOWN_TIMING and faults.ebs.rate_hz >= SLOW_TRIGGER_HZ
+    return timing_known(faults)
 
 
 def test_every_log_gives_its_event_with_uncertainties(scored):

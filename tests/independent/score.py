@@ -34,6 +34,20 @@ TARGETS = {**REL_TARGETS, "reaction_time_s": REACTION_TARGET_S, "mu_peak_rel": M
            "mu_z_max": MU_Z_MAX, "mu_bound_over": MU_BOUND_OVER}
 
 
+# faults whose timing the log does not say (the mapping and the vehicle file declare no latency,
+# as a team that does not know it would): an undeclared delay looks exactly like a later brake
+UNDECLARED_TIMING = ("latency20ms", "latency_mixed", "clock_offset")
+SLOW_TRIGGER_HZ = 20.0  # an EBS state sampled slower than this: the trigger is known to +-1/(2 rate) only
+
+
+def timing_known(faults) -> bool:
+    """Whether the log says its timing: every latency declared, no clock offset between topics,
+    and the EBS state sampled at ``SLOW_TRIGGER_HZ`` or faster. The others are limited by
+    information the log does not hold (a 10 Hz state puts the trigger anywhere in 100 ms:
+    +-1.1 m at 80 km/h); their errors are judged against their reported uncertainty."""
+    return faults.name not in UNDECLARED_TIMING and faults.ebs.rate_hz >= SLOW_TRIGGER_HZ
+
+
 @dataclass(frozen=True)
 class Limit:
     metric: str
@@ -113,7 +127,7 @@ def score_case(case: Case, fmt: str = "brakelab", result=None) -> dict[str, Any]
         result, _log = analyse(case, fmt)
     truth = case.truth
     out: dict[str, Any] = {"case": case.name, "format": fmt, "errors": {}, "misses": [], "verdicts": [], "mu": {},
-                           "warnings": list(result.warnings), "event": None,
+                           "warnings": list(result.warnings), "event": None, "timing_known": timing_known(case.faults),
                            "reaction_allowance_s": REACTION_TARGET_S + 0.5 / case.faults.ebs.rate_hz}
     if not result.events:
         out["misses"].append("no event")
@@ -213,6 +227,19 @@ def worst_case(rows: list[dict]) -> list[dict]:
                                   f"{bad[0][0]['truth_status']}) {_where(bad[0][1])}")
     put("criterion verdicts vs truth", "differ only if marginal (2 std)", f"{len(bad)} of {len(verdicts)} wrong", len(bad),
         not bad, detail)
+    # the same verdicts split: a pass or fail against the truth's (confidently wrong), and the
+    # marginal or unavailable ones among them with how far the truth lies from the value
+    opposite = [(v, r) for v, r in bad if v["status"] in ("pass", "fail")]
+    put("  of which pass/fail against truth", "none", f"{len(opposite)} of {len(verdicts)}", len(opposite), not opposite,
+        "-" if not opposite else f"{opposite[0][0]['metric']} {_where(opposite[0][1])}")
+    cautious = [(v, r) for v, r in bad if v["status"] not in ("pass", "fail")]
+    far = [(abs(v["value"] - v["truth"]) / v["std"], v, r) for v, r in cautious
+           if v["status"] == "marginal" and v["std"]]
+    worst = max(far, key=lambda p: p[0]) if far else None
+    put("  of which marginal / unavailable", "marginal: truth within 3 std",
+        f"{len(cautious) - len(far)} n/a, {len(far)} max {worst[0]:.1f} std" if worst else f"{len(cautious)} n/a",
+        None if worst is None else worst[0], worst is None or worst[0] <= 3.0,
+        "-" if worst is None else f"{worst[1]['metric']} {_where(worst[2])}")
     no_event = [r for r in rows if r["event"] is None]
     put("logs analysed (an event found)", "all", f"{len(rows) - len(no_event)} of {len(rows)}", len(no_event), not no_event,
         "-" if not no_event else _where(no_event[0]))
