@@ -625,3 +625,60 @@ def test_a_run_sent_by_index_to_a_worker_without_the_plan_fails_as_a_run(tmp_pat
 
     outcome = executors.execute_run(executors.RunTask("x", None, None, 1, str(tmp_path), plan_index=0))
     assert outcome.status == "failed" and "holds no plan" in outcome.error and not outcome.fatal
+
+
+def test_a_result_cached_by_another_build_of_the_same_version_is_made_again(judged, tmp_path):
+    """A ``git pull`` changes the analysis and leaves the version as it was: a cached result is
+    keyed by the build (the version and a digest of the package's files), and one made by
+    another build is not used. A kept log is analysed again; a run whose log was not kept says
+    which build made its result, and ``--resume`` runs it again."""
+    import brakelab
+    from brakelab.io.build import build_id
+    from brakelab.report.build import write_report
+
+    path, out = judged
+    assert build_id().startswith(brakelab.__version__ + "+") and len(build_id()) == len(brakelab.__version__) + 13
+    other = brakelab.__version__ + "+000000000000"
+    copy = tmp_path / "copy"
+    shutil.copytree(out, copy)
+    run = json.loads(manifest_text(copy))["runs"][0]
+    cache = copy / "analysis" / f"{run['id']}.json"
+    record = json.loads(cache.read_text())
+    assert record["brakelab_version"] == build_id()
+    record["result"]["events"][0]["stopping_distance_m"] = 99.0  # what the other build found
+    cache.write_text(json.dumps({**record, "brakelab_version": other}))
+    write_report(copy, formats="json")
+    assert results_runs(copy)[0]["metrics"]["stopping_distance_m"] != 99.0
+    assert json.loads(cache.read_text())["brakelab_version"] == build_id()  # analysed again, rewritten
+    # without the log: in error, saying which build made the result; --resume makes the run again
+    none = tmp_path / "none"
+    run_campaign(path, none, keep_logs="none", report=False)
+    run = json.loads(manifest_text(none))["runs"][0]
+    cache = none / "analysis" / f"{run['id']}.json"
+    cache.write_text(json.dumps({**json.loads(cache.read_text()), "brakelab_version": other}))
+    outcome = write_report(none, formats="json")
+    entry = next(r for r in outcome.results.runs if r.id == run["id"])
+    assert entry.in_error and not entry.passed and f"another brakelab build ({other}; this is {build_id()})" in entry.error
+    again = run_campaign(path, none, resume=True, keep_logs="none", report=False)
+    assert (again.simulated, again.skipped) == (1, 4)
+    assert json.loads(cache.read_text())["brakelab_version"] == build_id()
+
+
+def test_the_build_digest_follows_the_package_files(tmp_path):
+    from brakelab.io.build import source_digest
+
+    pkg = tmp_path / "pkg"
+    (pkg / "analysis").mkdir(parents=True)
+    (pkg / "analysis" / "x.py").write_text("A = 1\n")
+    (pkg / "data.yaml").write_text("a: 1\n")
+    first = source_digest(pkg)
+    (pkg / "__pycache__").mkdir()
+    (pkg / "__pycache__" / "x.cpython-311.pyc").write_bytes(b"\0")
+    (pkg / "notes.txt").write_text("not a source")
+    assert source_digest(pkg) == first  # compiled files and other files do not count
+    (pkg / "analysis" / "x.py").write_text("A = 2\n")
+    assert source_digest(pkg) != first
+    (pkg / "analysis" / "x.py").write_text("A = 1\n")
+    assert source_digest(pkg) == first
+    (pkg / "data.yaml").rename(pkg / "data2.yaml")  # a renamed file is another build
+    assert source_digest(pkg) != first

@@ -299,6 +299,9 @@ def import_worker_modules() -> None:
 
     for name in WORKER_MODULES:
         importlib.import_module(name)
+    from brakelab.io.build import build_id
+
+    build_id()  # the cache key of the results, read once here: forked workers inherit it
 
 
 def _worker_init() -> None:

@@ -24,15 +24,16 @@ class PostProcessResult:
 
 
 def report_inputs_key(manifest: dict[str, Any], out_dir: Path) -> str:
-    """sha256 of everything the campaign's report is made from: the brakelab version, each run's
-    id, status, error, log sha256 and criteria, and the bytes of its analysis results."""
+    """sha256 of everything the campaign's report is made from: the brakelab build (version and
+    sources, :func:`brakelab.io.build.build_id`), each run's id, status, error, log sha256 and
+    criteria, and the bytes of its analysis results."""
     import hashlib
     import json
 
-    from brakelab import __version__
+    from brakelab.io.build import build_id
     from brakelab.io.manifest import analysis_relpath
 
-    digest = hashlib.sha256(__version__.encode())
+    digest = hashlib.sha256(build_id().encode())
     for run in manifest.get("runs", []):
         fields = {k: run.get(k) for k in ("id", "status", "error", "log_sha256", "criteria")}
         digest.update(json.dumps(fields, sort_keys=True).encode())

@@ -30,6 +30,7 @@ from pathlib import Path
 from typing import Any
 
 from brakelab import __version__
+from brakelab.io.build import build_id
 from brakelab.campaign.executors import InProcessExecutor, RunOutcome, RunTask, execute_run, plan_in_workers
 from brakelab.campaign.expand import CampaignPlan, RunRef, RunSpec, plan_campaign
 from brakelab.campaign.postprocess import PostProcessResult, post_process
@@ -105,7 +106,7 @@ def _still_valid(entry: dict[str, Any], out_dir: Path) -> bool:
     if not entry.get("log"):
         return entry.get("log_kept") is False and read_analysis(
             out_dir, entry["id"], log_sha256=entry["log_sha256"], criteria=entry.get("criteria") or {},
-            version=__version__) is not None
+            version=build_id()) is not None  # (made by this build: else the run is made again)
     log = out_dir / entry["log"]
     return log.is_file() and file_sha256(log) == entry["log_sha256"] and log_is_complete(log)
 

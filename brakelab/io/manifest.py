@@ -141,6 +141,18 @@ def read_analysis(out_dir: str | Path, run_id: str, *, log_sha256: str | None, c
     return result
 
 
+def analysis_build(out_dir: str | Path, run_id: str) -> str | None:
+    """The brakelab build recorded in a run's analysis record (``brakelab_version``), or None
+    when there is no readable record: to say why a cached result was not used."""
+    try:
+        with open(os.path.join(out_dir, ANALYSIS_DIR, f"{run_id}.json"), "rb") as stream:
+            record = orjson.loads(stream.read())
+    except (OSError, ValueError):
+        return None
+    version = record.get("brakelab_version") if isinstance(record, dict) else None
+    return version if isinstance(version, str) else None
+
+
 def file_sha256(path: str | Path) -> str:
     """sha256 of a file's bytes, hex."""
     digest = hashlib.sha256()

@@ -4,7 +4,8 @@ analyse it and judge its criteria.
 Each run's results are cached in ``DIR/analysis/<run id>.json`` (the campaign's worker writes
 them right after the run, :func:`analyse_run` from the log it has just written; see
 :mod:`brakelab.io.manifest`). :func:`load_run` takes them when they were made by this brakelab
-version, from the log the manifest records (sha256, checked against the file when it was kept)
+build (its version and sources, :func:`brakelab.io.build.build_id`: a ``git pull`` that changes
+the analysis makes them stale), from the log the manifest records (sha256, checked against the file when it was kept)
 and for the run's criteria; otherwise it reads and analyses the log and writes the cache. The
 log itself is read again only when a view asks for it (:class:`RunData` loads it lazily).
 A run whose log was not kept (``--keep-logs``) is reported from its cached results alone.
@@ -31,11 +32,12 @@ from typing import Any
 
 from pydantic import ValidationError
 
-from brakelab import __version__
 from brakelab.criteria import Criterion, evaluate_criteria
 from brakelab.errors import BrakelabDataError, BrakelabInputError
+from brakelab.io.build import build_id
 from brakelab.io.log_data import LogData
-from brakelab.io.manifest import MANIFEST_RESULT_KEYS, analysis_record, file_sha256, read_analysis, write_analysis
+from brakelab.io.manifest import (MANIFEST_RESULT_KEYS, analysis_build, analysis_record, file_sha256, read_analysis,
+                                  write_analysis)
 from brakelab.io.manifest_check import log_hash_problem, run_log_path
 from brakelab.report.results import CriterionResult, RunResult, plain
 from brakelab.vehicle.model import Vehicle
@@ -124,7 +126,7 @@ def _criteria(entry: dict[str, Any]) -> dict[str, Criterion]:
 
 
 def _cache_key(entry: dict[str, Any]) -> dict[str, Any]:
-    return {"log_sha256": entry.get("log_sha256"), "criteria": entry.get("criteria") or {}, "version": __version__}
+    return {"log_sha256": entry.get("log_sha256"), "criteria": entry.get("criteria") or {}, "version": build_id()}
 
 
 def cache_record(entry: dict[str, Any], result: RunResult) -> bytes:
@@ -168,7 +170,13 @@ def load_run(out_dir: Path, entry: dict[str, Any], *, cache: bool = True) -> Run
         return data
     if not entry.get("log") and entry.get("status") == "done" and entry.get("log_kept") is False:
         result = _entry_result(entry)
-        result.error = "the log was not kept (--keep-logs) and no valid analysis result for it is in analysis/"
+        made_by = analysis_build(out_dir, str(entry.get("id")))
+        if made_by is not None and made_by != build_id():
+            result.error = (f"the log was not kept (--keep-logs) and its analysis result in analysis/ was made by "
+                            f"another brakelab build ({made_by}; this is {build_id()}): run the campaign again, "
+                            "or report it with the build that made it")
+        else:
+            result.error = "the log was not kept (--keep-logs) and no valid analysis result for it is in analysis/"
         return RunData(result)
     data = analyse_run(out_dir, entry)
     r = RunResult.from_json(data.result.to_json())  # the same values as from the cache
