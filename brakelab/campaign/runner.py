@@ -30,12 +30,12 @@ from pathlib import Path
 from typing import Any
 
 from brakelab import __version__
-from brakelab.io.build import build_id
 from brakelab.campaign.executors import InProcessExecutor, RunOutcome, RunTask, execute_run, plan_in_workers
 from brakelab.campaign.expand import CampaignPlan, RunRef, RunSpec, plan_campaign
 from brakelab.campaign.postprocess import PostProcessResult, post_process
 from brakelab.errors import BrakelabInputError
 from brakelab.io import storage
+from brakelab.io.build import build_id
 from brakelab.report.drawers import drawing_pool
 from brakelab.io.manifest import (KEEP_LOGS, MANIFEST_FORMAT, MANIFEST_FORMAT_VERSION, file_sha256, is_out_dir_error,
                                   MANIFEST_NAME, RUN_INDENT, lock_out_dir, log_is_complete, log_relpath, manifest_dumps, manifest_text,
