@@ -12,9 +12,8 @@ from __future__ import annotations
 import gc
 import io
 import math
-import contextlib
 import os
-from contextlib import contextmanager
+from contextlib import contextmanager, nullcontext
 
 import matplotlib
 import numpy as np
@@ -436,7 +435,7 @@ def render(fig: Figure, fmt: str) -> bytes:
         raise ValueError(f"unsupported figure format {fmt!r}")
     _canvas(fig)
     buf = io.BytesIO()
-    with style(), _laid_out_once(fig) if fmt == "png" else contextlib.nullcontext():
+    with style(), _laid_out_once(fig) if fmt == "png" else nullcontext():
         fig.savefig(buf, format=fmt, dpi=PNG_DPI, metadata=_METADATA[fmt], **_EXTRA[fmt])
     return buf.getvalue()
 

@@ -116,11 +116,9 @@ def write_analysis(out_dir: str | Path, run_id: str, data: bytes) -> Path:
     return Path(path)
 
 
-def read_analysis(out_dir: str | Path, run_id: str, *, log_sha256: str | None, criteria: dict[str, Any],
-                  version: str) -> dict[str, Any] | None:
-    """The cached RunResult JSON of a run, or None when there is none or it is stale: made by
-    another brakelab version, from another log (sha256) or for other criteria, or unreadable.
-    Without the keys of :data:`MANIFEST_RESULT_KEYS`: the caller takes them from the manifest."""
+def _analysis_file(out_dir: str | Path, run_id: str) -> dict[str, Any] | None:
+    """The analysis record of a run as read (a dict of the format :data:`ANALYSIS_FORMAT`), or
+    None when there is none, or it is unreadable or of another format."""
     path = os.path.join(out_dir, ANALYSIS_DIR, f"{run_id}.json")  # analysis_relpath; a report reads thousands
     try:  # orjson: the same values as json.loads for what analysis_record writes, in a third of the time; it
         with open(path, "rb") as stream:  # refuses NaN/Infinity, which analysis_record never writes (stale: None)
@@ -128,6 +126,18 @@ def read_analysis(out_dir: str | Path, run_id: str, *, log_sha256: str | None, c
     except (OSError, ValueError):  # orjson.JSONDecodeError is a ValueError
         return None
     if not isinstance(record, dict) or record.get("format") != ANALYSIS_FORMAT:
+        return None
+    return record
+
+
+def read_analysis(out_dir: str | Path, run_id: str, *, log_sha256: str | None, criteria: dict[str, Any],
+                  version: str) -> dict[str, Any] | None:
+    """The cached RunResult JSON of a run, or None when there is none or it is stale: made by
+    another brakelab build (``version``: :func:`brakelab.io.build.build_id`), from another log
+    (sha256) or for other criteria, or unreadable. Without the keys of
+    :data:`MANIFEST_RESULT_KEYS`: the caller takes them from the manifest."""
+    record = _analysis_file(out_dir, run_id)
+    if record is None:
         return None
     if (record.get("brakelab_version") != version or not log_sha256 or record.get("log_sha256") != log_sha256
             or record.get("criteria") != criteria):
@@ -144,12 +154,8 @@ def read_analysis(out_dir: str | Path, run_id: str, *, log_sha256: str | None, c
 def analysis_build(out_dir: str | Path, run_id: str) -> str | None:
     """The brakelab build recorded in a run's analysis record (``brakelab_version``), or None
     when there is no readable record: to say why a cached result was not used."""
-    try:
-        with open(os.path.join(out_dir, ANALYSIS_DIR, f"{run_id}.json"), "rb") as stream:
-            record = orjson.loads(stream.read())
-    except (OSError, ValueError):
-        return None
-    version = record.get("brakelab_version") if isinstance(record, dict) else None
+    record = _analysis_file(out_dir, run_id)
+    version = record.get("brakelab_version") if record is not None else None
     return version if isinstance(version, str) else None
 
 

@@ -369,13 +369,20 @@ def _analyse_missing(out: Path, entries: list[dict], loaded: list[run_data.RunDa
     return loaded  # type: ignore[return-value]
 
 
+def _load_runs(out: Path, entries: list[dict], executor: cf.Executor, progress: Callable[[int], None] | None,
+               automatic_gc: _AutomaticGcOff) -> list[run_data.RunData]:
+    loaded, missing = _cached_runs(out, entries, progress)
+    with automatic_gc.resumed() if missing else contextlib.nullcontext():
+        return _analyse_missing(out, entries, loaded, missing, executor, progress)
+
+
 def load_runs(out: Path, entries: list[dict], executor: cf.Executor,
               progress: Callable[[int], None] | None = None) -> list[run_data.RunData]:
-    """Every manifest entry as RunData, in order: from the cached results in this process; the
-    runs without valid ones are read and analysed on ``executor`` (and cached)."""
-    with _AutomaticGcOff():
-        loaded, missing = _cached_runs(out, entries, progress)
-    return _analyse_missing(out, entries, loaded, missing, executor, progress)
+    """Every manifest entry as RunData, in order: from the cached results in this process (with
+    automatic garbage collection off, see :class:`_AutomaticGcOff`); the runs without valid
+    ones are read and analysed on ``executor`` (and cached)."""
+    with _AutomaticGcOff() as automatic_gc:
+        return _load_runs(out, entries, executor, progress, automatic_gc)
 
 
 def write_report(
@@ -414,10 +421,7 @@ def write_report(
     tell = progress or (lambda phase, done, total: None)
     entries = manifest.get("runs", [])
     with _AutomaticGcOff() as automatic_gc:
-        tell_loaded = lambda done: tell("results", done, len(entries))  # noqa: E731
-        loaded, missing = _cached_runs(out, entries, tell_loaded)
-        with automatic_gc.resumed() if missing else contextlib.nullcontext():
-            loaded = _analyse_missing(out, entries, loaded, missing, executor, tell_loaded)
+        loaded = _load_runs(out, entries, executor, lambda done: tell("results", done, len(entries)), automatic_gc)
         results = CampaignResults(
             campaign=manifest.get("campaign", {}), brakelab_version=__version__, runs=[d.result for d in loaded]
         )
