@@ -31,8 +31,6 @@ from independent.score import (MU_BOUND_OVER, MU_REL_TARGET, MU_Z_MAX, MU_Z_P99,
 
 from brakelab.criteria import KNOWN_METRICS  # noqa: E402
 
-# faults whose timing the log does not say: the analysis cannot undo them (see the module doc)
-UNKNOWN_TIMING = UNDECLARED_TIMING
 ROS_TOO = ("nominal", "imu_scale+1.5%", "joint_order", "corner_scale+3%_bias+0.3_radius-2%", "dropouts")
 
 
@@ -46,10 +44,6 @@ def scored(tmp_path_factory):
         for fmt in formats:
             out.append((faults, score_case(case, fmt)))
     return out
-
-
-def _timing_known(faults) -> bool:
-    return timing_known(faults)
 
 
 def test_every_log_gives_its_event_with_uncertainties(scored):
@@ -69,7 +63,7 @@ def test_decelerations_within_target_everywhere(scored, name):
 
 @pytest.mark.parametrize("name", ["stopping_distance_m", "time_to_stop_s"])
 def test_distance_and_time_within_target_where_the_timing_is_known(scored, name):
-    rows = [(f, r) for f, r in scored if _timing_known(f)]
+    rows = [(f, r) for f, r in scored if timing_known(f)]
     assert len(rows) >= 15
     worst = max(abs(r["errors"][name]) for _, r in rows)
     assert worst <= REL_TARGETS[name], worst
@@ -77,7 +71,7 @@ def test_distance_and_time_within_target_where_the_timing_is_known(scored, name)
 
 def test_reaction_time_within_target_where_the_timing_is_known(scored):
     for f, r in scored:
-        if f.name in UNKNOWN_TIMING:
+        if f.name in UNDECLARED_TIMING:
             continue
         assert abs(r["errors"]["reaction_time_s"]) <= r["reaction_allowance_s"], (r["case"], r["errors"])
 
@@ -86,7 +80,7 @@ def test_a_slow_trigger_is_honest_about_itself(scored):
     """EBS at 10 Hz (alone or in the slow stack of the corner cases): the trigger is anywhere in a
     100 ms period. The distance and time errors
     may exceed the targets but stay within 3 of their reported standard uncertainties."""
-    rows = [r for f, r in scored if f.ebs.rate_hz < SLOW_TRIGGER_HZ and f.name not in UNKNOWN_TIMING]
+    rows = [r for f, r in scored if f.ebs.rate_hz < SLOW_TRIGGER_HZ and f.name not in UNDECLARED_TIMING]
     assert len(rows) >= 3
     for r in rows:
         m = r["event"]
@@ -100,7 +94,7 @@ def test_a_slow_trigger_is_honest_about_itself(scored):
                                        "stopping distance +3.22 % (bag +3.15 %), time to stop +1.76 %, reaction +22.4 ms "
                                        "(measured; target 1.5 %)")
 def test_undeclared_latency_would_need_declaring(scored):
-    rows = [r for f, r in scored if f.name in UNKNOWN_TIMING]
+    rows = [r for f, r in scored if f.name in UNDECLARED_TIMING]
     assert max(abs(r["errors"]["stopping_distance_m"]) for r in rows) <= REL_TARGETS["stopping_distance_m"]
     assert max(abs(r["errors"]["time_to_stop_s"]) for r in rows) <= REL_TARGETS["time_to_stop_s"]
 
